@@ -1,0 +1,129 @@
+"""Validation helpers shared by every parameter dataclass.
+
+All helpers return a *new* float64 numpy array (read-only) or a float and raise
+:class:`core.errors.InvalidParameter` naming the parameter, its value and the
+allowed range.  They never use ``assert``.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from core.errors import InvalidParameter, InvalidShape
+
+__all__ = [
+    "as_float",
+    "as_vector",
+    "as_matrix",
+    "check_range",
+    "check_positive",
+    "check_pos_def",
+    "check_int",
+    "frozen",
+]
+
+
+def frozen(a: np.ndarray) -> np.ndarray:
+    """Return ``a`` as a C-contiguous float64 array with the write flag cleared."""
+    out = np.array(a, dtype=np.float64, order="C", copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def as_float(name: str, value: Any) -> float:
+    """A finite real scalar."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        if isinstance(value, np.ndarray) and value.shape == ():
+            value = value.item()
+        else:
+            raise InvalidParameter(name, value, "a finite real number", f"got type {type(value).__name__}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InvalidParameter(name, value, "a finite real number")
+    return v
+
+
+def check_int(name: str, value: Any, lo: int = 1, hi: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidParameter(name, value, f"an integer >= {lo}" + (f" and <= {hi}" if hi is not None else ""))
+    v = int(value)
+    if v < lo or (hi is not None and v > hi):
+        raise InvalidParameter(name, value, f"an integer in [{lo}, {hi if hi is not None else 'inf'}]")
+    return v
+
+
+def as_vector(name: str, value: Any, n: int) -> np.ndarray:
+    """A finite vector of length ``n``; a scalar is broadcast to every entry.
+
+    Also accepts a diagonal matrix of shape (n, n) (the paper writes gains as
+    ``diag(...)``); off-diagonal entries must then be zero.
+    """
+    if isinstance(value, bool):
+        raise InvalidParameter(name, value, "a real scalar or a length-%d vector" % n)
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameter(name, value, f"a real scalar or a length-{n} vector", str(exc)) from None
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    elif arr.ndim == 2 and arr.shape == (n, n):
+        off = arr - np.diag(np.diag(arr))
+        if np.any(off != 0.0):
+            raise InvalidShape(name, value, f"a diagonal ({n}, {n}) matrix, a length-{n} vector or a scalar")
+        arr = np.diag(arr).copy()
+    elif arr.shape != (n,):
+        raise InvalidShape(name, value, f"a scalar, shape ({n},) or a diagonal ({n}, {n}) matrix",
+                           f"got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameter(name, value, "finite values")
+    return frozen(arr)
+
+
+def as_matrix(name: str, value: Any, shape: tuple[int, int]) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameter(name, value, f"a real array of shape {shape}", str(exc)) from None
+    if arr.shape != shape:
+        raise InvalidShape(name, value, f"shape {shape}", f"got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameter(name, value, "finite values")
+    return frozen(arr)
+
+
+def check_range(name: str, arr: np.ndarray | float, lo: float | None = None, hi: float | None = None,
+                lo_open: bool = True, hi_open: bool = True, original: Any = None) -> None:
+    """Raise unless every entry satisfies ``lo <(=) x <(=) hi``."""
+    a = np.asarray(arr, dtype=np.float64)
+    ok = np.ones(a.shape, dtype=bool)
+    parts = []
+    if lo is not None:
+        ok &= (a > lo) if lo_open else (a >= lo)
+        parts.append(f"{lo} {'<' if lo_open else '<='} ")
+    parts.append(name)
+    if hi is not None:
+        ok &= (a < hi) if hi_open else (a <= hi)
+        parts.append(f" {'<' if hi_open else '<='} {hi}")
+    if not np.all(ok):
+        raise InvalidParameter(name, original if original is not None else arr, "".join(parts))
+
+
+def check_positive(name: str, arr: np.ndarray | float, original: Any = None) -> None:
+    check_range(name, arr, lo=0.0, original=original)
+
+
+def check_pos_def(name: str, mat: np.ndarray, original: Any = None) -> None:
+    """Symmetric positive-definite check via Cholesky."""
+    m = np.asarray(mat, dtype=np.float64)
+    if m.ndim != 2 or m.shape[0] != m.shape[1]:
+        raise InvalidShape(name, original if original is not None else mat, "a square matrix")
+    if not np.allclose(m, m.T, rtol=1e-12, atol=1e-12):
+        raise InvalidParameter(name, original if original is not None else mat, "a symmetric positive-definite matrix",
+                               "not symmetric")
+    try:
+        np.linalg.cholesky(m)
+    except np.linalg.LinAlgError:
+        raise InvalidParameter(name, original if original is not None else mat,
+                               "a symmetric positive-definite matrix", "not positive definite") from None
