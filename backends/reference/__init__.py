@@ -1,0 +1,1 @@
+"""Embedded deterministic reference plants (no simulator needed)."""
