@@ -1,0 +1,190 @@
+"""numba kernels of the per-step position-loop path (no allocation inside).
+
+The readable numpy versions in :mod:`core.position.nftsmc` and
+:mod:`core.position.observer` are the reference; ``tests/test_nftsmc.py`` and
+``tests/test_observer.py`` check kernel == reference to 1e-12 relative.
+
+* :func:`nftsmc_kernel` -- eqs (13), (20)-(22)/(25): writes ``s`` and ``tau``.
+* :func:`dob_implicit_kernel` -- the backward-Euler NDOB step of
+  :func:`core.position.observer.dob_update` (``method="implicit"``): forms
+  ``M + dt Y`` in a scratch matrix, Cholesky-factorises it in place, solves by
+  forward/back substitution, updates ``z`` in place and writes ``xi_hat``.
+* :func:`controller_step` -- both in one call with packed buffers (few arguments,
+  because numba's per-argument dispatch cost dominates at this size); this is what
+  :class:`core.position.controller.DOBTrackingController` uses.
+
+Packed NFTSMC parameters ``P`` (:meth:`core.params.NFTSMCParams.packed`), rows:
+``k1, k2, gamma1, gamma2, m, n, h, kappa, phi, phi^(kappa-1)``.  ``mode``: 0 fal,
+1 sig^h, 2 sgn.  Three ``pow`` per joint: ``|e|^(g1-1)``, ``|ed|^(2-g2)`` and the
+fal/sig power; ``|e|^g1 = |e| |e|^(g1-1)`` and ``|ed|^g2 = |ed| (|ed| / |ed|^(2-g2))``
+(exact to a few ulp, guarded at ``ed = 0``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from core.position.nftsmc import ACC_CLIP, ERR_CLIP
+
+__all__ = [
+    "nftsmc_kernel", "dob_implicit_kernel", "controller_step", "make_scratch",
+    "make_work", "make_const", "W_Z", "W_TAU_PREV", "W_XI", "W_S", "W_TAU", "W_FHAT",
+]
+
+# rows of the controller work buffer W (shape (n + 12, n)); rows 0..n-1 are the Cholesky factor
+W_R, W_W, W_YQ, W_V, W_Z, W_TAU_PREV, W_XI, W_S, W_TAU, W_FHAT, W_E, W_ED = range(12)
+
+
+def make_scratch(n: int) -> np.ndarray:
+    """Scratch buffer for the stand-alone kernels: ``(n + 4, n)`` float64."""
+    return np.zeros((n + 4, n), dtype=np.float64)
+
+
+def make_work(n: int) -> np.ndarray:
+    """Work buffer of :func:`controller_step`: ``(n + 12, n)``; row ``n + W_*`` holds the named vector."""
+    return np.zeros((n + 12, n), dtype=np.float64)
+
+
+def make_const(Y: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Constant buffer of :func:`controller_step`: ``Y`` (n rows) stacked on ``P`` (10 rows)."""
+    return np.ascontiguousarray(np.vstack([Y, P]), dtype=np.float64)
+
+
+@njit(cache=True)
+def _nftsmc_joint(ei, edi, P, i, mode):
+    """(s_i, a_i) for one joint: surface (13) and commanded error acceleration."""
+    ei = min(max(ei, -ERR_CLIP), ERR_CLIP)
+    edi = min(max(edi, -ERR_CLIP), ERR_CLIP)
+    k1 = P[0, i]
+    k2 = P[1, i]
+    g1 = P[2, i]
+    g2 = P[3, i]
+    ae = abs(ei)
+    aed = abs(edi)
+    sge = 1.0 if ei > 0.0 else (-1.0 if ei < 0.0 else 0.0)
+    sged = 1.0 if edi > 0.0 else (-1.0 if edi < 0.0 else 0.0)
+    pe = ae ** (g1 - 1.0)
+    p2 = aed ** (2.0 - g2)               # |ed|^(2-g2)
+    sig2 = aed * (aed / p2) if aed > 0.0 else 0.0   # |ed|^g2
+    s = ei + k1 * (ae * pe * sge) + k2 * (sig2 * sged)
+    ueq = -(1.0 + k1 * g1 * pe) * (p2 * sged) / (k2 * g2)
+    a_s = abs(s)
+    sgs = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+    if mode == 0:
+        psi = a_s ** P[7, i] * sgs if a_s > P[8, i] else s * P[9, i]
+    elif mode == 1:
+        psi = a_s ** P[6, i] * sgs
+    else:
+        psi = sgs
+    a = ueq + -(P[4, i] * s + P[5, i] * psi)
+    return s, min(max(a, -ACC_CLIP), ACC_CLIP)
+
+
+@njit(cache=True)
+def nftsmc_kernel(e, ed, qdd_d, M, nle, xi_hat, P, mode, s_out, tau_out, scratch):
+    """NFTSMC torque (22)/(25) into ``tau_out`` and the surface (13) into ``s_out``."""
+    n = e.shape[0]
+    v = scratch[n + 3]
+    for i in range(n):
+        s, a = _nftsmc_joint(e[i], ed[i], P, i, mode)
+        s_out[i] = s
+        v[i] = qdd_d[i] + a
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += M[i, j] * v[j]
+        tau_out[i] = acc + nle[i] + xi_hat[i]
+
+
+@njit(cache=True)
+def _dob_core(z, tau, qd, M, nle, F_hat, Y, dt, xi_hat_out, L, r, w, yq):
+    n = z.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Y[i, j] * qd[j]
+        yq[i] = acc
+        r[i] = tau[i] - nle[i] - F_hat[i] + acc - z[i]
+    # Cholesky of A = M + dt*Y (lower triangle, in place in L)
+    for j in range(n):
+        d = M[j, j] + dt * Y[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            acc = M[i, j] + dt * Y[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / d
+    for i in range(n):                    # L y = r  (y in w)
+        acc = r[i]
+        for k in range(i):
+            acc -= L[i, k] * w[k]
+        w[i] = acc / L[i, i]
+    for i in range(n - 1, -1, -1):        # L^T w = y
+        acc = w[i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * w[k]
+        w[i] = acc / L[i, i]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Y[i, j] * w[j]
+        z[i] += dt * acc
+        xi_hat_out[i] = z[i] - yq[i]
+    return True
+
+
+@njit(cache=True)
+def dob_implicit_kernel(z, tau, qd, M, nle, F_hat, Y, dt, xi_hat_out, scratch):
+    """Backward-Euler NDOB step: ``(M + dt Y) w = u - z``, ``z += dt Y w``, ``xi_hat = z - Y qd``.
+
+    ``u = tau - nle - F_hat + Y qd``.  Returns ``False`` (leaving ``z`` unchanged) if
+    ``M + dt Y`` is not numerically positive definite.
+    """
+    n = z.shape[0]
+    return _dob_core(z, tau, qd, M, nle, F_hat, Y, dt, xi_hat_out, scratch[:n], scratch[n],
+                     scratch[n + 1], scratch[n + 2])
+
+
+@njit(cache=True)
+def controller_step(W, C, q, qd, q_d, qd_d, qdd_d, M, nle, dt, mode):
+    """DOB update with ``tau_prev`` over ``dt`` (skipped if ``dt <= 0``) then the NFTSMC torque.
+
+    ``W`` from :func:`make_work` (state rows ``z, tau_prev, F_hat`` in; ``xi_hat, s, tau``
+    out; ``tau_prev`` is *not* overwritten), ``C`` from :func:`make_const`.  Returns the
+    DOB success flag.
+    """
+    n = q.shape[0]
+    Y = C[:n]
+    P = C[n:]
+    z = W[n + W_Z]
+    xi = W[n + W_XI]
+    ok = True
+    if dt > 0.0:
+        ok = _dob_core(z, W[n + W_TAU_PREV], qd, M, nle, W[n + W_FHAT], Y, dt, xi, W[:n],
+                       W[n + W_R], W[n + W_W], W[n + W_YQ])
+    else:
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += Y[i, j] * qd[j]
+            xi[i] = z[i] - acc
+    s_out = W[n + W_S]
+    v = W[n + W_V]
+    for i in range(n):
+        s, a = _nftsmc_joint(q[i] - q_d[i], qd[i] - qd_d[i], P, i, mode)
+        s_out[i] = s
+        v[i] = qdd_d[i] + a
+    tau = W[n + W_TAU]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += M[i, j] * v[j]
+        tau[i] = acc + nle[i] + xi[i]
+    return ok
