@@ -1,0 +1,253 @@
+"""DART (dartpy) plant adapter.
+
+Loading and normalisation (see docs/backends/dart.md):
+
+* the URDF is parsed by ``dartpy.utils.DartLoader`` from its absolute path with
+  ``Options.mDefaultRootJointType = FIXED`` (otherwise DART gives the root link a
+  6-DOF ``FreeJoint``); inertias are taken from the file (DART never recomputes
+  them from geometry);
+* every DOF: damping, spring stiffness, Coulomb friction set to 0 and force
+  limits set to +-inf (DART does not clamp ``setForces`` anyway; the infinite
+  limits make sure no constraint ever uses the URDF effort limits);
+* position limits are not enforced (DART's default) unless ``joint_limits=True``;
+* the world's deactivation ("sleeping") is switched off: DART 6.20 enables it by
+  default and would freeze a slowly moving arm;
+* integration: ``World.step`` is semi-implicit Euler (``qd += dt qdd`` then
+  ``q += dt qd``), the reference plant's scheme; the torque is set with
+  ``Skeleton.setForces`` before each step and cleared by DART after it.
+
+Native contact (``Contact(mode='native')``, planes only): the workpiece is a DART
+skeleton of its own, a box whose top face is the plane, mounted on a prismatic
+joint along the plane normal with DART's (implicit) joint spring ``k_e`` and
+damper ``b_e``; the tool-tip collision sphere of the URDF touches it through
+DART's rigid LCP contact.  The series rigid contact + joint spring gives the
+requested stiffness; the contact force is read from the workpiece joint (see
+``_dart_util.py`` and docs/backends/dart.md for the measured stiffness).
+"""
+from __future__ import annotations
+
+import dartpy as dart
+import numpy as np
+
+from backends._dart_util import NativeWorkpiece, check_options
+from backends.base import Plant
+from core.errors import InvalidParameter
+from core.plant_models import FrictionParams
+
+__all__ = ["DartPlant"]
+
+
+def _load_skeleton(urdf_path: str):
+    loader = dart.utils.DartLoader()
+    opts = dart.utils.DartLoader.Options()
+    opts.mDefaultRootJointType = dart.utils.DartLoader.RootJointType.FIXED
+    loader.setOptions(opts)
+    skel = loader.parseSkeleton(urdf_path)
+    if skel is None:
+        raise InvalidParameter("robot", urdf_path, "a URDF that dartpy.utils.DartLoader can parse")
+    return skel
+
+
+class DartPlant(Plant):
+    """Fixed-base arm simulated by DART (``dartpy``) at a fixed step ``dt``.
+
+    Engine options
+    --------------
+    joint_limits : bool
+        Enforce the URDF position limits with DART's joint-limit constraint
+        (velocity limits are widened to infinity so that only positions are
+        limited).  Default ``False``: not enforced, like every other plant.
+    native_friction : bool
+        Apply ``friction`` through DART's own joint model instead of the base
+        class torque: ``f_c + f_o`` -> ``DegreeOfFreedom.setCoulombFriction``
+        (constraint-based Coulomb friction with true stiction), ``f_v`` ->
+        ``setDampingCoefficient`` (implicit viscous damping).  The ``tanh``
+        smoothing ``eps`` of (2) has no DART counterpart.  Default ``False``.
+    collision_detector : str
+        Narrow phase for native contact: ``'dart'`` (default, exact sphere-box),
+        ``'ode'``, ``'fcl'`` or ``'bullet'``.
+    workpiece_mass : float
+        Mass (kg) of the sprung workpiece body used by native contact (default 0.05).
+    """
+
+    name = "dart"
+    native_contact_supported = True
+
+    def __init__(self, robot=None, dt: float = 1e-3, contact=None, *, friction=None, sensor=None,
+                 qd_max: float = 100.0, gravity=(0.0, 0.0, -9.81), joint_limits: bool = False,
+                 native_friction: bool = False, collision_detector: str = "dart",
+                 workpiece_mass: float = 0.05) -> None:
+        super().__init__(robot, dt, contact, friction=friction, sensor=sensor, qd_max=qd_max, gravity=gravity)
+        opts = check_options(joint_limits=joint_limits, native_friction=native_friction,
+                             collision_detector=collision_detector, workpiece_mass=workpiece_mass)
+        self.joint_limits, self.native_friction, self.collision_detector, self.workpiece_mass = opts
+        self.engine_friction = self.friction
+        if self.native_friction:
+            # DART applies the friction itself; the base class must not apply it a second time
+            self.friction = FrictionParams.none(self.dof)
+
+        self._skel = _load_skeleton(self.urdf_path)
+        skel = self._skel
+        if skel.getNumDofs() != self.dof:
+            raise InvalidParameter("robot", self.urdf_path, "a URDF DART loads with the same DOFs as Pinocchio",
+                                   f"DART {skel.getNumDofs()} vs Pinocchio {self.dof}")
+        names = [skel.getDof(i).getName() for i in range(self.dof)]
+        if names != list(self.model.joint_names):
+            raise InvalidParameter("robot", self.urdf_path, "a URDF whose DOF order is the same in DART and "
+                                   "Pinocchio", f"DART {names} vs Pinocchio {self.model.joint_names}")
+        self._normalise_joints()
+
+        w = dart.simulation.World()
+        w.setTimeStep(self.dt)
+        w.setGravity(self.gravity_vector)
+        deact = w.getDeactivationOptions()
+        deact.mEnabled = False
+        w.setDeactivationOptions(deact)
+        w.addSkeleton(skel)
+        self._world = w
+        self._workpiece = None
+        if self.contact is not None and self.contact.mode == "native":
+            self._workpiece = NativeWorkpiece(self, self.contact)
+        else:
+            # no contact handled by DART: skip the broad/narrow phase entirely
+            w.getConstraintSolver().getCollisionOption().enableContact = False
+            skel.disableSelfCollisionCheck()
+        self._q = np.zeros(self.dof)
+        self._qd = np.zeros(self.dof)
+        self._read_state()
+
+    # ------------------------------------------------------------ normalise
+    def _normalise_joints(self) -> None:
+        inf = np.inf
+        fr = self.engine_friction
+        for i in range(self.dof):
+            d = self._skel.getDof(i)
+            d.setSpringStiffness(0.0)
+            d.setRestPosition(0.0)
+            d.setForceLowerLimit(-inf)
+            d.setForceUpperLimit(inf)
+            if self.native_friction:
+                d.setCoulombFriction(float(fr.f_c[i] + fr.f_o[i]))
+                d.setDampingCoefficient(float(fr.f_v[i]))
+            else:
+                d.setCoulombFriction(0.0)
+                d.setDampingCoefficient(0.0)
+            if self.joint_limits:
+                d.setVelocityLowerLimit(-inf)
+                d.setVelocityUpperLimit(inf)
+        for j in range(self._skel.getNumJoints()):
+            jt = self._skel.getJoint(j)
+            if jt.getNumDofs() > 0:
+                jt.setActuatorType(dart.dynamics.ActuatorType.FORCE)
+                jt.setLimitEnforcement(bool(self.joint_limits))
+
+    # ------------------------------------------------------------ engine hooks
+    def _read_state(self) -> None:
+        self._q[:] = self._skel.getPositions()
+        self._qd[:] = self._skel.getVelocities()
+
+    def _engine_reset(self, q, qd) -> None:
+        skel = self._skel
+        skel.setPositions(q)
+        skel.setVelocities(qd)
+        skel.resetAccelerations()
+        skel.resetGeneralizedForces()
+        skel.clearExternalForces()
+        skel.clearConstraintImpulses()
+        self._world.setTime(0.0)
+        if self._workpiece is not None:
+            self._workpiece.reset()
+        self._read_state()
+
+    def _engine_step(self, tau_total) -> None:
+        self._skel.setForces(tau_total)
+        self._world.step()
+        self._read_state()
+        if self._workpiece is not None:
+            self._workpiece.after_step()
+
+    def _engine_q_qd(self):
+        return self._q, self._qd
+
+    def _save(self):
+        s = self._skel
+        return (s.getPositions(), s.getVelocities(), s.getAccelerations(), s.getForces())
+
+    def _load(self, saved) -> None:
+        s = self._skel
+        s.setPositions(saved[0])
+        s.setVelocities(saved[1])
+        s.setAccelerations(saved[2])
+        s.setForces(saved[3])
+
+    def _engine_mass_matrix(self, q):
+        saved = self._save()
+        try:
+            self._skel.setPositions(q)
+            M = np.array(self._skel.getMassMatrix())
+        finally:
+            self._load(saved)
+        return 0.5 * (M + M.T)
+
+    def _engine_gravity(self, q):
+        saved = self._save()
+        try:
+            self._skel.setPositions(q)
+            g = np.array(self._skel.getGravityForces())
+        finally:
+            self._load(saved)
+        return g
+
+    def _engine_inverse_dynamics(self, q, qd, qdd):
+        saved = self._save()
+        s = self._skel
+        try:
+            s.setPositions(q)
+            s.setVelocities(qd)
+            s.setAccelerations(qdd)
+            # no external forces, no joint damping/spring terms: tau = M qdd + C qd + G
+            s.computeInverseDynamics(False, False, False)
+            tau = np.array(s.getForces())
+        finally:
+            self._load(saved)
+        return tau
+
+    def _engine_snapshot(self):
+        s = self._skel
+        snap = {"robot": self._save() + (s.getCommands(), s.getJointConstraintImpulses()),
+                "time": self._world.getTime()}
+        if self._workpiece is not None:
+            snap["workpiece"] = self._workpiece.snapshot()
+        return snap
+
+    def _engine_restore(self, snap) -> None:
+        r = snap["robot"]
+        self._load(r[:4])
+        self._skel.setCommands(r[4])
+        self._skel.setJointConstraintImpulses(r[5])
+        self._world.setTime(snap["time"])
+        if self._workpiece is not None:
+            self._workpiece.restore(snap["workpiece"])
+        self._read_state()
+
+    def _engine_contact_force(self) -> np.ndarray:
+        return self._workpiece.force()
+
+    # ------------------------------------------------------------ extras
+    @property
+    def world(self):
+        """The ``dartpy.simulation.World`` (for inspection; do not step it directly)."""
+        return self._world
+
+    @property
+    def skeleton(self):
+        return self._skel
+
+    def versions(self) -> dict:
+        return {"dartpy": dart.__version__}
+
+    def close(self) -> None:
+        w = getattr(self, "_world", None)
+        if w is not None:
+            w.removeAllSkeletons()
+            self._world = None
