@@ -220,7 +220,7 @@ class Plant(ABC):
     def versions(self) -> dict:
         return {}
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional hook, default no-op
         """Release engine resources (idempotent)."""
 
     # ------------------------------------------------------------- internals

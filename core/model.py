@@ -27,7 +27,7 @@ SENSOR_FRAME = "ft_sensor_frame"
 
 def default_urdf() -> str:
     """Absolute path of the project's robot description."""
-    return str((Path(__file__).resolve().parent / "robots" / "ur5_grinder.urdf"))
+    return str(Path(__file__).resolve().parent / "robots" / "ur5_grinder.urdf")
 
 
 def _resolve_urdf(urdf_path: str | os.PathLike | None) -> str:
