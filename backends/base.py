@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core._fastchecks import all_finite, state_status
 from core._validate import as_float
 from core.errors import HfpcError, InvalidParameter, InvalidShape, SimulationDiverged
 from core.model import RobotModel
@@ -129,6 +130,11 @@ class Plant(ABC):
         self._wrench_meas = np.zeros(6)
         self._tau_total = np.zeros(self.dof)
         self._fric = np.zeros(self.dof)
+        self._has_friction = not friction.is_zero
+        self._has_wext = False
+        # the sensor must be sampled every step unless there is no contact and it is ideal
+        p = sensor
+        self._sensing = contact is not None or p.noise_std > 0 or p.delay_steps > 0
 
     # ------------------------------------------------------------ public API
     def reset(self, q, qd=None) -> None:
@@ -137,35 +143,40 @@ class Plant(ABC):
         self._t = 0.0
         self._tau_d[:] = 0.0
         self._w_ext[:] = 0.0
+        self._has_wext = False
         self.sensor.reset()
         self._engine_reset(q, qd)
         self._update_contact_and_sensor()
 
     def step(self, tau) -> None:
-        tau = np.asarray(tau, dtype=np.float64)
-        if tau.shape != (self.dof,):
-            raise InvalidShape("tau", tau, f"shape ({self.dof},)")
-        if not np.all(np.isfinite(tau)):
+        if not (isinstance(tau, np.ndarray) and tau.dtype == np.float64 and tau.shape == (self.dof,)):
+            tau = np.asarray(tau, dtype=np.float64)
+            if tau.shape != (self.dof,):
+                raise InvalidShape("tau", tau, f"shape ({self.dof},)")
+        if not all_finite(tau):
             raise PlantDivergence("non-finite torque command", self._t)
         q, qd = self._engine_q_qd()
         tot = self._tau_total
         np.add(tau, self._tau_d, out=tot)
-        if not self.friction.is_zero:
+        if self._has_friction:
             tot -= friction_torque(qd, self.friction, out=self._fric)
-        if self.contact is not None and self.contact.mode == "analytic" or np.any(self._w_ext):
+        analytic = self.contact is not None and self.contact.mode == "analytic"
+        if analytic or self._has_wext:
             J = self.model.jacobian(q)
-            if self.contact is not None and self.contact.mode == "analytic":
+            if analytic:
                 tot -= J[:3].T @ self._f_contact
-            if np.any(self._w_ext):
+            if self._has_wext:
                 tot += J.T @ self._w_ext
         self._engine_step(tot)
         self._t += self.dt
         q, qd = self._engine_q_qd()
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        status = state_status(q, qd, self.qd_max)
+        if status == 1:
             raise PlantDivergence("non-finite joint state", self._t)
-        if float(np.max(np.abs(qd))) > self.qd_max:
+        if status == 2:
             raise PlantDivergence(f"joint speed above qd_max={self.qd_max} rad/s", self._t)
-        self._update_contact_and_sensor()
+        if self._sensing:
+            self._update_contact_and_sensor()
 
     def state(self) -> PlantState:
         q, qd = self._engine_q_qd()
@@ -202,6 +213,7 @@ class Plant(ABC):
         if w.shape != (6,) or not np.all(np.isfinite(w)):
             raise InvalidShape("w", w, "a finite 6-vector")
         self._w_ext[:] = w
+        self._has_wext = bool(np.any(w))
 
     def snapshot(self) -> dict:
         return {"t": self._t, "tau_d": self._tau_d.copy(), "w_ext": self._w_ext.copy(),
@@ -212,6 +224,7 @@ class Plant(ABC):
         self._t = snap["t"]
         self._tau_d[:] = snap["tau_d"]
         self._w_ext[:] = snap["w_ext"]
+        self._has_wext = bool(np.any(self._w_ext))
         self._f_contact[:] = snap["f_contact"]
         self._wrench_meas[:] = snap["wrench"]
         self.sensor.set_state(snap["sensor"])
