@@ -1,0 +1,323 @@
+"""MuJoCo plant adapter (``backends.make("mujoco")``).
+
+The URDF is loaded by MuJoCo's own compiler (``mujoco.MjSpec.from_file``) and
+normalised in memory before compilation (see docs/backends/mujoco.md):
+
+* ``fusestatic`` on (fixed links are merged into their moving parent; masses and
+  inertias are summed exactly), ``balanceinertia`` off, ``boundmass`` and
+  ``boundinertia`` 0, ``inertiafromgeom`` FALSE (the URDF ``<inertial>`` is the
+  only source of mass, as in Pinocchio), visual geometry discarded;
+* every joint: armature, damping, frictionloss and stiffness 0, the URDF effort
+  limit NOT turned into a force clamp (``actfrclimited`` false), joint limits
+  enforced only with ``joint_limits=True``;
+* collision geometry is kept but switched off (``contype = conaffinity = 0``);
+  contact is disabled altogether (``mjDSBL_CONTACT``) unless native contact is
+  asked, which adds one small sphere at the tool point and one plane;
+* ``opt.timestep = dt``, ``opt.integrator = Euler`` (semi-implicit; with zero
+  damping it is plain ``qd += dt qdd; q += dt qd``), ``opt.gravity`` as given,
+  ``mjDSBL_AUTORESET`` set so that a blown-up state surfaces as a
+  :class:`~backends.base.PlantDivergence` instead of MuJoCo's silent reset.
+
+Joint torques go through ``qfrc_applied`` (no actuators).  ``M(q)``, ``G(q)`` and
+inverse dynamics come from ``mj_fullM``, ``qfrc_bias`` and ``mj_inverse`` on an
+auxiliary model copy (constraints and passive forces disabled) with its own
+``MjData``, so the simulation state is never touched.
+
+Native contact (``Contact(mode="native")`` on a :class:`core.force.contact.Plane`):
+frictionless (``condim = 1``) sphere-plane contact with constant impedance
+``d`` (``solimp = (d, d, 0.001, 0.5, 2)``) and ``solref`` in the direct form
+``(-k_e W (1 - d), -b_e W (1 - d))`` where ``W`` is the constraint's diagonal
+approximation ``efc_diagApprox`` (``body_invweight0`` of the tool body, constant).
+In static equilibrium the solver force is then exactly ``k_e * penetration``;
+in motion it is ``(k_e pen + b_e pen_rate) / (1 + d A / (W (1 - d)))`` minus a
+``d a0`` term, i.e. within ~``d`` (1e-4 by default) of eq. (38).
+"""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from backends.base import Plant
+from core._validate import as_float
+from core.errors import InvalidParameter
+from core.plant_models import FrictionParams
+
+__all__ = ["MujocoPlant"]
+
+_MIN_IMP, _MAX_IMP = 1e-4, 0.9999  # mjMINIMP, mjMAXIMP
+_CONTACT_GEOM = "hfpc_tool_contact"
+_PLANE_GEOM = "hfpc_workpiece"
+_ZERO3 = np.zeros(3)
+
+
+def _quat_z_to(z: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) rotating the z axis onto the unit vector ``z``."""
+    q = np.zeros(4)
+    mujoco.mju_quatZ2Vec(q, np.asarray(z, dtype=np.float64))
+    return q
+
+
+class MujocoPlant(Plant):
+    """MuJoCo-integrated arm, torque-controlled at the fixed step ``dt``.
+
+    Engine options
+    --------------
+    native_friction : bool
+        ``False`` (default): no engine friction; friction (2) of ``friction=`` is
+        applied as a joint torque by the base class, identically on every engine.
+        ``True``: MuJoCo's own joint friction: ``friction=`` is mapped to
+        ``dof_damping = f_v`` (integrated implicitly by MuJoCo's Euler) and
+        ``dof_frictionloss = f_c + f_o`` (MuJoCo's soft Coulomb friction
+        constraint); with ``friction=None`` the URDF's ``<dynamics damping
+        friction>`` values are used.  The base-class friction is then zero.
+    joint_limits : bool
+        ``False`` (default): URDF position limits are not enforced (so all
+        engines agree); ``True``: MuJoCo's soft joint-limit constraints.
+    contact_impedance : float
+        Constant constraint impedance ``d`` of the native contact, in
+        [1e-4, 0.9999].  Small ``d`` (default 1e-4) makes the contact an explicit
+        spring-damper (eq. 38); large ``d`` makes it MuJoCo's usual stiff,
+        mass-scaled constraint (the static stiffness stays ``k_e``).
+    contact_radius : float
+        Radius (m) of the contact sphere placed at the tool point (its deepest
+        point along the tool z axis is the tool point), default 1e-4 m.
+    """
+
+    name = "mujoco"
+    native_contact_supported = True
+
+    def __init__(self, robot=None, dt: float = 1e-3, contact=None, *, friction=None, sensor=None,
+                 qd_max: float = 100.0, gravity=(0.0, 0.0, -9.81), native_friction: bool = False,
+                 joint_limits: bool = False, contact_impedance: float = 1e-4,
+                 contact_radius: float = 1e-4) -> None:
+        if not isinstance(native_friction, bool):
+            raise InvalidParameter("native_friction", native_friction, "True or False")
+        if not isinstance(joint_limits, bool):
+            raise InvalidParameter("joint_limits", joint_limits, "True or False")
+        imp = as_float("contact_impedance", contact_impedance)
+        if not (_MIN_IMP <= imp <= _MAX_IMP):
+            raise InvalidParameter("contact_impedance", contact_impedance, f"{_MIN_IMP} <= d <= {_MAX_IMP}")
+        rad = as_float("contact_radius", contact_radius)
+        if not (0.0 < rad <= 0.1):
+            raise InvalidParameter("contact_radius", contact_radius, "0 < radius <= 0.1 m")
+        native_fp = friction if native_friction else None
+        super().__init__(robot, dt, contact, friction=None if native_friction else friction, sensor=sensor,
+                         qd_max=qd_max, gravity=gravity)
+        if native_fp is not None and (not isinstance(native_fp, FrictionParams) or native_fp.dof != self.dof):
+            raise InvalidParameter("friction", native_fp, f"a core.plant_models.FrictionParams with dof={self.dof}")
+        self.native_friction = native_friction
+        self.native_friction_params = native_fp
+        self.joint_limits = joint_limits
+        self.contact_impedance = imp
+        self.contact_radius = rad
+        self._native = contact is not None and contact.mode == "native"
+
+        spec = self._load_spec()
+        self._normalise(spec, native_fp)
+        if self._native:
+            self._add_native_contact(spec)
+        try:
+            m = spec.compile()
+        except Exception as exc:  # mujoco.FatalError / ValueError from the compiler
+            raise InvalidParameter("robot", self.urdf_path, "a URDF MuJoCo can compile", str(exc)) from None
+        self._check_model(m)
+        self._m = m
+        self._d = mujoco.MjData(m)
+        self.contact_diag_approx = 0.0
+        if self._native:
+            self._map_native_contact()
+        # auxiliary model + data for the model-term queries: rigid-body terms only
+        self._m_aux = spec.compile()
+        self._m_aux.opt.disableflags |= (mujoco.mjtDisableBit.mjDSBL_CONSTRAINT | mujoco.mjtDisableBit.mjDSBL_SPRING
+                                         | mujoco.mjtDisableBit.mjDSBL_DAMPER | mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        self._d_aux = mujoco.MjData(self._m_aux)
+        # cached views and buffers (no per-step allocation)
+        d = self._d
+        self._qpos, self._qvel, self._qfrc = d.qpos, d.qvel, d.qfrc_applied
+        self._sig = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+        self._nstate = mujoco.mj_stateSize(m, self._sig)
+        self._cf = np.zeros(6)
+        self._fc = np.zeros(3)
+        self._Mbuf = np.zeros((self.dof, self.dof))
+
+    # ------------------------------------------------------------ model build
+    def _load_spec(self) -> mujoco.MjSpec:
+        try:
+            return mujoco.MjSpec.from_file(self.urdf_path)
+        except Exception as exc:
+            raise InvalidParameter("robot", self.urdf_path, "a URDF MuJoCo can parse", str(exc)) from None
+
+    def _normalise(self, spec: mujoco.MjSpec, native_fp: FrictionParams | None) -> None:
+        c = spec.compiler
+        c.fusestatic = True
+        c.balanceinertia = False
+        c.boundmass = 0.0
+        c.boundinertia = 0.0
+        c.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        c.settotalmass = -1.0
+        c.discardvisual = True
+        o = spec.option
+        o.timestep = self.dt
+        o.integrator = mujoco.mjtIntegrator.mjINT_EULER
+        o.gravity = self.gravity_vector
+        dis = mujoco.mjtDisableBit
+        o.disableflags |= int(dis.mjDSBL_AUTORESET)
+        if not self._native:
+            o.disableflags |= int(dis.mjDSBL_CONTACT)
+        names = self.model.joint_names
+        for j in spec.joints:
+            j.armature = 0.0
+            j.stiffness = _ZERO3  # [linear, polynomial terms...] in MuJoCo 4
+            j.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+            if not self.joint_limits:
+                j.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+            if not self.native_friction:
+                j.damping = _ZERO3
+                j.frictionloss = 0.0
+            elif native_fp is not None:
+                i = names.index(j.name) if j.name in names else None
+                if i is not None:
+                    j.damping = np.array([native_fp.f_v[i], 0.0, 0.0])
+                    j.frictionloss = float(native_fp.f_c[i] + native_fp.f_o[i])
+        for g in spec.geoms:
+            g.contype = 0
+            g.conaffinity = 0
+        for a in list(spec.actuators):  # the URDF importer adds none; be safe
+            spec.delete(a)
+
+    def _add_native_contact(self, spec: mujoco.MjSpec) -> None:
+        from core.force.contact import Plane
+
+        surf = self.contact.surface
+        if not isinstance(surf, Plane):
+            raise InvalidParameter("contact", surf, "a core.force.contact.Plane (or InclinedPlane) for native "
+                                   "contact on MuJoCo; use mode='analytic' for other surfaces")
+        body = spec.body(self.model.tool_frame)
+        if body is None:
+            raise InvalidParameter("contact", self.model.tool_frame,
+                                   "a tool frame that is a URDF link (MuJoCo attaches the contact sphere to it)")
+        r = self.contact_radius
+        imp = self.contact_impedance
+        solimp = [imp, imp, 0.001, 0.5, 2.0]
+        body.add_geom(name=_CONTACT_GEOM, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0.0, 0.0],
+                      pos=[0.0, 0.0, -r], contype=1, conaffinity=0, condim=1, margin=0.0, gap=0.0,
+                      solimp=solimp, mass=0.0, density=0.0, group=3)
+        n_in = np.asarray(surf.normal(None), dtype=np.float64)  # into the workpiece
+        self._n_in = n_in.copy()
+        spec.worldbody.add_geom(name=_PLANE_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
+                                pos=np.asarray(surf.point, dtype=np.float64), quat=_quat_z_to(-n_in),
+                                contype=0, conaffinity=1, condim=1, margin=0.0, gap=0.0, solimp=solimp,
+                                group=3)
+
+    def _check_model(self, m: mujoco.MjModel) -> None:
+        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(m.njnt)]
+        if m.nq != self.dof or m.nv != self.dof or names != list(self.model.joint_names):
+            raise InvalidParameter("robot", self.urdf_path,
+                                   "a URDF whose joints MuJoCo and Pinocchio order identically",
+                                   f"mujoco {names} vs pinocchio {self.model.joint_names}")
+
+    def _map_native_contact(self) -> None:
+        m = self._m
+        gs = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, _CONTACT_GEOM)
+        gp = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, _PLANE_GEOM)
+        self._geom_tool, self._geom_plane = gs, gp
+        # diagonal approximation of the contact normal row (mj_diagApprox): translational
+        # invweight0 of the two bodies; the world's is 0.  Constant (computed at qpos0).
+        W = float(m.body_invweight0[m.geom_bodyid[gs], 0] + m.body_invweight0[m.geom_bodyid[gp], 0])
+        if not W > 0.0:
+            raise InvalidParameter("contact", self.model.tool_frame, "a tool body with non-zero inverse weight")
+        self.contact_diag_approx = W
+        imp = self.contact_impedance
+        solref = np.array([-self.contact.k_e * W * (1.0 - imp), -self.contact.b_e * W * (1.0 - imp)])
+        m.geom_solref[gs] = solref
+        m.geom_solref[gp] = solref
+        self.contact_solref = solref
+
+    # ----------------------------------------------------------- engine hooks
+    def _engine_reset(self, q, qd) -> None:
+        m, d = self._m, self._d
+        mujoco.mj_resetData(m, d)
+        self._qpos[:] = q
+        self._qvel[:] = qd
+        if self._native:
+            mujoco.mj_forward(m, d)
+
+    def _engine_step(self, tau_total) -> None:
+        np.copyto(self._qfrc, tau_total)
+        if self._native:
+            # position/velocity stages are current (mj_forward at the end of the last step);
+            # solve with the new torque, integrate, then forward at the new state so the
+            # contact force read afterwards belongs to it.
+            m, d = self._m, self._d
+            mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 0)
+            mujoco.mj_Euler(m, d)
+            mujoco.mj_forward(m, d)
+        else:
+            mujoco.mj_step(self._m, self._d)
+
+    def _engine_q_qd(self):
+        return self._qpos, self._qvel
+
+    def _engine_mass_matrix(self, q):
+        m, d = self._m_aux, self._d_aux
+        d.qpos[:] = q
+        mujoco.mj_fwdPosition(m, d)
+        M = np.zeros((self.dof, self.dof))
+        mujoco.mj_fullM(m, d, M)
+        return M
+
+    def _engine_gravity(self, q):
+        m, d = self._m_aux, self._d_aux
+        d.qpos[:] = q
+        d.qvel[:] = 0.0
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_fwdVelocity(m, d)
+        return d.qfrc_bias.copy()
+
+    def _engine_inverse_dynamics(self, q, qd, qdd):
+        m, d = self._m_aux, self._d_aux
+        d.qpos[:] = q
+        d.qvel[:] = qd
+        d.qacc[:] = qdd
+        mujoco.mj_inverse(m, d)
+        return d.qfrc_inverse.copy()
+
+    def _engine_snapshot(self):
+        st = np.empty(self._nstate)
+        mujoco.mj_getState(self._m, self._d, st, self._sig)
+        return st
+
+    def _engine_restore(self, snap) -> None:
+        mujoco.mj_setState(self._m, self._d, snap, self._sig)
+        if self._native:
+            mujoco.mj_forward(self._m, self._d)
+
+    def _engine_contact_force(self):
+        """Force the tool exerts on the workpiece (3,), from the contact solver at the current state."""
+        m, d = self._m, self._d
+        f = self._fc
+        f[:] = 0.0
+        con = d.contact
+        for i in range(d.ncon):
+            mujoco.mj_contactForce(m, d, i, self._cf)
+            # frame row 0 is the normal from geom1 to geom2; cf[0] >= 0 pushes them apart,
+            # i.e. geom1 exerts +cf[0] * normal on geom2.
+            sign = -1.0 if con.geom2[i] == self._geom_tool else 1.0
+            f += (sign * self._cf[0]) * con.frame[i, :3]
+        return f
+
+    # ---------------------------------------------------------------- extras
+    @property
+    def mj_model(self) -> mujoco.MjModel:
+        """The compiled simulation model (read it, do not edit it)."""
+        return self._m
+
+    @property
+    def mj_data(self) -> mujoco.MjData:
+        return self._d
+
+    def versions(self) -> dict:
+        return {"mujoco": mujoco.__version__}
+
+    def close(self) -> None:
+        pass
