@@ -1,0 +1,54 @@
+"""Force loop of the controller core: contact (38), impedance (39)-(41), adaptive
+estimator (47)-(57), recurrent variable-impedance network (60)-(62), controllers.
+
+See docs/RECONSTRUCTION_force.md for every reconstruction choice.
+"""
+from core.force.contact import InclinedPlane, Plane, SplineSurface, contact_force
+from core.force.controllers import (
+    AICController,
+    AVICController,
+    BasicImpedanceController,
+    ReferenceForceController,
+    make_force_controller,
+)
+from core.force.estimator import (
+    AdaptiveEnvironmentEstimator,
+    EstimatorState,
+    KalmanEnvironmentEstimator,
+    lyapunov_V,
+)
+from core.force.impedance import ImpedanceFilter, ImpedanceState
+from core.force.params import (
+    ContactParams,
+    EstimatorParams,
+    ImpedanceParams,
+    KalmanEstimatorParams,
+    RNNParams,
+)
+from core.force.rnn import ImpedanceRNN, ImpedanceRNNLearner, RNNState
+
+__all__ = [
+    "ContactParams",
+    "ImpedanceParams",
+    "EstimatorParams",
+    "RNNParams",
+    "KalmanEstimatorParams",
+    "contact_force",
+    "Plane",
+    "InclinedPlane",
+    "SplineSurface",
+    "ImpedanceState",
+    "ImpedanceFilter",
+    "EstimatorState",
+    "AdaptiveEnvironmentEstimator",
+    "KalmanEnvironmentEstimator",
+    "lyapunov_V",
+    "ImpedanceRNN",
+    "ImpedanceRNNLearner",
+    "RNNState",
+    "BasicImpedanceController",
+    "AICController",
+    "AVICController",
+    "ReferenceForceController",
+    "make_force_controller",
+]
