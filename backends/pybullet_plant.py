@@ -40,7 +40,7 @@ from core.plant_models import FrictionParams
 __all__ = ["PyBulletPlant"]
 
 _REVOLUTE = (pb.JOINT_REVOLUTE, pb.JOINT_PRISMATIC)
-_MAX_JOINT_VELOCITY = 1.0e6  # rad/s: far above any qd_max, the engine clamp never acts
+_MAX_JOINT_VELOCITY = 1.0e6  # rad/s (or 10 qd_max): far above qd_max, the engine clamp never acts
 _NO_LIMIT = 1.0e30
 
 
@@ -132,7 +132,7 @@ class PyBulletPlant(Plant):
         cid = self._cid
         pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=0,
                                      numSolverIterations=self.solver_iterations,
-                                     deterministicOverlappingPairs=1, physicsClientId=cid)
+                                     deterministicOverlappingPairs=1, contactSlop=0.0, physicsClientId=cid)
         pb.setGravity(*(float(x) for x in self.gravity_vector), physicsClientId=cid)
         flags = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_MAINTAIN_LINK_ORDER
         rid = pb.loadURDF(self.urdf_path, useFixedBase=True, flags=flags, physicsClientId=cid)
@@ -157,12 +157,12 @@ class PyBulletPlant(Plant):
         if self._jidx != sorted(self._jidx):
             raise InvalidParameter("robot", self.urdf_path, "a URDF whose joint order PyBullet and Pinocchio agree on")
         # ---- normalisation: no damping, no velocity clamp, no sleeping
+        vmax = max(_MAX_JOINT_VELOCITY, 10.0 * self.qd_max)
         for link in range(-1, nj):
             pb.changeDynamics(rid, link, linearDamping=0.0, angularDamping=0.0,
                               activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=cid)
             if link >= 0:
-                pb.changeDynamics(rid, link, jointDamping=0.0, maxJointVelocity=_MAX_JOINT_VELOCITY,
-                                  physicsClientId=cid)
+                pb.changeDynamics(rid, link, jointDamping=0.0, maxJointVelocity=vmax, physicsClientId=cid)
         if not self.joint_limits:
             for j in self._jidx:
                 pb.changeDynamics(rid, j, jointLowerLimit=-_NO_LIMIT, jointUpperLimit=_NO_LIMIT, jointLimitForce=0.0,
@@ -219,8 +219,8 @@ class PyBulletPlant(Plant):
     def _read_state(self) -> None:
         q, qd = self._q, self._qd
         for i, s in enumerate(pb.getJointStates(self._rid, self._jidx, physicsClientId=self._cid)):
-            q[i] = s[0]
-            qd[i] = s[1]
+            q[i] = s[0]  # position
+            qd[i] = s[1]  # velocity
 
     def _engine_reset(self, q, qd) -> None:
         cid, rid = self._cid, self._rid
