@@ -202,8 +202,7 @@ class MujocoPlant(Plant):
         body.add_geom(name=_CONTACT_GEOM, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0.0, 0.0],
                       pos=[0.0, 0.0, -r], contype=1, conaffinity=0, condim=1, margin=0.0, gap=0.0,
                       solimp=solimp, mass=0.0, density=0.0, group=3)
-        n_in = np.asarray(surf.normal(None), dtype=np.float64)  # into the workpiece
-        self._n_in = n_in.copy()
+        n_in = np.asarray(surf.normal(None), dtype=np.float64)  # into the workpiece; plane z points out
         spec.worldbody.add_geom(name=_PLANE_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
                                 pos=np.asarray(surf.point, dtype=np.float64), quat=_quat_z_to(-n_in),
                                 contype=0, conaffinity=1, condim=1, margin=0.0, gap=0.0, solimp=solimp,
