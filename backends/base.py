@@ -18,6 +18,7 @@ import numpy as np
 from core._fastchecks import all_finite, state_status
 from core._validate import as_float
 from core.errors import HfpcError, InvalidParameter, InvalidShape, SimulationDiverged
+from core._rbd import SerialChainKernel
 from core.model import RobotModel
 from core.plant_models import ForceSensor, FrictionParams, SensorParams, friction_torque
 
@@ -130,6 +131,12 @@ class Plant(ABC):
         self._wrench_meas = np.zeros(6)
         self._tau_total = np.zeros(self.dof)
         self._fric = np.zeros(self.dof)
+        try:  # compiled tool kinematics for the per-step contact path (revolute serial chains)
+            self._kin = SerialChainKernel(self.model.model, self.model.tool_id)
+        except InvalidParameter:
+            self._kin = None
+        self._J = np.zeros((6, self.dof))
+        self._p_tool = np.zeros(3)
         self._has_friction = not friction.is_zero
         self._has_wext = False
         # the sensor must be sampled every step unless there is no contact and it is ideal
@@ -162,7 +169,9 @@ class Plant(ABC):
             tot -= friction_torque(qd, self.friction, out=self._fric)
         analytic = self.contact is not None and self.contact.mode == "analytic"
         if analytic or self._has_wext:
-            J = self.model.jacobian(q)
+            if not analytic:  # otherwise self._J is current: computed after the last step
+                self._tool_kinematics(q)
+            J = self._J
             if analytic:
                 tot -= J[:3].T @ self._f_contact
             if self._has_wext:
@@ -229,6 +238,7 @@ class Plant(ABC):
         self._wrench_meas[:] = snap["wrench"]
         self.sensor.set_state(snap["sensor"])
         self._engine_restore(snap["engine"])
+        self._tool_kinematics(self._engine_q_qd()[0])
 
     def versions(self) -> dict:
         return {}
@@ -251,14 +261,24 @@ class Plant(ABC):
             self._f_contact[:] = 0.0
         elif c.mode == "analytic":
             q, qd = self._engine_q_qd()
-            p, _ = self.model.fk(q)
-            v = self.model.jacobian(q)[:3] @ qd
-            self._f_contact[:] = c.surface.contact_wrench(p, v, c.k_e, c.b_e)
+            self._tool_kinematics(q)
+            v = self._J[:3] @ qd
+            self._f_contact[:] = c.surface.contact_wrench(self._p_tool, v, c.k_e, c.b_e)
         else:
             self._f_contact[:] = self._engine_contact_force()
         true_w = np.zeros(6)
         true_w[:3] = self._f_contact
         self._wrench_meas[:] = self.sensor.sample(true_w)
+
+    def _tool_kinematics(self, q: np.ndarray) -> None:
+        """Tool position and Jacobian at q into ``self._p_tool`` / ``self._J`` (shared model)."""
+        if self._kin is not None:
+            self._kin.kinematics(q)
+            self._p_tool[:] = self._kin.p_tool_k
+            self._J[:] = self._kin.J_k
+        else:
+            self._p_tool[:] = self.model.fk(q)[0]
+            self._J[:] = self.model.jacobian(q)
 
     # ----------------------------------------------------------- engine hooks
     @abstractmethod

@@ -292,3 +292,111 @@ class SerialChainKernel:
         """Fill p_tool_k, R_tool_k, J_k at q (second workspace)."""
         _kin_jac(q, self.Rp, self.pp, self.ax, self.Rt, self.pt, self.R_k, self.p_k, self.z_k, self.p_tool_k,
                  self.R_tool_k, self.J_k)
+
+
+# ---------------------------------------------------------------------------
+# Packed representation for kernels that call the model inside a larger step
+# (few arguments: numba's per-argument dispatch cost dominates at this size).
+
+def model_size(n: int) -> int:
+    return 9 * n + 3 * n + 3 * n + 9 + 3 + n + 3 * n + 9 * n + 3
+
+
+def buffer_size(n: int) -> int:
+    m = max(n, 8)
+    return 2 * (9 * n + 3 * n + 3 * n + 3 + 9 + 6 * n) + n * n + n + 9 * m * 9
+
+
+def pack_model(k: SerialChainKernel) -> np.ndarray:
+    """All constant model arrays of ``k`` in one flat float64 array (see :func:`model_views`)."""
+    return np.ascontiguousarray(np.concatenate([k.Rp.ravel(), k.pp.ravel(), k.ax.ravel(), k.Rt.ravel(),
+                                                k.pt.ravel(), k.mass, k.com.ravel(), k.Icom.ravel(), k.g]))
+
+
+@njit(cache=True)
+def model_views(MD, n):
+    o = 0
+    Rp = MD[o:o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    pp = MD[o:o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    ax = MD[o:o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    Rt = MD[o:o + 9].reshape((3, 3))
+    o += 9
+    pt = MD[o:o + 3]
+    o += 3
+    mass = MD[o:o + n]
+    o += n
+    com = MD[o:o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    Icom = MD[o:o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    g = MD[o:o + 3]
+    return Rp, pp, ax, Rt, pt, mass, com, Icom, g
+
+
+@njit(cache=True)
+def _kin_views(B, o, n):
+    R = B[o:o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    p = B[o:o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    z = B[o:o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    pt = B[o:o + 3]
+    o += 3
+    Rt = B[o:o + 9].reshape((3, 3))
+    o += 9
+    J = B[o:o + 6 * n].reshape((6, n))
+    o += 6 * n
+    return R, p, z, pt, Rt, J, o
+
+
+@njit(cache=True)
+def terms_packed(q, qd, MD, B):
+    """Kinematics, Jacobian, M and nle at (q, qd) into the first workspace of ``B``."""
+    n = q.shape[0]
+    Rp, pp, ax, Rt0, pt0, mass, com, Icom, g = model_views(MD, n)
+    R, p, z, p_tool, R_tool, J, o = _kin_views(B, 0, n)
+    _kinematics(q, Rp, pp, ax, Rt0, pt0, R, p, z, p_tool, R_tool)
+    _jacobian(p, z, p_tool, J)
+    M = B[o:o + n * n].reshape((n, n))
+    o += n * n
+    nle = B[o:o + n]
+    o += n
+    m = max(n, 8)
+    ws = B[o:o + 9 * m * 9].reshape((9, m, 9))
+    _dynamics(qd, g, mass, com, Icom, R, p, z, M, nle, ws)
+
+
+@njit(cache=True)
+def kin_packed(q, MD, B):
+    """Tool pose and Jacobian at q into the second workspace of ``B``."""
+    n = q.shape[0]
+    Rp, pp, ax, Rt0, pt0, mass, com, Icom, g = model_views(MD, n)
+    m = max(n, 8)
+    o = 9 * n + 3 * n + 3 * n + 3 + 9 + 6 * n + n * n + n + 9 * m * 9
+    R, p, z, p_tool, R_tool, J, o = _kin_views(B, o, n)
+    _kinematics(q, Rp, pp, ax, Rt0, pt0, R, p, z, p_tool, R_tool)
+    _jacobian(p, z, p_tool, J)
+
+
+def packed_views(B: np.ndarray, n: int) -> dict:
+    """Named numpy views of a packed buffer (for Python-side reading and tests)."""
+    out = {}
+    o = 0
+    m = max(n, 8)
+    for tag in ("", "_k"):
+        for name, shape in (("R", (n, 3, 3)), ("p", (n, 3)), ("z", (n, 3)), ("p_tool", (3,)), ("R_tool", (3, 3)),
+                            ("J", (6, n))):
+            size = int(np.prod(shape))
+            out[name + tag] = B[o:o + size].reshape(shape)
+            o += size
+        if tag == "":
+            out["M"] = B[o:o + n * n].reshape((n, n))
+            o += n * n
+            out["nle"] = B[o:o + n]
+            o += n
+            o += 9 * m * 9
+    return out

@@ -45,3 +45,26 @@ def test_rejects_frame_not_on_last_joint():
     m = RobotModel()
     with pytest.raises(InvalidParameter, match="tool_frame"):
         SerialChainKernel(m.model, m.model.getFrameId("upper_arm_link"))
+
+
+def test_packed_kernels_equal_unpacked(pair, rng):
+    from core._rbd import buffer_size, kin_packed, pack_model, packed_views, terms_packed
+
+    m, k = pair
+    MD = pack_model(k)
+    B = np.zeros(buffer_size(6))
+    views = packed_views(B, 6)
+    for _ in range(10):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        qd = rng.uniform(-3, 3, 6)
+        qk = rng.uniform(-np.pi, np.pi, 6)
+        k.terms(q, qd)
+        terms_packed(q, qd, MD, B)
+        kin_packed(qk, MD, B)
+        np.testing.assert_array_equal(views["M"], k.M)
+        np.testing.assert_array_equal(views["nle"], k.nle)
+        np.testing.assert_array_equal(views["J"], k.J)
+        np.testing.assert_array_equal(views["p_tool"], k.p_tool)
+        k.kinematics(qk)
+        np.testing.assert_array_equal(views["J_k"], k.J_k)
+        np.testing.assert_array_equal(views["R_tool_k"], k.R_tool_k)
