@@ -66,8 +66,14 @@ class DartPlant(Plant):
     collision_detector : str
         Narrow phase for native contact: ``'dart'`` (default, exact sphere-box),
         ``'ode'``, ``'fcl'`` or ``'bullet'``.
-    workpiece_mass : float
-        Mass (kg) of the sprung workpiece body used by native contact (default 0.05).
+    workpiece_mass : float or None
+        Mass (kg) of the sprung workpiece body of native contact; ``None``
+        (default): ``max(1e-3, 2 (dt b_e + dt^2 k_e))``.
+    contact_compensation : bool
+        Native contact: scale the plate's joint spring/damper so that the
+        contact stiffness/damping equal ``k_e``/``b_e`` despite DART's
+        explicit-inertia impulse step (default ``True``; ``False`` gives the raw
+        DART stiffness ``k_e m / (m + dt b_e + dt^2 k_e)``).
     """
 
     name = "dart"
@@ -76,15 +82,22 @@ class DartPlant(Plant):
     def __init__(self, robot=None, dt: float = 1e-3, contact=None, *, friction=None, sensor=None,
                  qd_max: float = 100.0, gravity=(0.0, 0.0, -9.81), joint_limits: bool = False,
                  native_friction: bool = False, collision_detector: str = "dart",
-                 workpiece_mass: float = 0.05) -> None:
-        super().__init__(robot, dt, contact, friction=friction, sensor=sensor, qd_max=qd_max, gravity=gravity)
+                 workpiece_mass: float | None = None, contact_compensation: bool = True) -> None:
+        # with native_friction DART applies the friction itself: the base class gets none (never twice)
+        native = native_friction is True
+        super().__init__(robot, dt, contact, friction=None if native else friction, sensor=sensor, qd_max=qd_max,
+                         gravity=gravity)
         opts = check_options(joint_limits=joint_limits, native_friction=native_friction,
-                             collision_detector=collision_detector, workpiece_mass=workpiece_mass)
-        self.joint_limits, self.native_friction, self.collision_detector, self.workpiece_mass = opts
-        self.engine_friction = self.friction
-        if self.native_friction:
-            # DART applies the friction itself; the base class must not apply it a second time
-            self.friction = FrictionParams.none(self.dof)
+                             collision_detector=collision_detector, workpiece_mass=workpiece_mass,
+                             contact_compensation=contact_compensation)
+        (self.joint_limits, self.native_friction, self.collision_detector, self.workpiece_mass,
+         self.contact_compensation) = opts
+        if native:
+            if friction is None:
+                friction = FrictionParams.none(self.dof)
+            if not isinstance(friction, FrictionParams) or friction.dof != self.dof:
+                raise InvalidParameter("friction", friction, f"a core.plant_models.FrictionParams with dof={self.dof}")
+        self.engine_friction = friction if native else FrictionParams.none(self.dof)
 
         self._skel = _load_skeleton(self.urdf_path)
         skel = self._skel
