@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from core._fastchecks import all_finite, state_status
+from core._rbd import SerialChainKernel
 from core._validate import as_float
 from core.errors import HfpcError, InvalidParameter, InvalidShape, SimulationDiverged
-from core._rbd import SerialChainKernel
 from core.model import RobotModel
 from core.plant_models import ForceSensor, FrictionParams, SensorParams, friction_torque
 

@@ -341,7 +341,6 @@ def _hybrid_step(t, q, qd, wrench, MD, B, TK, HS, FB, W, C, mode):
     dq = HS[o + 99:o + 99 + n]
     # --- model terms at the measured state
     terms_packed(q, qd, MD, B)
-    R_tool = B[9 * n + 3 * n + 3 * n + 3:9 * n + 3 * n + 3 * n + 12].reshape((3, 3))
     p_tool = B[9 * n + 3 * n + 3 * n:9 * n + 3 * n + 3 * n + 3]
     oJ = 9 * n + 3 * n + 3 * n + 12
     J = B[oJ:oJ + 6 * n].reshape((6, n))
