@@ -77,7 +77,7 @@ class NativeWorkpiece:
     """
 
     PLATE_SIZE = (4.0, 4.0, 0.2)
-    PROBE_RADIUS = 1e-3
+    PROBE_RADIUS = 1e-4
 
     def __init__(self, plant, contact) -> None:
         import dartpy as dart

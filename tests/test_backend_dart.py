@@ -9,7 +9,7 @@ pytest.importorskip("dartpy")
 import backends  # noqa: E402
 from backends.base import Contact  # noqa: E402
 from core.errors import InvalidParameter  # noqa: E402
-from core.force.contact import Plane  # noqa: E402
+from core.force.contact import InclinedPlane, Plane  # noqa: E402
 from core.model import RobotModel  # noqa: E402
 from core.plant_models import FrictionParams  # noqa: E402
 
@@ -186,20 +186,21 @@ def test_native_friction_option():
 
 
 # ----------------------------------------------------------------- native contact
-def _press(model, k_e, F=20.0, n_steps=2500, **kw):
-    """Tool held pressed into a horizontal plane with J^T F n + gravity compensation (+ damping)."""
-    plane = Plane(model.fk(Q0)[0], DOWN)
-    c = Contact(plane, k_e=k_e, b_e=0.0, mode="native")
-    p = backends.make("dart", contact=c, **kw)
+def _press(model, k_e, F=20.0, n_steps=2500, plane=None, mode="native", name="dart", **kw):
+    """Tool held pressed into a plane with J^T F n + gravity compensation (+ damping)."""
+    plane = Plane(model.fk(Q0)[0], DOWN) if plane is None else plane
+    n = plane.normal(plane.point)
+    c = Contact(plane, k_e=k_e, b_e=0.0, mode=mode)
+    p = backends.make(name, contact=c, **kw)
     p.reset(Q0)
     for _ in range(n_steps):
         st = p.state()
         J = model.jacobian(st.q)[:3]
-        p.step(model.gravity(st.q) + J.T @ (F * DOWN - 300.0 * (J @ st.qd)) - st.qd)
+        p.step(model.gravity(st.q) + J.T @ (F * n - 300.0 * (J @ st.qd)) - st.qd)
     depth = plane.signed_distance(model.fk(p.state().q)[0])
     f = p.contact_force_true()
-    assert np.allclose(f[:2], 0.0, atol=1e-9)  # frictionless, along the normal
-    return float(f @ DOWN), depth, p
+    assert np.linalg.norm(np.cross(f, n)) < 1e-9  # frictionless, along the normal
+    return float(f @ n), depth, p
 
 
 @pytest.mark.parametrize("k_e", [3500.0, 10000.0])
@@ -207,7 +208,7 @@ def test_native_static_press_stiffness(model, k_e):
     f, depth, p = _press(model, k_e)
     assert f == pytest.approx(20.0, rel=1e-3)
     ratio = f / depth / k_e
-    assert abs(ratio - 1.0) < 2e-3  # measured 0.99954 (3500), 0.99966 (10000): ~3 um residual LCP penetration
+    assert abs(ratio - 1.0) < 2e-3  # measured 0.99950 (3500), 0.99952 (10000): ~3 um residual LCP penetration
     np.testing.assert_allclose(p.tool_wrench()[:3], p.contact_force_true(), atol=0.05)  # sensor: 0.05 N quantum
 
 
@@ -218,6 +219,20 @@ def test_native_press_without_compensation_documented_shortfall(model, k_e):
     f, depth, _ = _press(model, k_e, workpiece_mass=m, contact_compensation=False)
     predicted = m / (m + 1e-6 * k_e)  # 0.9346 for 3500, 0.8333 for 10000
     assert f / depth / k_e == pytest.approx(predicted, rel=2e-3)
+
+
+def test_native_press_inclined_plane(model):
+    plane = InclinedPlane(model.fk(Q0)[0], 0.2, "y")  # 11.5 deg, tool axis ~13 deg off the normal
+    f, depth, _ = _press(model, 5000.0, plane=plane)
+    assert f == pytest.approx(20.0, rel=1e-3)
+    assert f / depth / 5000.0 == pytest.approx(1.0, abs=2e-3)
+
+
+def test_analytic_contact_matches_reference(model):
+    f_d, depth_d, _ = _press(model, 3500.0, mode="analytic", n_steps=400)
+    f_r, depth_r, _ = _press(model, 3500.0, mode="analytic", n_steps=400, name="reference")
+    assert f_d == pytest.approx(f_r, rel=1e-9, abs=1e-9)
+    assert depth_d == pytest.approx(depth_r, rel=1e-9, abs=1e-12)
 
 
 def _impact(model, mode, k_e, b_e, n_steps=600):
