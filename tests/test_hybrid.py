@@ -1,0 +1,137 @@
+"""Hybrid composition: path, IK pieces, and the closed loop on the reference plant."""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import backends
+from core.errors import InvalidParameter
+from core.force.contact import Plane
+from core.force.controllers import make_force_controller
+from core.hybrid import SELECTION, CubicPath, GrindingTask, HybridController, _dls_solve, _log3
+from core.model import RobotModel
+from core.params import DOBParams, NFTSMCParams
+from core.runner import run_closed_loop
+
+NFT = NFTSMCParams(gamma1=6, gamma2=1.3, K1=5, K2=5)
+DOB = DOBParams(Y=20.0)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return RobotModel()
+
+
+def test_selection_matrix_is_the_papers():
+    np.testing.assert_array_equal(np.diag(SELECTION), [1, 1, 0, 1, 1, 1])
+
+
+def test_cubic_path_interpolates_points_with_clamped_ends():
+    pts = np.array([[0.4, 0.1, 0.2], [0.45, 0.12, 0.19], [0.5, 0.13, 0.18], [0.55, 0.12, 0.17]])
+    path = CubicPath(pts, t_start=1.0, duration=3.0)
+    for i, tk in enumerate(1.0 + np.linspace(0, 3, 4)):
+        p, v, a = path(tk - 1e-12 if i == 3 else tk)
+        np.testing.assert_allclose(p, pts[i], atol=1e-9)
+    _, v0, _ = path(1.0 + 1e-9)
+    np.testing.assert_allclose(v0, 0.0, atol=1e-8)  # clamped start
+    p_hold, v_hold, _ = path(0.5)
+    np.testing.assert_array_equal(p_hold, pts[0])
+    np.testing.assert_array_equal(v_hold, 0.0)
+    # velocity equals the finite difference of position
+    h = 1e-6
+    t = 2.3
+    fd = (path(t + h)[0] - path(t - h)[0]) / (2 * h)
+    np.testing.assert_allclose(path(t)[1], fd, atol=1e-7)
+
+
+def test_log3_matches_pinocchio(rng):
+    for _ in range(20):
+        w = rng.normal(size=3) * rng.uniform(0, 3)
+        R = pin.exp3(w)
+        out = np.zeros(3)
+        _log3(R, out)
+        np.testing.assert_allclose(out, pin.log3(R), atol=1e-9)
+
+
+def test_dls_solve_matches_numpy(rng):
+    J = rng.normal(size=(6, 6))
+    rhs = rng.normal(size=6)
+    out = np.zeros(6)
+    _dls_solve(J, 1e-2, rhs, np.zeros((6, 6)), np.zeros((6, 6)), np.zeros(6), out)
+    ref = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), rhs)
+    np.testing.assert_allclose(out, ref, rtol=1e-10, atol=1e-12)
+
+
+def _press(model, kind="avic", T=1.5, f_d=15.0):
+    surf = Plane([0.5, 0.11, 0.20], [0.0, 0.0, -1.0])
+    task = GrindingTask.press(surf, [0.5, 0.11, 0.20], f_d=f_d, duration=T)
+    fc = make_force_controller(kind, 1e-3)
+    ctrl = HybridController(model, task, fc, NFT, DOB, dt=1e-3)
+    plant = backends.make("reference", dt=1e-3, contact=backends.Contact(surf, k_e=3500.0))
+    q0 = task.initial_configuration(model)
+    return run_closed_loop(plant, ctrl, T, q0), task
+
+
+def test_press_reaches_desired_force_on_reference_plant(model):
+    df, task = _press(model, T=3.0)
+    err_mid = abs(df[(df.t > 1.4) & (df.t < 1.6)].f_n.mean() - 15.0)
+    err_end = abs(df[df.t > 2.8].f_n.mean() - 15.0)
+    # adaptive reference converges asymptotically (measured 0.13 N at 3 s): bound 0.2 N, still shrinking
+    assert err_end < 0.2
+    assert err_end < err_mid
+    assert np.all(np.isfinite(df.values))
+    # with the ideal sensor the measured normal force is the plant's true contact force
+    tail = df[df.t > 2.8]
+    np.testing.assert_allclose(tail.f_n, np.linalg.norm(tail[["fx_true", "fy_true", "fz_true"]].values, axis=1),
+                               atol=1e-9)
+
+
+def test_closed_loop_is_bitwise_deterministic(model):
+    a, _ = _press(model, T=0.3)
+    b, _ = _press(model, T=0.3)
+    assert a.equals(b)
+
+
+def test_literal_joint_mode_runs_and_is_reported(model):
+    surf = Plane([0.5, 0.11, 0.20], [0.0, 0.0, -1.0])
+    task = GrindingTask.press(surf, [0.5, 0.11, 0.20], f_d=15.0, duration=0.3)
+    ctrl = HybridController(model, task, make_force_controller("aic", 1e-3), NFT, DOB, mode="joint_literal")
+    plant = backends.make("reference", dt=1e-3, contact=backends.Contact(surf, k_e=3500.0))
+    df = run_closed_loop(plant, ctrl, 0.3, task.initial_configuration(model))
+    assert np.all(np.isfinite(df[["tau1", "tau2", "tau3", "tau4", "tau5", "tau6"]].values))
+
+
+def test_spoke_task_geometry(model):
+    task = GrindingTask.spoke()
+    n = task.normal
+    assert np.linalg.norm(n) == pytest.approx(1.0)
+    # path points lie on the inclined surface
+    for p in task.path.points:
+        assert abs(task.surface.signed_distance(p)) < 1e-12
+    q0 = task.initial_configuration(model)
+    p0, R0 = model.fk(q0)
+    assert task.surface.signed_distance(p0) == pytest.approx(-task.standoff, abs=1e-9)
+    np.testing.assert_allclose(R0[:, 2], n, atol=1e-8)  # tool axis along the inward normal
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"mode": "cartesian"}, "mode"),
+    ({"ik_damping": 0.0}, "ik_damping"),
+    ({"qdd_filter_tau": -1.0}, "qdd_filter_tau"),
+    ({"dt": 2e-3}, "force_controller"),
+])
+def test_bad_arguments(model, kwargs, name):
+    task = GrindingTask.spoke()
+    with pytest.raises(InvalidParameter, match=name):
+        HybridController(model, task, make_force_controller("aic", 1e-3), NFT, DOB, **kwargs)
+
+
+def test_bad_task_arguments():
+    surf = Plane([0, 0, 0], [0, 0, -1])
+    with pytest.raises(InvalidParameter, match="f_d"):
+        GrindingTask.press(surf, [0, 0, 0], f_d=-1.0)
+    with pytest.raises(InvalidParameter, match="f_d"):
+        GrindingTask.press(surf, [0, 0, 0], f_d=[(1.0, 15.0), (0.5, 30.0)])
+    with pytest.raises(TypeError):
+        GrindingTask.press(surf, [0, 0, 0], force=3)
