@@ -74,6 +74,10 @@ def run_closed_loop(plant, controller, T: float, q0, qd0=None, *, disturbances=(
                     on_step=None) -> pd.DataFrame:
     """Simulate ``T`` seconds and return a DataFrame (column ``t`` first).
 
+    One row per logged control step ``k`` (``t_k = k dt``, ``k < T/dt``): the state
+    measured at ``t_k``, the torque computed from it (held during the step) and
+    the controller's signals of that step.
+
     Columns: ``t, q1..qn, qd1..qdn, tau1..taun, fx, fy, fz`` (measured force the
     tool exerts on the workpiece), ``fx_true, fy_true, fz_true``, then the
     controller's ``signal_names``.  ``on_step(k, t, plant)`` is called before each
@@ -94,7 +98,7 @@ def run_closed_loop(plant, controller, T: float, q0, qd0=None, *, disturbances=(
             raise InvalidParameter("disturbances.tau", d.tau, f"shape ({dof},)")
     names = tuple(getattr(controller, "signal_names", ()))
     sig_buf = np.zeros(len(names))
-    n_rows = steps // log_every + 1
+    n_rows = (steps + log_every - 1) // log_every
     cols = 1 + 3 * n + 6 + len(names)
     data = np.empty((n_rows, cols))
     plant.reset(q0, qd0)
@@ -142,9 +146,6 @@ def run_closed_loop(plant, controller, T: float, q0, qd0=None, *, disturbances=(
         if k % log_every == 0:
             log(t, st.q, st.qd, tau)
         plant.step(tau)
-    st = plant.state()
-    if steps % log_every == 0:
-        log(st.t, st.q, st.qd, tau)
     data = data[:row]
     columns = (["t"] + [f"q{i + 1}" for i in range(n)] + [f"qd{i + 1}" for i in range(n)]
                + [f"tau{i + 1}" for i in range(n)] + ["fx", "fy", "fz", "fx_true", "fy_true", "fz_true"]
