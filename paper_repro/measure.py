@@ -1,0 +1,173 @@
+"""Measurement recipes: how a claim's number is computed from one trace CSV.
+
+A :class:`Measurement` names a trace (``traces/<trace>.csv``), one or more of its
+columns (``signals``), a metric (a function of :mod:`core.metrics` or one of the few
+extras below, all of the form ``f(t, x, **kwargs)``) and a ``combine`` rule that turns
+the per-signal values into one number.  The run and the tests call the same
+:func:`evaluate`, so every measured value in ``claims.csv`` is recomputable from the
+written trace (traces are written with 17 significant digits: exact round trip).
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from core import metrics
+
+__all__ = ["Measurement", "evaluate", "METRICS", "COMBINE", "write_trace", "read_trace"]
+
+
+def _value_at(t, x, at: float) -> float:
+    """x at the first sample with t >= at."""
+    t = np.asarray(t, dtype=np.float64)
+    i = int(np.searchsorted(t, at - 1e-12))
+    return float(np.asarray(x, dtype=np.float64)[min(i, t.size - 1)])
+
+
+def _mean(t, x, t0=None, t1=None) -> float:
+    """mean of x over [t0, t1]."""
+    t = np.asarray(t, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    m = np.ones(t.size, dtype=bool)
+    if t0 is not None:
+        m &= t >= t0
+    if t1 is not None:
+        m &= t <= t1
+    return float(np.mean(x[m]))
+
+
+def _half_p2p(t, x, t0=None, t1=None) -> float:
+    """(max - min) / 2 of x over [t0, t1] (the paper's "fluctuations within +-a")."""
+    return 0.5 * (metrics.peak(t, x, t0, t1) - metrics.minimum(t, x, t0, t1))
+
+
+def _mean_abs_dev(t, x, target: float, t0=None, t1=None) -> float:
+    """mean |x - target| over [t0, t1]."""
+    t = np.asarray(t, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    m = np.ones(t.size, dtype=bool)
+    if t0 is not None:
+        m &= t >= t0
+    if t1 is not None:
+        m &= t <= t1
+    return float(np.mean(np.abs(x[m] - target)))
+
+
+def _max_jump(t, x, t0=None, t1=None) -> float:
+    """max |x[k+1] - x[k]| over [t0, t1] (continuity of a sampled curve)."""
+    t = np.asarray(t, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    m = np.ones(t.size, dtype=bool)
+    if t0 is not None:
+        m &= t >= t0
+    if t1 is not None:
+        m &= t <= t1
+    return float(np.max(np.abs(np.diff(x[m]))))
+
+
+METRICS = {
+    "peak": metrics.peak,
+    "minimum": metrics.minimum,
+    "overshoot_pct": metrics.overshoot_pct,
+    "settling_time": metrics.settling_time,
+    "steady_state_error": metrics.steady_state_error,
+    "rms_error": metrics.rms_error,
+    "max_abs_error": metrics.max_abs_error,
+    "chattering_index": metrics.chattering_index,
+    "time_to_reach": metrics.time_to_reach,
+    "value_at": _value_at,
+    "mean": _mean,
+    "half_p2p": _half_p2p,
+    "mean_abs_dev": _mean_abs_dev,
+    "max_jump": _max_jump,
+}
+
+
+def _c_first(v):
+    return v[0]
+
+
+def _c_improve_pct(v):  # 100 (1 - a / b): "a is x % better / faster than b"
+    return 100.0 * (1.0 - v[0] / v[1]) if math.isfinite(v[0]) and math.isfinite(v[1]) and v[1] != 0 else math.nan
+
+
+def _c_margin(v):  # min(others) - first: > 0 when the first is the smallest
+    return min(v[1:]) - v[0]
+
+
+def _c_ratio(v):
+    return v[0] / v[1] if v[1] != 0 else math.inf
+
+
+def _c_diff(v):  # first - second
+    return v[0] - v[1]
+
+
+def _c_min(v):
+    return min(v)
+
+
+def _c_max(v):
+    return max(v)
+
+
+def _c_top2_margin(v):  # v = per-joint values; margin by which joints 3 and 4 exceed all others
+    return min(v[2], v[3]) - max(v[0], v[1], *v[4:])
+
+
+def _c_pair_margin(v):  # v = [a1, b1, a2, b2, ...]: min_i (a_i - b_i)
+    return min(v[i] - v[i + 1] for i in range(0, len(v), 2))
+
+
+COMBINE = {"pair_margin": _c_pair_margin,
+           "first": _c_first, "improve_pct": _c_improve_pct, "margin": _c_margin, "ratio": _c_ratio,
+           "diff": _c_diff, "min": _c_min, "max": _c_max, "top2_margin": _c_top2_margin}
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One measured number of one claim on one backend (or a cross-simulator metric if ``claim_id`` is None)."""
+
+    claim_id: str | None
+    backend: str
+    trace: str
+    signals: tuple
+    metric: str
+    kwargs: dict = field(default_factory=dict)
+    combine: str = "first"
+    scenario: str = ""
+    controller: str = ""
+    label: str = ""
+    variant: str = "primary"
+    scale: float = 1.0
+
+    def recipe(self) -> str:
+        return json.dumps({"metric": self.metric, "kwargs": self.kwargs, "combine": self.combine,
+                           "scale": self.scale}, sort_keys=True)
+
+
+def evaluate(df: pd.DataFrame, m: Measurement) -> float:
+    """The number ``m`` describes, computed from the trace ``df``."""
+    f = METRICS[m.metric]
+    t = df["t"].to_numpy()
+    vals = [float(f(t, df[s].to_numpy(), **m.kwargs)) for s in m.signals]
+    return float(COMBINE[m.combine](vals)) * m.scale
+
+
+def write_trace(df: pd.DataFrame, path) -> None:
+    """CSV with 17 significant digits (exact float64 round trip), written atomically."""
+    import os
+
+    if df.columns[0] != "t":
+        raise ValueError(f"trace {path}: first column must be 't'")
+    tmp = f"{path}.tmp{os.getpid()}"
+    df.to_csv(tmp, index=False, float_format="%.17g")
+    os.replace(tmp, path)
+
+
+def read_trace(path) -> pd.DataFrame:
+    return pd.read_csv(path, float_precision="round_trip")

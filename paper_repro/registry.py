@@ -1,0 +1,107 @@
+"""Load and validate the claims registry ``paper_repro/claims.csv``.
+
+One row per checkable statement of the article.  Columns:
+
+``claim_id`` (starts with the figure/section it comes from), ``source``, ``sentence``
+(the paper's own words), ``quantity`` (how we measure it), ``paper_value``, ``unit``,
+``tolerance`` (``rel:x``, ``abs:x``, ``factor:x``, ``lt:/le:/gt:/ge:x`` inequalities,
+``range:lo:hi``, ``none``), ``tol_reason`` (justification, declared up front),
+``kind`` (quantitative / ordinal / qualitative / not-simulable), ``scenario``,
+``backends`` (``model``, ``force1d``, ``6dof``, ``force1d+6dof``, ``none``), ``role``
+(``validate``, ``calibrate``, ``calibrate-derived``, ``none``), ``expect`` (a verdict,
+or ``backend=verdict;...;*=verdict``), ``note``.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["Claim", "load_claims", "CLAIMS_FILE", "KINDS", "ROLES", "VERDICTS", "parse_tolerance"]
+
+CLAIMS_FILE = Path(__file__).with_name("claims.csv")
+KINDS = ("quantitative", "ordinal", "qualitative", "not-simulable")
+ROLES = ("validate", "calibrate", "calibrate-derived", "none")
+VERDICTS = ("reproduced", "deviates", "not-simulable")
+BACKEND_SETS = ("model", "force1d", "6dof", "force1d+6dof", "none")
+COLUMNS = ("claim_id", "source", "sentence", "quantity", "paper_value", "unit", "tolerance", "tol_reason", "kind",
+           "scenario", "backends", "role", "expect", "note")
+
+
+class RegistryError(ValueError):
+    pass
+
+
+def parse_tolerance(spec: str) -> tuple[str, tuple[float, ...]]:
+    """``"rel:0.1"`` -> ("rel", (0.1,)); raises RegistryError on a malformed spec."""
+    parts = spec.split(":")
+    op = parts[0]
+    arity = {"rel": 1, "abs": 1, "factor": 1, "lt": 1, "le": 1, "gt": 1, "ge": 1, "range": 2, "none": 0}
+    if op not in arity or len(parts) - 1 != arity[op]:
+        raise RegistryError(f"bad tolerance {spec!r}")
+    try:
+        vals = tuple(float(p) for p in parts[1:])
+    except ValueError:
+        raise RegistryError(f"bad tolerance {spec!r}") from None
+    return op, vals
+
+
+@dataclass(frozen=True)
+class Claim:
+    claim_id: str
+    source: str
+    sentence: str
+    quantity: str
+    paper_value: float
+    unit: str
+    tolerance: str
+    tol_reason: str
+    kind: str
+    scenario: str
+    backends: str
+    role: str
+    expect: str
+    note: str
+
+    def expected(self, backend: str) -> str:
+        """Expected verdict on ``backend`` (from ``expect``)."""
+        if "=" not in self.expect:
+            return self.expect
+        table = dict(item.split("=", 1) for item in self.expect.split(";") if item)
+        return table.get(backend, table.get("*", "deviates"))
+
+    @property
+    def simulable(self) -> bool:
+        return self.kind != "not-simulable"
+
+
+def load_claims(path: str | Path = CLAIMS_FILE) -> list[Claim]:
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or tuple(rows[0]) != COLUMNS:
+        raise RegistryError(f"{path}: columns must be {COLUMNS}")
+    out, seen = [], set()
+    for i, r in enumerate(rows, start=2):
+        cid = r["claim_id"]
+        if not cid or cid in seen:
+            raise RegistryError(f"{path}:{i}: empty or duplicate claim_id {cid!r}")
+        seen.add(cid)
+        if r["kind"] not in KINDS:
+            raise RegistryError(f"{path}:{i}: kind {r['kind']!r} not in {KINDS}")
+        if r["role"] not in ROLES:
+            raise RegistryError(f"{path}:{i}: role {r['role']!r} not in {ROLES}")
+        if r["backends"] not in BACKEND_SETS:
+            raise RegistryError(f"{path}:{i}: backends {r['backends']!r} not in {BACKEND_SETS}")
+        parse_tolerance(r["tolerance"])
+        if r["kind"] != "not-simulable" and (r["tolerance"] == "none" or not r["tol_reason"]):
+            raise RegistryError(f"{path}:{i}: a simulable claim needs a tolerance and its justification")
+        if r["kind"] == "not-simulable" and not r["note"]:
+            raise RegistryError(f"{path}:{i}: a not-simulable claim needs the reason in 'note'")
+        for item in r["expect"].split(";"):
+            v = item.split("=", 1)[-1]
+            if v not in VERDICTS and v != "unknown":
+                raise RegistryError(f"{path}:{i}: expect {r['expect']!r}")
+        pv = float(r["paper_value"]) if r["paper_value"] not in ("", None) else math.nan
+        out.append(Claim(**{**r, "paper_value": pv}))
+    return out

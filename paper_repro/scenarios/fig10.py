@@ -1,0 +1,202 @@
+"""Fig. 10a-d: AIC vs AVIC force tracking, on the 1-DOF plant and as a 6-DOF press.
+
+1-DOF (``backends/reference/force1d.py``, ideal servo, 0.2 ms, the paper's setting):
+k_e = 3500 N/m, x_e = 0.055 m, f_d = 15 N, lambda = (0.74, 4.26, 7.79); event at
+1.5 s, run 3 s.  Variants: gain convention of (57) ``inverse`` (literal, Gamma = P^-1)
+or ``direct`` (Gamma = P), and the "sudden" change as an ideal ``step`` (literal) or a
+0.2 s ``ramp``.  Primary variant: inverse + step (what the paper literally says).
+
+6-DOF press (every 6-DOF plant): the same controllers inside the hybrid controller
+(core.hybrid, admittance mode, DOB-NFTSMC literal gains) pressing a horizontal plane
+with the tool starting on the surface, 1 kHz (the 6-DOF plants' rate; 0.2 ms would be
+5x slower), ideal sensor, friction ur5_like; inverse convention; events as 0.2 s ramps
+(k_e and x_e changed by moving/stiffening the plant's contact each step; f_d ramp as
+1 ms steps).  Calibrated impedance/estimates from data/calibration.json.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, run_force_1d
+from core.force.params import ContactParams
+from paper_repro.scenarios.common import Result, force_controller
+
+FIGURES = ("fig10",)
+CASES = ("a", "b", "c", "d")
+T, T_EV, RAMP = 3.0, 1.5, 0.2
+KE, KE2, XE, XE2, FD, FD2 = 3500.0, 5500.0, 0.055, 0.065, 15.0, 30.0
+VARIANTS_1D = {("inverse", "step"): "primary", ("inverse", "ramp"): "inverse/ramp",
+               ("direct", "step"): "direct/step", ("direct", "ramp"): "direct/ramp"}
+
+
+def jobs(backends6):
+    return [("force1d", "inverse"), ("force1d", "direct")] + [(b, "press") for b in backends6]
+
+
+def _final_fd(case):
+    return FD2 if case == "d" else FD
+
+
+def _run_1d(case, kind, conv, shape):
+    ramp = RAMP if shape == "ramp" else 0.0
+    events, fd = (), Ramp(FD)
+    if case == "b":
+        events = (EnvironmentEvent(T_EV, ramp, k_e=KE2),)
+    elif case == "c":
+        events = (EnvironmentEvent(T_EV, ramp, x_e=XE2),)
+    elif case == "d":
+        fd = Ramp(FD, ((T_EV, ramp, FD2),))
+    plant = ForcePlant1D(contact=ContactParams(k_e=KE, b_e=0.0, x_e=XE), events=events)
+    dt = 2e-4
+    df = run_force_1d(force_controller(kind, dt, conv, ctxcal()), plant, fd, T, dt)
+    return df["t"].to_numpy(), df["f_e"].to_numpy(), df
+
+
+_CAL = {}
+
+
+def ctxcal():
+    return _CAL.get("cal")
+
+
+def _press_run(backend, case, kind, ctx):
+    import backends
+    from core.force.contact import InclinedPlane
+    from core.hybrid import GrindingTask, HybridController
+    from core.model import RobotModel
+    from core.params import DOBParams, NFTSMCParams
+    from core.plant_models import FrictionParams, SensorParams
+    from core.runner import run_closed_loop
+
+    dt = 1e-3
+    centre = np.array([0.50, 0.11, 0.20])
+    surf = InclinedPlane(centre, 0.0, "y")
+    n = surf.normal()
+    if case == "d":
+        k = int(round(RAMP / dt))
+        sched = [(0.0, FD)] + [(T_EV + (i + 1) * dt, FD + (FD2 - FD) * (i + 1) / k) for i in range(k)]
+    else:
+        sched = FD
+    task = GrindingTask.press(surf, centre, f_d=sched, duration=T, standoff=0.0)
+    model = RobotModel()
+    q0 = task.initial_configuration(model)
+    fc = force_controller(kind, dt, "inverse", ctxcal())
+    ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(), DOBParams(), dt=dt)
+    contact = backends.Contact(surf, KE, 0.0)
+    plant = backends.make(backend, dt=dt, contact=contact, sensor=SensorParams.ideal(),
+                          friction=FrictionParams.ur5_like())
+
+    def on_step(k, t, pl):
+        if case not in ("b", "c") or t < T_EV or t > T_EV + RAMP + dt:
+            return
+        w = min(1.0, (t - T_EV) / RAMP)
+        if case == "b":
+            pl.contact = backends.Contact(surf, KE + (KE2 - KE) * w, 0.0)
+        else:
+            pl.contact = backends.Contact(InclinedPlane(centre + (XE2 - XE) * w * n, 0.0, "y"), KE, 0.0)
+
+    df = run_closed_loop(plant, ctrl, T, q0, on_step=on_step)
+    ftrue = df[["fx_true", "fy_true", "fz_true"]].to_numpy() @ n
+    plant.close()
+    return df["t"].to_numpy()[:-1], ftrue[:-1], df.iloc[:-1]
+
+
+def _measure_case(r, backend, variant, case, tr, t, scen):
+    fdf = _final_fd(case)
+    for ctl in ("aic", "avic"):
+        col = f"f_{ctl}"
+        cid = f"fig10{case}.{ctl}"
+        kw = dict(scenario=scen, controller=ctl, variant=variant)
+        if case == "a":
+            r.measure(f"{cid}.max", backend, tr, col, "peak", label="max f [N]", **kw)
+            r.measure(f"{cid}.overshoot", backend, tr, col, "overshoot_pct", label="overshoot [%]", target=FD,
+                      initial=0.0, **kw)
+            r.measure(f"{cid}.settling", backend, tr, col, "settling_time", label="settling [s]", target=FD,
+                      t_event=0.0, band=0.02, **kw)
+        else:
+            r.measure(f"{cid}.max", backend, tr, col, "peak", label="max f after event [N]", t0=T_EV, **kw)
+            if not (case == "d" and ctl == "avic"):
+                t0 = T_EV
+                if case == "d":
+                    f = r.traces[tr][col].to_numpy()
+                    idx = np.nonzero((t >= T_EV) & (f >= fdf))[0]
+                    t0 = float(t[idx[0]]) if idx.size else T_EV
+                r.measure(f"{cid}.min", backend, tr, col, "minimum", label="min f after event [N]", t0=t0, **kw)
+            r.measure(f"{cid}.settling", backend, tr, col, "settling_time", label="settling after event [s]",
+                      target=fdf, t_event=T_EV, band=0.02, **kw)
+        r.measure(f"{cid}.ss_error", backend, tr, col, "steady_state_error", label="ss error [N]", target=fdf,
+                  window=0.2, **kw)
+    kw = dict(scenario=scen, variant=variant)
+    if case == "a":
+        r.measure("fig10a.reduction.ss_error", backend, tr, ("f_avic", "f_aic"), "steady_state_error",
+                  combine="improve_pct", target=FD, window=0.2, **kw)
+        r.measure("fig10a.reduction.overshoot", backend, tr, ("f_avic", "f_aic"), "overshoot_pct",
+                  combine="improve_pct", target=FD, initial=0.0, **kw)
+        r.measure("fig10a.reduction.settling", backend, tr, ("f_avic", "f_aic"), "settling_time",
+                  combine="improve_pct", target=FD, t_event=0.0, band=0.02, **kw)
+    if case == "c":
+        r.measure("fig10c.aic.ss_error_increase", backend, tr, ("f_aic", "f_aic_case_a"), "steady_state_error",
+                  combine="diff", target=FD, window=0.2, **kw)
+
+
+def run(backend, part, ctx) -> Result:
+    _CAL["cal"] = ctx.get("cal")
+    r = Result()
+    if backend == "force1d":
+        conv = part
+        shapes = ("step", "ramp")
+        runs = {}
+        for shape in shapes:
+            for case in CASES:
+                if case == "a" and shape == "ramp":
+                    runs[("a", "ramp")] = runs[("a", "step")]
+                    continue
+                d = {}
+                for kind in ("aic", "avic"):
+                    t, f, df = _run_1d(case, kind, conv, shape)
+                    d[kind] = (t, f, df)
+                runs[(case, shape)] = d
+        for shape in shapes:
+            variant = VARIANTS_1D[(conv, shape)]
+            _emit(r, "force1d", variant, f"{conv}_{shape}", {c: runs[(c, shape)] for c in CASES}, "fig10_1d")
+        return r
+    d = {}
+    for case in CASES:
+        d[case] = {kind: _press_run(backend, case, kind, ctx) for kind in ("aic", "avic")}
+    _emit(r, backend, "primary", backend, d, "fig10_6dof")
+    r.info["choices"] = {"fig10": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
+    return r
+
+
+def _emit(r, backend, variant, tag, runs, scen):
+    fa = runs["a"]["aic"][1]
+    segs = {}
+    for case in CASES:
+        t = runs[case]["aic"][0]
+        cols = {"t": t}
+        for kind in ("aic", "avic"):
+            df = runs[case][kind][2]
+            cols[f"f_{kind}"] = runs[case][kind][1]
+            for s in ("K_d", "B_d", "k_e_hat", "x_e_hat"):
+                if s in df:
+                    cols[f"{s}_{kind}"] = df[s].to_numpy()
+        cols["f_d"] = runs[case]["aic"][2]["f_d"].to_numpy()
+        if case == "c":
+            cols["f_aic_case_a"] = fa
+        tr = r.add_trace(f"fig10{case}_{tag}", pd.DataFrame(cols))
+        _measure_case(r, backend, variant, case, tr, t, scen)
+        # normalised post-event segments for the "all four sub-plots" ordinal claims
+        t0 = 0.0 if case == "a" else T_EV
+        m = (t >= t0 - 1e-12) & (t < t0 + T_EV - 1e-12)
+        for kind in ("aic", "avic"):
+            segs[f"{case}_{kind}"] = runs[case][kind][1][m] / _final_fd(case)
+        segs_t = t[m] - t0
+    n = min(len(v) for v in segs.values())
+    all_df = pd.DataFrame({"t": segs_t[:n], **{k: v[:n] for k, v in segs.items()}})
+    tr = r.add_trace(f"fig10all_{tag}", all_df)
+    order = [f"{c}_{k}" for c in CASES for k in ("aic", "avic")]
+    r.measure("fig10.avic.faster_recovery", backend, tr, order, "settling_time", combine="pair_margin",
+              scenario=scen, variant=variant, target=1.0, t_event=0.0, band=0.02)
+    r.measure("fig10.avic.smaller_overshoot", backend, tr, order, "peak", combine="pair_margin", scenario=scen,
+              variant=variant)

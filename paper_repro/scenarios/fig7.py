@@ -1,0 +1,48 @@
+"""Fig. 7: TSMC, NTSMC, FTSMC, NFTSMC surfaces on the double integrator from e(0) = 1.
+
+Paper values gamma1 = 3, gamma2 = 1.5, K1 = 6, K2 = 5, h = 0.1 (reaching exponent);
+m = n = 1 (ours); FTSMC alpha = 0.2 (ours); RK4 at 1 ms, 12 s.  Both gain conventions
+(literal multipliers and the reciprocal reading, equations.md sec. 4) are run; the
+literal one is primary.
+"""
+from __future__ import annotations
+
+import pandas as pd
+
+from core.params import NFTSMCParams
+from core.position.surfaces import KINDS, simulate_surface
+from paper_repro.scenarios.common import Result
+
+FIGURES = ("fig7",)
+T, DT, TOL = 12.0, 1e-3, 1e-3
+
+
+def jobs(backends6):
+    return [("model", "fig7")]
+
+
+def run(backend, part, ctx) -> Result:
+    r = Result()
+    for conv, variant in (("literal", "primary"), ("reciprocal", "reciprocal")):
+        p = NFTSMCParams.paper_fig7(convention=conv)
+        sims = {k: simulate_surface(k, p, T=T, dt=DT, tol=TOL) for k in KINDS}
+        df = pd.DataFrame({"t": sims["nftsmc"]["t"]})
+        for k, s in sims.items():
+            df[f"e_{k}"] = s["e"]
+            df[f"u_{k}"] = s["u"]
+        tr = r.add_trace(f"fig7_surfaces_{conv}", df)
+        order = ("e_nftsmc", "e_tsmc", "e_ntsmc", "e_ftsmc")
+        r.measure("fig7.nftsmc.fastest", "model", tr, order, "time_to_reach", combine="margin", scenario="fig7",
+                  variant=variant, threshold=TOL)
+        r.measure("fig7.nftsmc.steepest", "model", tr, order, "max_abs_error", combine="margin", scenario="fig7",
+                  variant=variant, t0=0.9995, t1=1.0005)
+        r.measure("abstract.no_singularity", "model", tr, "u_nftsmc", "max_abs_error", scenario="fig7",
+                  variant=variant)
+        for k in KINDS:
+            r.measure(None, "model", tr, f"e_{k}", "time_to_reach", scenario="fig7", controller=k,
+                      label="t(|e|<1e-3) [s]", variant=variant, threshold=TOL)
+        r.info.setdefault("n_clipped", {})[conv] = {k: s["n_clipped"] for k, s in sims.items()}
+    r.info["choices"] = {"fig7": "double integrator e''=u, e(0)=1, m=n=1 (ours), FTSMC alpha=0.2 (ours), RK4 1 ms; "
+                                 "singular TSMC/FTSMC equivalent control clipped at 1e3; literal gains primary, "
+                                 "reciprocal reading as variant"}
+    return r
