@@ -48,6 +48,7 @@ _MIN_IMP, _MAX_IMP = 1e-4, 0.9999  # mjMINIMP, mjMAXIMP
 _CONTACT_GEOM = "hfpc_tool_contact"
 _PLANE_GEOM = "hfpc_workpiece"
 _ZERO3 = np.zeros(3)
+_FRICTIONLESS = int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
 
 
 def _quat_z_to(z: np.ndarray) -> np.ndarray:
@@ -136,8 +137,9 @@ class MujocoPlant(Plant):
         self._qpos, self._qvel, self._qfrc = d.qpos, d.qvel, d.qfrc_applied
         self._sig = int(mujoco.mjtState.mjSTATE_INTEGRATION)
         self._nstate = mujoco.mj_stateSize(m, self._sig)
-        self._cf = np.zeros(6)
         self._fc = np.zeros(3)
+        # the only constraint rows are contact rows unless limits or frictionloss are on
+        self._contact_rows_only = not (joint_limits or np.any(m.dof_frictionloss))
         self._Mbuf = np.zeros((self.dof, self.dof))
 
     # ------------------------------------------------------------ model build
@@ -203,6 +205,8 @@ class MujocoPlant(Plant):
                       pos=[0.0, 0.0, -r], contype=1, conaffinity=0, condim=1, margin=0.0, gap=0.0,
                       solimp=solimp, mass=0.0, density=0.0, group=3)
         n_in = np.asarray(surf.normal(None), dtype=np.float64)  # into the workpiece; plane z points out
+        self._n_in = n_in.copy()
+        self._n_in_t = tuple(float(x) for x in n_in)
         spec.worldbody.add_geom(name=_PLANE_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
                                 pos=np.asarray(surf.point, dtype=np.float64), quat=_quat_z_to(-n_in),
                                 contype=0, conaffinity=1, condim=1, margin=0.0, gap=0.0, solimp=solimp,
@@ -292,17 +296,43 @@ class MujocoPlant(Plant):
             mujoco.mj_forward(self._m, self._d)
 
     def _engine_contact_force(self):
-        """Force the tool exerts on the workpiece (3,), from the contact solver at the current state."""
-        m, d = self._m, self._d
+        """Force the tool exerts on the workpiece (3,), from the contact solver at the current state.
+
+        The only contacts are frictionless (condim 1) tool-sphere/plane contacts, so the
+        solver's normal forces ``efc_force`` of the contact rows, times the plane's inward
+        normal, are the whole contact force (equal to summing ``mj_contactForce`` along
+        each contact frame; see the tests).
+        """
+        d = self._d
         f = self._fc
-        f[:] = 0.0
+        if d.ncon == 0:
+            f[:] = 0.0
+            return f
+        frc = d.efc_force
+        fn = 0.0
+        if self._contact_rows_only:
+            for i in range(d.nefc):  # plain loop: nefc is 1 here, numpy reductions cost more
+                fn += float(frc[i])
+        else:
+            typ = d.efc_type
+            for i in range(d.nefc):
+                if typ[i] == _FRICTIONLESS:
+                    fn += float(frc[i])
+        n0, n1, n2 = self._n_in_t
+        f[0], f[1], f[2] = n0 * fn, n1 * fn, n2 * fn
+        return f
+
+    def contact_force_from_frames(self) -> np.ndarray:
+        """Same force as :meth:`_engine_contact_force`, summed with ``mj_contactForce`` per contact frame."""
+        m, d = self._m, self._d
+        f = np.zeros(3)
+        cf = np.zeros(6)
         con = d.contact
         for i in range(d.ncon):
-            mujoco.mj_contactForce(m, d, i, self._cf)
-            # frame row 0 is the normal from geom1 to geom2; cf[0] >= 0 pushes them apart,
-            # i.e. geom1 exerts +cf[0] * normal on geom2.
+            mujoco.mj_contactForce(m, d, i, cf)
+            # frame row 0: normal from geom1 to geom2; geom1 exerts +cf[0] * normal on geom2
             sign = -1.0 if con.geom2[i] == self._geom_tool else 1.0
-            f += (sign * self._cf[0]) * con.frame[i, :3]
+            f += (sign * cf[0]) * con.frame[i, :3]
         return f
 
     # ---------------------------------------------------------------- extras

@@ -204,6 +204,7 @@ def test_native_contact_static_press_stiffness(model, press_plane, k_e):
     ratio = float(f @ n) / pen / k_e
     assert abs(ratio - 1.0) < 1e-4  # measured 1.000003 (3500) and 1.000001 (10000)
     assert abs(float(f @ n) - F) < 1e-3 * F
+    assert np.allclose(p.contact_force_from_frames(), f, rtol=0, atol=1e-12)  # fast path == mj_contactForce
     d = p.mj_data  # the mapping's premise: efc_diagA is the constant W used for solref
     assert d.ncon == 1 and d.efc_diagA[0] == pytest.approx(p.contact_diag_approx, rel=1e-12)
 
@@ -249,6 +250,22 @@ def test_native_contact_deterministic_snapshot(model, press_plane):
     c = run(50)
     p.restore(snap)
     assert np.array_equal(run(50), c)
+
+
+def test_native_contact_with_other_constraint_rows(model, press_plane):
+    """Joint limits + native friction add efc rows; only the contact rows make the contact force."""
+    surf, n = press_plane
+    inside = Plane(surf.point - 1e-3 * n, n)
+    q = Q0.copy()
+    q[2] = 3.2  # elbow beyond its limit: a limit row is active too
+    p = backends.make("mujoco", contact=Contact(inside, k_e=3500.0, mode="native"), joint_limits=True,
+                      native_friction=True, friction=FrictionParams(f_c=0.2))
+    p.reset(q)
+    p.step(model.gravity(q))
+    d = p.mj_data
+    assert d.ncon == 1 and d.nefc > 1
+    assert np.allclose(p.contact_force_true(), p.contact_force_from_frames(), rtol=0, atol=1e-12)
+    assert float(p.contact_force_true() @ n) > 0.0
 
 
 def test_no_contact_when_away(model, press_plane):
