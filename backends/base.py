@@ -32,6 +32,23 @@ __all__ = [
 ]
 
 
+def _plant_model(robot, gravity) -> RobotModel:
+    """The shared Pinocchio model of the plant's URDF.
+
+    The tool frame is ``tool_tip`` when the URDF has it, else the URDF's last
+    frame (the end of the chain); the sensor frame is optional.
+    """
+    import pinocchio as pin
+
+    from core.model import SENSOR_FRAME, TOOL_FRAME, _resolve_urdf
+
+    path = _resolve_urdf(robot)
+    names = [f.name for f in pin.buildModelFromUrdf(path).frames]
+    tool = TOOL_FRAME if TOOL_FRAME in names else names[-1]
+    sensor = SENSOR_FRAME if SENSOR_FRAME in names else None
+    return RobotModel(path, tool_frame=tool, sensor_frame=sensor, gravity=gravity)
+
+
 class PlantDivergence(SimulationDiverged):
     """The plant state became non-finite or left its envelope (|qd| > qd_max)."""
 
@@ -65,7 +82,7 @@ class Contact:
     (``core.force.contact.Plane``, ``InclinedPlane``, ``SplineSurface``).
     ``mode='analytic'``: spring-damper (38) computed here, identical on every
     engine.  ``mode='native'``: the engine's own soft contact with stiffness and
-    damping mapped from ``k_e`` and ``b_e`` (see docs/BACKENDS.md).
+    damping mapped from ``k_e`` and ``b_e`` (see docs/BACKENDS.md and docs/backends/).
     """
 
     surface: object
@@ -104,7 +121,7 @@ class Plant(ABC):
         self.dt = as_float("dt", dt)
         if not (0.0 < self.dt <= 0.05):
             raise InvalidParameter("dt", dt, "0 < dt <= 0.05 s")
-        self.model = RobotModel(robot, gravity=gravity)
+        self.model = _plant_model(robot, gravity)
         self.gravity_vector = self.model.gravity_vector.copy()
         self.urdf_path = self.model.urdf_path
         self.dof = self.model.dof
