@@ -25,8 +25,9 @@ Bitwise deterministic given the sensor seed (noise is drawn once per run from
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -230,14 +231,20 @@ def run_force_1d(controller: Any, plant: ForcePlant1D, f_d_schedule: float | Cal
     dt = as_float("dt", dt)
     check_range("T", T, lo=0.0)
     check_range("dt", dt, lo=0.0)
-    fd_fun = f_d_schedule if callable(f_d_schedule) else (lambda t, v=as_float("f_d", f_d_schedule): v)
+    if callable(f_d_schedule):
+        fd_fun = f_d_schedule
+    else:
+        fd_const = as_float("f_d", f_d_schedule)
+
+        def fd_fun(t: float) -> float:
+            return fd_const
     n = int(round(T / dt))
     sens = plant.sensor
     noise = (np.random.default_rng(sens.seed).normal(0.0, sens.noise_std, n) if sens.noise_std > 0
              else np.zeros(n))
     res = sens.resolution
     delay = int(sens.delay_steps)
-    hist = [0.0] * (delay + 1)
+    hist = [0.0] * delay  # f_meas[k] = f_sensor[k - delay], zero before the start
     ideal = plant.servo.kind == "ideal"
     if not ideal:
         phi, gam = plant._servo_matrices(dt)

@@ -397,7 +397,8 @@ def rnn_reference_step(net: ImpedanceRNN, vel: np.ndarray, z: np.ndarray, df: fl
     x = np.array([min(max(df, -p.df_clip), p.df_clip), min(max(df - df_prev, -p.df_clip), p.df_clip)])
     net.zero_grad()
     kd_t, bd_t, y, _, _ = net(torch.tensor(x[: p.n_in]), torch.tensor(z))
-    kd, bd = float(kd_t), _floor(p, float(kd_t), float(bd_t), k_hat)
+    kd = float(kd_t.detach())
+    bd = _floor(p, kd, float(bd_t.detach()), k_hat)
     o = torch.where(y > 0, y, p.elu_alpha * torch.expm1(torch.clamp(y, max=0.0))).detach().numpy()
     if learn:
         d_k = min(max(df * e, -p.delta_max), p.delta_max)

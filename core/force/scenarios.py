@@ -94,7 +94,9 @@ def fig10_scenario(case: str, ramp: float = 0.2, t_event: float = 1.5, T: float 
     check_range("ramp", ramp, lo=0.0, lo_open=False)
     t_event = as_float("t_event", t_event)
     T = as_float("T", T)
-    check_range("t_event", t_event, lo=0.0, hi=T)
+    check_range("T", T, lo=0.0)
+    if case != "a":
+        check_range("t_event", t_event, lo=0.0, hi=T)
     contact = ContactParams(k_e=3500.0, b_e=0.0, x_e=0.055)
     est = EstimatorParams(lambdas=(0.74, 4.26, 7.79), gain_convention=gain_convention)
     events: tuple = ()
