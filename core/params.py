@@ -141,15 +141,12 @@ class DOBParams:
 
     ``Y`` may be a positive scalar ``c`` (-> ``c I``), a positive vector (diagonal)
     or a full symmetric positive-definite ``(dof, dof)`` matrix.  Stored as the full
-    read-only matrix.  ``method`` is the discretisation used by
-    :func:`core.position.observer.dob_update` (``"implicit"`` backward Euler, the
-    default and the only one in the kernel; ``"exact"`` zero-order-hold matrix
-    exponential; ``"euler"`` explicit Euler, stable only for ``dt*lambda_max(Y M^-1) < 2``).
+    read-only matrix.  The discretisation (backward Euler) is fixed, see
+    :mod:`core.position.observer`.
     """
 
     Y: Any = 20.0
     dof: int = 6
-    method: str = "implicit"
 
     def __post_init__(self) -> None:
         n = check_int("dof", self.dof, lo=1)
@@ -166,11 +163,9 @@ class DOBParams:
             check_positive("Y", vec, original=raw)
             mat = np.diag(vec)
         _set(self, "Y", frozen(mat))
-        _choice("method", self.method, ("implicit", "exact", "euler"))
 
     @classmethod
-    def from_bounds(cls, sigma: float, zeta_M: float, beta: float, dof: int = 6,
-                    method: str = "implicit") -> DOBParams:
+    def from_bounds(cls, sigma: float, zeta_M: float, beta: float, dof: int = 6) -> DOBParams:
         """Mohammadi et al. 2013 choice ``Y = c I`` with ``c = zeta_M/2 + beta*sigma``.
 
         ``sigma``: upper bound of ``lambda_max(M(q))``; ``zeta_M``: bound of ``||Mdot||``;
@@ -183,7 +178,7 @@ class DOBParams:
         check_range("zeta_M", z, lo=0.0, lo_open=False)
         b = as_float("beta", beta)
         check_positive("beta", b)
-        return cls(Y=0.5 * z + b * s, dof=dof, method=method)
+        return cls(Y=0.5 * z + b * s, dof=dof)
 
     def guaranteed_rate(self, sigma: float, zeta_M: float) -> float:
         """Exponential decay rate of ``V_do`` (10) that (11) guarantees, given bounds.

@@ -3,6 +3,7 @@ from core.position.baselines import PIDState, pid_torque, smc_surface, smc_switc
 from core.position.nftsmc import (
     nftsmc_accel,
     nftsmc_equivalent_accel,
+    nftsmc_equivalent_torque,
     nftsmc_reaching_accel,
     nftsmc_sdot,
     nftsmc_surface,
@@ -13,6 +14,6 @@ from core.position.observer import DOBState, dob_estimate, dob_init, dob_lyapuno
 __all__ = [
     "DOBState", "dob_init", "dob_estimate", "dob_update", "dob_lyapunov",
     "nftsmc_surface", "nftsmc_sdot", "nftsmc_equivalent_accel", "nftsmc_reaching_accel",
-    "nftsmc_accel", "nftsmc_torque",
+    "nftsmc_accel", "nftsmc_equivalent_torque", "nftsmc_torque",
     "PIDState", "pid_torque", "smc_surface", "smc_switch", "smc_torque",
 ]

@@ -6,7 +6,7 @@ The readable numpy versions in :mod:`core.position.nftsmc` and
 
 * :func:`nftsmc_kernel` -- eqs (13), (20)-(22)/(25): writes ``s`` and ``tau``.
 * :func:`dob_implicit_kernel` -- the backward-Euler NDOB step of
-  :func:`core.position.observer.dob_update` (``method="implicit"``): forms
+  :func:`core.position.observer.dob_update` (backward Euler): forms
   ``M + dt Y`` in a scratch matrix, Cholesky-factorises it in place, solves by
   forward/back substitution, updates ``z`` in place and writes ``xi_hat``.
 * :func:`controller_step` -- both in one call with packed buffers (few arguments,

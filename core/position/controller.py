@@ -36,8 +36,7 @@ from core.position._kernels import (
     make_work,
 )
 from core.position.baselines import pid_torque, smc_surface, smc_torque
-from core.position.nftsmc import nftsmc_accel
-from core.position.observer import DOBState, dob_init, dob_update
+from core.position.observer import DOBState, dob_init
 
 __all__ = ["DOBTrackingController", "LAWS"]
 
@@ -91,7 +90,6 @@ class DOBTrackingController:
         P = params.packed() if law == "nftsmc" else np.zeros((10, n))
         self._C = make_const(self._Y, P)
         self._mode = params.switching_code if law == "nftsmc" else 0
-        self._use_kernel = dob_params.method == "implicit"
         self._scratch = make_scratch(n)
         # per-step vectors live in rows of one work buffer (views), see core.position._kernels
         self._W = make_work(n)
@@ -152,7 +150,7 @@ class DOBTrackingController:
         if self.friction is not None:
             self._F_hat[:] = self.friction(qd)
         self._tau_prev[:] = self.last_tau
-        if self.law == "nftsmc" and self._use_kernel:
+        if self.law == "nftsmc":
             ok = controller_step(self._W, self._C, q, qd, q_d, qd_d, qdd_d, M, nle, dt, self._mode)
             if not ok:
                 raise SimulationDiverged("DOB: M + dt*Y not positive definite")
@@ -161,11 +159,7 @@ class DOBTrackingController:
             e = q - q_d
             ed = qd - qd_d
             xi = self.last_xi_hat
-            if self.law == "nftsmc":
-                a, s = nftsmc_accel(e, ed, self.params)
-                self.last_tau[:] = M @ (qdd_d + a) + nle + xi
-                self.last_s[:] = s
-            elif self.law == "pid":
+            if self.law == "pid":
                 self.e_int += e * dt
                 pid_torque(e, ed, self.e_int, qdd_d, M, nle, xi, self.params, out=self.last_tau)
             else:
@@ -180,13 +174,10 @@ class DOBTrackingController:
         if dt <= 0.0:
             self.last_xi_hat[:] = self.state.z - self._Y @ qd
             return
-        if self._use_kernel:
-            ok = dob_implicit_kernel(self.state.z, self._tau_prev, qd, M, nle, F_hat, self._Y, dt,
-                                     self.last_xi_hat, self._scratch)
-            if not ok:
-                raise SimulationDiverged("DOB: M + dt*Y not positive definite")
-        else:
-            self.last_xi_hat[:] = dob_update(self.state, self._tau_prev, qd, M, nle, dt, self.dob_params, F_hat)
+        ok = dob_implicit_kernel(self.state.z, self._tau_prev, qd, M, nle, F_hat, self._Y, dt,
+                                 self.last_xi_hat, self._scratch)
+        if not ok:
+            raise SimulationDiverged("DOB: M + dt*Y not positive definite")
 
     def _v(self, name: str, x) -> np.ndarray:
         a = np.ascontiguousarray(x, dtype=np.float64)

@@ -34,7 +34,7 @@ from core.params import NFTSMCParams
 __all__ = [
     "ERR_CLIP", "ACC_CLIP",
     "nftsmc_surface", "nftsmc_sdot", "nftsmc_equivalent_accel", "nftsmc_reaching_accel",
-    "nftsmc_accel", "nftsmc_torque",
+    "nftsmc_accel", "nftsmc_equivalent_torque", "nftsmc_torque",
 ]
 
 ERR_CLIP = 1.0e6
@@ -107,6 +107,16 @@ def nftsmc_accel(e, ed, params: NFTSMCParams) -> tuple[np.ndarray, np.ndarray]:
     s = nftsmc_surface(e, ed, params)
     a = nftsmc_equivalent_accel(e, ed, params) + nftsmc_reaching_accel(s, params)
     return np.clip(a, -ACC_CLIP, ACC_CLIP), s
+
+
+def nftsmc_equivalent_torque(e, ed, qdd_d, M, nle, xi_hat, params: NFTSMCParams) -> np.ndarray:
+    """Equivalent control ``tau_q`` of eq. (20) alone (no reaching term): ``sdot = 0`` if ``xi_hat = xi``."""
+    n = params.dof
+    M = np.asarray(M, dtype=np.float64)
+    if M.shape != (n, n):
+        raise InvalidShape("M", M, f"shape ({n}, {n})", f"got shape {M.shape}")
+    a = nftsmc_equivalent_accel(e, ed, params)
+    return M @ (_vec("qdd_d", qdd_d, n) + a) + _vec("nle", nle, n) + _vec("xi_hat", xi_hat, n)
 
 
 def nftsmc_torque(e, ed, qdd_d, M, nle, xi_hat, params: NFTSMCParams, out=None) -> np.ndarray:

@@ -13,16 +13,22 @@ This is Chen et al. 2000 with ``xi = -tau_d``.  Initialisation ``z(0) = Y qd(0)`
 
 Discretisation (one controller step ``[t_{k-1}, t_k]``, torque ``tau_{k-1}`` held):
 with ``u = tau - nle - F_hat + Y qd`` the z-dynamics are ``dz/dt = Y M^{-1} (u - z)``,
-linear in ``z``.  ``method="implicit"`` (default, also the kernel) is backward Euler
-with ``(qd, M, nle)`` taken at the *end* of the step (the newest measurement)::
+linear in ``z``.  We use backward (implicit) Euler with ``(qd, M, nle)`` taken at the
+*end* of the step (the newest measurement)::
 
     (M + dt Y) w = u - z_{k-1},     z_k = z_{k-1} + dt Y w
 
-i.e. ``z_k = z_{k-1} + dt Y M^{-1} (u - z_k)`` solved exactly with one SPD solve.  It is
-unconditionally stable and monotone for every ``dt`` (the error contracts by
-``(M + dt Y)^{-1} M`` per step), unlike explicit Euler, which oscillates for
-``dt lambda(Y M^{-1}) > 1`` and diverges beyond 2.  ``method="exact"`` is the
-zero-order-hold solution ``z_k = u + expm(-dt Y M^{-1}) (z_{k-1} - u)`` (reference only).
+i.e. ``z_k = z_{k-1} + dt Y M^{-1} (u - z_k)`` solved exactly with one SPD solve.
+For constant ``M``, ``nle``, ``xi`` it gives the error contraction
+``xi_tilde_k = (M + dt Y)^{-1} M xi_tilde_{k-1}`` exactly (tested): unconditionally
+stable and monotone for every ``dt``.  Rejected alternatives (see
+docs/RECONSTRUCTION_position.md): explicit Euler (needs start-of-step values to be
+consistent; error factor ``I - dt Y M^{-1}`` oscillates for ``dt lambda > 1`` and
+diverges beyond 2), and the zero-order-hold matrix exponential with ``u`` frozen at
+the end of the step (inconsistent: an O(dt) bias of ``xi_hat`` remains even for
+constant ``M`` and ``xi``, because ``u`` contains ``Y qd``, which moves within the step).
+With time-varying ``M``/``nle`` every scheme that freezes them over a step leaves an
+O(dt) residual in ``xi_hat`` (V_do floor ~ dt^2, measured in tests/test_observer.py).
 """
 from __future__ import annotations
 
@@ -70,9 +76,8 @@ def dob_update(state: DOBState, tau, qd, M, nle, dt: float, params: DOBParams,
     """Advance ``state.z`` over one step of length ``dt`` (in place) and return ``xi_hat``.
 
     ``tau`` is the torque applied during the step; ``qd``, ``M``, ``nle = C qd + G``
-    are evaluated at the end of the step (see the module docstring for the scheme
-    selected by ``params.method``).  ``F_hat`` is an explicitly modelled friction
-    torque (default 0: xi absorbs all friction).
+    are evaluated at the end of the step (backward Euler, see the module docstring).
+    ``F_hat`` is an explicitly modelled friction torque (default 0: xi absorbs all friction).
     """
     n = params.dof
     tau = _vec("tau", tau, n)
@@ -85,18 +90,12 @@ def dob_update(state: DOBState, tau, qd, M, nle, dt: float, params: DOBParams,
     Y = params.Y
     u = tau - nle - fh + Y @ qd
     z = state.z
-    if params.method == "implicit":
-        try:
-            c, low = scipy.linalg.cho_factor(M + dt * Y, lower=True)
-        except np.linalg.LinAlgError:
-            raise SimulationDiverged("DOB: M + dt*Y not positive definite") from None
-        w = scipy.linalg.cho_solve((c, low), u - z)
-        z_new = z + dt * (Y @ w)
-    elif params.method == "exact":
-        A = Y @ np.linalg.inv(M)
-        z_new = u + scipy.linalg.expm(-dt * A) @ (z - u)
-    else:  # explicit Euler
-        z_new = z + dt * (Y @ np.linalg.solve(M, u - z))
+    try:
+        c, low = scipy.linalg.cho_factor(M + dt * Y, lower=True)
+    except np.linalg.LinAlgError:
+        raise SimulationDiverged("DOB: M + dt*Y not positive definite") from None
+    w = scipy.linalg.cho_solve((c, low), u - z)
+    z_new = z + dt * (Y @ w)
     state.z = z_new
     return z_new - Y @ qd
 
