@@ -22,8 +22,9 @@ DT = 2e-4
 KE, BE, XE = 3500.0, 20.0, 0.055
 
 
-def closed_loop(ep: EstimatorParams, T: float, f_d: float = 15.0, ip: ImpedanceParams = ImpedanceParams()):
+def closed_loop(ep: EstimatorParams, T: float, f_d: float = 15.0, ip: ImpedanceParams | None = None):
     """AIC on the ideal-servo plant, readable components; yields (state-before, state-after, A, e_f, f)."""
+    ip = ImpedanceParams() if ip is None else ip
     st = EstimatorState.initial(ep)
     x, v = XE, 0.0
     e, ed = None, None
@@ -46,7 +47,7 @@ def test_lyapunov_non_increasing_and_exact_decrement(conv):
     g = ep.gammas
     v0 = None
     n_adapt = 0
-    for before, after, a, f in closed_loop(ep, 1.0):
+    for before, after, a, _f in closed_loop(ep, 1.0):
         vb = lyapunov_V(before, ep, BE, KE, XE)
         va = lyapunov_V(after, ep, BE, KE, XE)
         v0 = vb if v0 is None else v0
