@@ -34,6 +34,8 @@ in motion it is ``(k_e pen + b_e pen_rate) / (1 + d A / (W (1 - d)))`` minus a
 """
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 
@@ -128,7 +130,7 @@ class MujocoPlant(Plant):
         if self._native:
             self._map_native_contact()
         # auxiliary model + data for the model-term queries: rigid-body terms only
-        self._m_aux = spec.compile()
+        self._m_aux = copy.copy(m)  # mj_copyModel: independent deep copy
         self._m_aux.opt.disableflags |= (mujoco.mjtDisableBit.mjDSBL_CONSTRAINT | mujoco.mjtDisableBit.mjDSBL_SPRING
                                          | mujoco.mjtDisableBit.mjDSBL_DAMPER | mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self._d_aux = mujoco.MjData(self._m_aux)
@@ -140,7 +142,6 @@ class MujocoPlant(Plant):
         self._fc = np.zeros(3)
         # the only constraint rows are contact rows unless limits or frictionloss are on
         self._contact_rows_only = not (joint_limits or np.any(m.dof_frictionloss))
-        self._Mbuf = np.zeros((self.dof, self.dof))
 
     # ------------------------------------------------------------ model build
     def _load_spec(self) -> mujoco.MjSpec:

@@ -205,6 +205,8 @@ def test_native_contact_static_press_stiffness(model, press_plane, k_e):
     assert abs(ratio - 1.0) < 1e-4  # measured 1.000003 (3500) and 1.000001 (10000)
     assert abs(float(f @ n) - F) < 1e-3 * F
     assert np.allclose(p.contact_force_from_frames(), f, rtol=0, atol=1e-12)  # fast path == mj_contactForce
+    assert p.mj_model.body_mass.sum() == pytest.approx(model.total_mass(), rel=1e-15)  # contact geoms massless
+    assert np.allclose(p.mass_matrix(st.q), model.mass(st.q), rtol=0, atol=1e-12)
     d = p.mj_data  # the mapping's premise: efc_diagA is the constant W used for solref
     assert d.ncon == 1 and d.efc_diagA[0] == pytest.approx(p.contact_diag_approx, rel=1e-12)
 
