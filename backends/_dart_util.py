@@ -56,6 +56,14 @@ def spring_mapping(k_e: float, b_e: float, dt: float, mass: float | None, compen
     return mass, k_e * D, b_e * D
 
 
+def remove_collision_shapes(skel) -> None:
+    """Remove the collision aspect of every shape of ``skel`` (visual shapes stay)."""
+    for b in range(skel.getNumBodyNodes()):
+        for sn in skel.getBodyNode(b).getShapeNodes():
+            if sn.hasCollisionAspect():
+                sn.removeCollisionAspect()
+
+
 def _frame(normal: np.ndarray) -> np.ndarray:
     """Rotation whose z axis is ``normal`` (unit)."""
     a = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
@@ -95,10 +103,7 @@ class NativeWorkpiece:
         R = _frame(self.n)
         skel = plant.skeleton
         # ---- robot side: only the probe sphere collides
-        for b in range(skel.getNumBodyNodes()):
-            for sn in skel.getBodyNode(b).getShapeNodes():
-                if sn.hasCollisionAspect():
-                    sn.removeCollisionAspect()
+        remove_collision_shapes(skel)
         tool = skel.getBodyNode(plant.model.tool_frame)
         if tool is None:
             raise InvalidParameter("robot", plant.urdf_path, f"a URDF with a link named {plant.model.tool_frame!r} "

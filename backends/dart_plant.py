@@ -29,7 +29,7 @@ from __future__ import annotations
 import dartpy as dart
 import numpy as np
 
-from backends._dart_util import NativeWorkpiece, check_options
+from backends._dart_util import NativeWorkpiece, check_options, remove_collision_shapes
 from backends.base import Plant
 from core.errors import InvalidParameter
 from core.plant_models import FrictionParams
@@ -122,9 +122,11 @@ class DartPlant(Plant):
         if self.contact is not None and self.contact.mode == "native":
             self._workpiece = NativeWorkpiece(self, self.contact)
         else:
-            # no contact handled by DART: skip the broad/narrow phase entirely
-            w.getConstraintSolver().getCollisionOption().enableContact = False
+            # no contact handled by DART: drop the robot's collision shapes so that the per-step
+            # collision query has nothing to test (measured 14.8 -> 11.4 us per World.step);
+            # ConstraintSolver.getCollisionOption() returns a copy, so enableContact cannot be switched off
             skel.disableSelfCollisionCheck()
+            remove_collision_shapes(skel)
         self._q = np.zeros(self.dof)
         self._qd = np.zeros(self.dof)
         self._read_state()

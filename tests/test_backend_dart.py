@@ -42,6 +42,8 @@ def test_loader_normalisations_in_effect(model):
             assert not jt.areLimitsEnforced()
             assert jt.getActuatorType() == dart.dynamics.ActuatorType.FORCE
     assert not p.world.getDeactivationOptions().mEnabled
+    assert not any(s.getBodyNode(b).getShapeNodes()[k].hasCollisionAspect()  # no DART collision without native
+                   for b in range(s.getNumBodyNodes()) for k in range(s.getBodyNode(b).getNumShapeNodes()))
     # inertias from the file: the same total mass as Pinocchio (DART also keeps the fixed base link)
     masses = sum(s.getBodyNode(b).getMass() for b in range(s.getNumBodyNodes()))
     base = s.getBodyNode(0).getMass()
