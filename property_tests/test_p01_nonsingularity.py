@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from hypothesis import example, find, given, settings
 from hypothesis import strategies as st
+from strategies import budget, floats, nftsmc_gains, spd_matrices, state_vectors
 
 from core.params import NFTSMCParams
 from core.position import nftsmc_torque
 from core.position._kernels import make_scratch, nftsmc_kernel
 from core.position.surfaces import tsmc_equivalent
-from strategies import budget, floats, nftsmc_gains, spd_matrices, state_vectors
 
 N = 3
 SWITCHING = st.sampled_from(["fal", "sig", "sgn"])

@@ -7,9 +7,9 @@ import math
 import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
+from strategies import budget, floats, log_floats
 
 from core import switching as sw
-from strategies import budget, floats, log_floats
 
 S = floats(-1e6, 1e6)
 WIDTH = log_floats(1e-6, 1e3)
