@@ -5,6 +5,11 @@
   The paper's ``f_o`` "compensates static friction at start-up"; we read it as a
   break-away increment that acts in the direction of motion (a constant offset
   torque that acts at rest would not be friction).  See docs/RECONSTRUCTION.md.
+  ``eps`` (rad/s) smooths sgn: the friction is applied as an explicit torque, so
+  its slope ``(f_c + f_o) / eps`` acts like a viscous gain that must satisfy
+  ``dt (f_c + f_o) / (eps M_ii) < 1`` on every joint or the velocity flips sign
+  each step (light wrist joints at 1 kHz).  The default 0.05 rad/s keeps the
+  paper's scenarios well inside that bound.
 * :class:`SensorParams` / :class:`ForceSensor`: six-axis F/T sensor model: white
   noise, quantisation to the resolution (0.05 N, the paper's sensor), sampling at
   the control rate, optional one-cycle delay (the paper's 1 ms UDP cycle).
@@ -27,7 +32,7 @@ class FrictionParams:
     f_c: object = 0.0
     f_v: object = 0.0
     f_o: object = 0.0
-    eps: float = 1e-3
+    eps: float = 0.05
     dof: int = 6
 
     def __post_init__(self) -> None:
