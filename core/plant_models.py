@@ -51,10 +51,21 @@ class FrictionParams:
 
     @classmethod
     def ur5_like(cls, dof: int = 6) -> FrictionParams:
-        """Moderate harmonic-drive-like friction used by the paper scenarios (ours, not the paper's)."""
-        return cls(f_c=[1.5, 1.5, 1.0, 0.3, 0.3, 0.3][:dof] if dof == 6 else 0.5,
-                   f_v=[0.8, 0.8, 0.5, 0.15, 0.15, 0.15][:dof] if dof == 6 else 0.2,
-                   f_o=[0.3, 0.3, 0.2, 0.05, 0.05, 0.05][:dof] if dof == 6 else 0.05, dof=dof)
+        """Moderate harmonic-drive-like friction for the paper scenarios (ours, not the paper's).
+
+        Chosen so that ``dt (f_c + f_o) / (eps M_ii) <= 0.6`` at dt = 1 ms for the
+        smallest diagonal inertias of the project's arm (0.23, 1.0, 0.63, 0.034,
+        0.052, 0.0013 kg m^2): the light last joint gets a small Coulomb term.
+        """
+        if dof != 6:
+            return cls(f_c=0.5, f_v=0.2, f_o=0.05, dof=dof)
+        return cls(f_c=[1.5, 1.5, 1.0, 0.3, 0.3, 0.03], f_v=[0.8, 0.8, 0.5, 0.15, 0.15, 0.01],
+                   f_o=[0.3, 0.3, 0.2, 0.05, 0.05, 0.005], dof=dof)
+
+    def explicit_stability_margin(self, M_diag, dt: float) -> np.ndarray:
+        """``dt (f_c + f_o) / (eps M_ii) + dt f_v / M_ii`` per joint (must stay below 1)."""
+        M_diag = np.asarray(M_diag, dtype=np.float64)
+        return dt * (self.f_c + self.f_o) / (self.eps * M_diag) + dt * self.f_v / M_diag
 
     @property
     def is_zero(self) -> bool:
