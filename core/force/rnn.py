@@ -123,7 +123,7 @@ def rnn_forward(cfg, theta, x, zprev, h, y, o):
         if yj > 0.0:
             oj = yj
         else:
-            oj = alpha * math.expm1(yj)
+            oj = alpha * (math.exp(yj) - 1.0)  # torch uses expm1: differs by <= 1 ulp of alpha
         o[j] = oj
         kr += theta[o1 + j] * oj
         br += theta[o2 + j] * oj
@@ -156,7 +156,7 @@ def rnn_grad(cfg, theta, x, zprev, h, y, o, k_raw, b_raw, d_k, d_b, grad):
         if y[j] > 0.0:
             gy = go
         else:
-            gy = go * (alpha * math.exp(y[j]))
+            gy = go * (o[j] + alpha)  # ELU'(y) = alpha e^y = ELU(y) + alpha for y <= 0
         grad[ou + j] = gy * zprev[j]
         grad[obias + j] = gy
         for i in range(n1):
@@ -193,27 +193,34 @@ def rnn_update(cfg, theta, vel, grad):
     ou = ow + n2 * n1
     obias = ou + n2
     o1 = obias + n2
-    start = 0 if cfg[R_LEARN_RBF] != 0.0 else ow
     wmax, womax, umax = cfg[R_WMAX], cfg[R_WOMAX], cfg[R_UMAX]
-    dfc, wmin = cfg[R_DFCLIP], cfg[R_WIDTH_MIN]
-    for q in range(start, theta.shape[0]):
+    if cfg[R_LEARN_RBF] != 0.0:
+        dfc, wmin = cfg[R_DFCLIP], cfg[R_WIDTH_MIN]
+        for q in range(0, ob):
+            v = mom * vel[q] - eta * grad[q]
+            vel[q] = v
+            theta[q] = _clip(theta[q] + v, -dfc, dfc)
+        for q in range(ob, ow):
+            v = mom * vel[q] - eta * grad[q]
+            vel[q] = v
+            t = theta[q] + v
+            theta[q] = t if t > wmin else wmin
+    for q in range(ow, ou):
         v = mom * vel[q] - eta * grad[q]
         vel[q] = v
-        t = theta[q] + v
-        if q < ob:
-            t = _clip(t, -dfc, dfc)
-        elif q < ow:
-            if t < wmin:
-                t = wmin
-        elif q < ou:
-            t = _clip(t, -wmax, wmax)
-        elif q < obias:
-            t = _clip(t, -umax, umax)
-        elif q < o1:
-            t = _clip(t, -wmax, wmax)
-        else:
-            t = _clip(t, -womax, womax)
-        theta[q] = t
+        theta[q] = _clip(theta[q] + v, -wmax, wmax)
+    for q in range(ou, obias):
+        v = mom * vel[q] - eta * grad[q]
+        vel[q] = v
+        theta[q] = _clip(theta[q] + v, -umax, umax)
+    for q in range(obias, o1):
+        v = mom * vel[q] - eta * grad[q]
+        vel[q] = v
+        theta[q] = _clip(theta[q] + v, -wmax, wmax)
+    for q in range(o1, theta.shape[0]):
+        v = mom * vel[q] - eta * grad[q]
+        vel[q] = v
+        theta[q] = _clip(theta[q] + v, -womax, womax)
 
 
 @njit(cache=True)
