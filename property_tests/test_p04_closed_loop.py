@@ -1,0 +1,74 @@
+"""Property 4: closed loop DOB-NFTSMC (25) on the 6-DOF reference plant.
+
+Random valid gains and bounded disturbances never diverge and the tracking error stays
+below a bound computed from them.  The loop starts on the reference (e = ed = 0,
+xi_hat(0) = xi(0) = 0) and holds q_d; the disturbance torque ramps in with rate <= r.
+
+Bound (stated, computed before the run):
+1. DOB residual (9)-(11) with ``Y = c I``, ``Mdot ~ 0`` at the held pose:
+   ``|xi~| <= X := sqrt(sigma/sigma_min) sigma r / c``  (see test_p07);
+2. acceleration residual ``|M^-1 xi~|_inf <= D := X / sigma_min``;
+3. ``sdot = -Lambda (m s + n fal(s) - d)``: ``|s_i|`` never leaves ``[0, S_i]`` with
+   ``m S + n fal(S) = D`` (s starts at 0);
+4. ``|s| <= S`` keeps ``|e_i| <= E_i`` with ``E + k1 E^gamma1 = S`` (the sliding relation
+   (13): where ``|e| + k1|e|^g1 > S``, ed has the sign of -e).
+Asserted: ``max_t |e_i(t)| <= E_i + allowance``, allowance ``= 1e-6 rad`` (discrete step).
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.optimize import brentq
+from strategies import budget, floats, log_floats, nftsmc_gains
+
+import backends
+from core.model import RobotModel
+from core.params import DOBParams
+from core.position.controller import DOBTrackingController
+from core.runner import Disturbance, run_closed_loop
+
+DT = 1e-3
+T = 0.5
+Q0 = np.array([0.0, -1.2, 1.5, -0.3, 1.2, 0.0])
+
+
+@functools.cache
+def _setup():
+    return backends.make("reference", dt=DT), RobotModel()
+
+
+def _fal(s, kappa, phi):
+    return s * phi ** (kappa - 1.0) if s <= phi else s ** kappa
+
+
+@budget(ci=8, dev=30, fuzz=10_000)
+@given(nftsmc_gains(dof=6, K=(0.5, 10.0), mn=(1.0, 50.0), phi=(1e-3, 0.05), gamma1_max=6.0),
+       log_floats(20.0, 500.0), st.lists(floats(-5.0, 5.0), min_size=6, max_size=6), floats(0.05, 0.2))
+def test_tracking_error_below_computed_bound(p, c, tau_d, ramp):
+    """Region: gains of ``nftsmc_gains(dof=6, K in [0.5, 10], m, n in [1, 50], phi in
+    [1e-3, 0.05], gamma1 <= 6)``, Y = c I with c in [20, 500], constant disturbance torque
+    |tau_d,i| <= 5 N m ramped in over 0.05-0.2 s, pose Q0 held, 0.5 s at dt = 1 ms."""
+    plant, model = _setup()
+    tau_d = np.array(tau_d)
+    ctrl = DOBTrackingController(model, "nftsmc", p, DOBParams(Y=c, dof=6),
+                                 reference=lambda t: (Q0, np.zeros(6), np.zeros(6)))
+    dist = Disturbance(0.0, 10.0, tau=tau_d, ramp=ramp)
+    df = run_closed_loop(plant, ctrl, T, Q0, disturbances=(dist,))
+    q = df[[f"q{i + 1}" for i in range(6)]].to_numpy()
+    assert np.all(np.isfinite(q))
+    lam = np.linalg.eigvalsh(model.mass(Q0))
+    smin, sigma = float(lam[0]) * 0.99, float(lam[-1]) * 1.01
+    r = float(np.linalg.norm(tau_d)) / ramp
+    X = np.sqrt(sigma / smin) * sigma * r / c
+    D = X / smin
+    err = np.max(np.abs(q - Q0), axis=0)
+    for i in range(6):
+        m, n, kap, phi = (float(getattr(p, a)[i]) for a in ("m", "n", "kappa", "phi"))
+        S = brentq(lambda s, m=m, n=n, kap=kap, phi=phi: m * s + n * _fal(s, kap, phi) - D, 0.0, 1e6) \
+            if D > 0 else 0.0
+        k1, g1 = float(p.k1[i]), float(p.gamma1[i])
+        E = brentq(lambda x, k1=k1, g1=g1, S=S: x + k1 * x ** g1 - S, 0.0, S) if S > 0 else 0.0
+        assert err[i] <= E + 1e-6, (i, err[i], E, S, D)
