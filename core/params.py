@@ -250,3 +250,21 @@ class SMCParams:
 
 
 # force-loop parameters are re-exported here by core/force
+from core.force.params import (  # noqa: E402  (re-export; core.force.params does not import this module)
+    ContactParams,
+    EstimatorParams,
+    ImpedanceParams,
+    KalmanEstimatorParams,
+    RNNParams,
+)
+from core.plant_models import FrictionParams, SensorParams  # noqa: E402
+
+__all__ += [
+    "ContactParams",
+    "EstimatorParams",
+    "ImpedanceParams",
+    "KalmanEstimatorParams",
+    "RNNParams",
+    "FrictionParams",
+    "SensorParams",
+]
