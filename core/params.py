@@ -8,7 +8,7 @@ unknown keywords raise ``TypeError``.
 
 Symbols follow Wei et al. 2026: (13)-(16) for ``gamma1, gamma2, K1, K2``; (21) for
 ``m, n, h``; (23)-(24) for ``kappa, phi``; (5)-(7) for the observer gain
-``Y = gamma_tilde^{-1}``.  See docs/RECONSTRUCTION_position.md for defaults.
+``Y = gamma_tilde^{-1}``.  See docs/RECONSTRUCTION.md (section P) for defaults.
 """
 from __future__ import annotations
 

@@ -191,7 +191,7 @@ def test_closed_loop_tracking_two_link(law, params):
         qd = qd + dt * arm.qdd(q, qd, tau, xi)
         q = q + dt * qd
         err.append(np.max(np.abs(q - _ref(t + dt)[0])))
-    # measured (see RECONSTRUCTION_position.md): all three end well below the 0.2 rad start
+    # measured (see RECONSTRUCTION.md (section P)): all three end well below the 0.2 rad start
     assert max(err[-500:]) < 0.02
     assert np.all(np.isfinite(ctl.last_xi_hat))
 

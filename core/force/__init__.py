@@ -1,7 +1,7 @@
 """Force loop of the controller core: contact (38), impedance (39)-(41), adaptive
 estimator (47)-(57), recurrent variable-impedance network (60)-(62), controllers.
 
-See docs/RECONSTRUCTION_force.md for every reconstruction choice.
+See docs/RECONSTRUCTION.md (section F) for every reconstruction choice.
 """
 from core.force.contact import InclinedPlane, Plane, SplineSurface, contact_force
 from core.force.controllers import (

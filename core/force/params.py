@@ -1,7 +1,7 @@
 """Validated, frozen parameter dataclasses of the force loop (eqs. (38)-(62)).
 
 Every default is documented next to its field and collected, with its reason and
-its alternative, in ``docs/RECONSTRUCTION_force.md``.  The paper's Table 1 (the
+its alternative, in ``docs/RECONSTRUCTION.md (section F)``.  The paper's Table 1 (the
 network/impedance parameter table) is lost, so the defaults follow
 ``equations.md`` section 8 "Table 1 (lost)" and are *not* tuned to Fig. 10.
 

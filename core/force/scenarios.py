@@ -8,7 +8,7 @@ Ts = 0.2 ms, k_e = 3500 N/m, x_e = 0.055 m.  Cases:
 * ``"c"`` x_e 0.055 -> 0.065 m;
 * ``"d"`` f_d 15 -> 30 N.
 
-Reconstruction choices (docs/RECONSTRUCTION_force.md): the paper gives neither the
+Reconstruction choices (docs/RECONSTRUCTION.md (section F)): the paper gives neither the
 event time nor the shape of the "sudden" change.  The event is at ``t_event = 1.5 s``
 (the paper's case-a transients settle within 0.63 s, so the loop is stationary by
 then) and the change is a linear ramp of ``ramp = 0.2 s`` by default: equations.md

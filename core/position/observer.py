@@ -22,7 +22,7 @@ i.e. ``z_k = z_{k-1} + dt Y M^{-1} (u - z_k)`` solved exactly with one SPD solve
 For constant ``M``, ``nle``, ``xi`` it gives the error contraction
 ``xi_tilde_k = (M + dt Y)^{-1} M xi_tilde_{k-1}`` exactly (tested): unconditionally
 stable and monotone for every ``dt``.  Rejected alternatives (see
-docs/RECONSTRUCTION_position.md): explicit Euler (needs start-of-step values to be
+docs/RECONSTRUCTION.md (section P)): explicit Euler (needs start-of-step values to be
 consistent; error factor ``I - dt Y M^{-1}`` oscillates for ``dt lambda > 1`` and
 diverges beyond 2), and the zero-order-hold matrix exponential with ``u`` frozen at
 the end of the step (inconsistent: an O(dt) bias of ``xi_hat`` remains even for
