@@ -69,7 +69,15 @@ def _max_jump(t, x, t0=None, t1=None) -> float:
     return float(np.max(np.abs(np.diff(x[m]))))
 
 
+def _time_to_reach_window(t, x, threshold: float, t0=None, t1=None) -> float:
+    """core.metrics.time_to_reach restricted to [t0, t1] (time after which |x| stays below threshold)."""
+    t = np.asarray(t, dtype=np.float64)
+    m = np.ones(t.size, dtype=bool) if t1 is None else t <= t1
+    return metrics.time_to_reach(t[m], np.asarray(x, dtype=np.float64)[m], threshold, t0)
+
+
 METRICS = {
+    "time_to_reach_window": _time_to_reach_window,
     "peak": metrics.peak,
     "minimum": metrics.minimum,
     "overshoot_pct": metrics.overshoot_pct,
@@ -123,7 +131,12 @@ def _c_pair_margin(v):  # v = [a1, b1, a2, b2, ...]: min_i (a_i - b_i)
     return min(v[i] - v[i + 1] for i in range(0, len(v), 2))
 
 
-COMBINE = {"pair_margin": _c_pair_margin,
+def _c_ratio_halves(v):  # mean(first half) / mean(second half)
+    h = len(v) // 2
+    return float(np.mean(v[:h]) / np.mean(v[h:]))
+
+
+COMBINE = {"pair_margin": _c_pair_margin, "ratio_halves": _c_ratio_halves,
            "first": _c_first, "improve_pct": _c_improve_pct, "margin": _c_margin, "ratio": _c_ratio,
            "diff": _c_diff, "min": _c_min, "max": _c_max, "top2_margin": _c_top2_margin}
 

@@ -99,7 +99,7 @@ def _press_run(backend, case, kind, ctx):
     df = run_closed_loop(plant, ctrl, T, q0, on_step=on_step)
     ftrue = df[["fx_true", "fy_true", "fz_true"]].to_numpy() @ n
     plant.close()
-    return df["t"].to_numpy()[:-1], ftrue[:-1], df.iloc[:-1]
+    return df["t"].to_numpy(), ftrue, df
 
 
 def _measure_case(r, backend, variant, case, tr, t, scen):
@@ -178,8 +178,8 @@ def _emit(r, backend, variant, tag, runs, scen):
         for kind in ("aic", "avic"):
             df = runs[case][kind][2]
             cols[f"f_{kind}"] = runs[case][kind][1]
-            for s in ("K_d", "B_d", "k_e_hat", "x_e_hat"):
-                if s in df:
+            for s in ("K_d", "B_d"):
+                if s in df and kind == "avic":
                     cols[f"{s}_{kind}"] = df[s].to_numpy()
         cols["f_d"] = runs[case]["aic"][2]["f_d"].to_numpy()
         if case == "c":

@@ -45,7 +45,7 @@ def run(backend, part, ctx) -> Result:
     tr = r.add_trace("fig5_force1d", out)
     r.measure("fig5.force_error_vs_stiffness", "force1d", tr, ("f_k50", "f_k400"), "steady_state_error",
               combine="diff", scenario="fig5", target=FD)
-    r.measure("fig5.force_error_vs_damping", "force1d", tr, ("df_b30", "df_b240"), "peak", combine="diff",
+    r.measure("fig5.force_error_vs_damping", "force1d", tr, ("df_b30", "df_b240"), "peak", combine="diff", t0=0.1,
               scenario="fig5")
     r.info["choices"] = {"fig5": "basic impedance on the 1-DOF plant; stiffness sweep with x_d 2 mm short of "
                                  "x_e + f_d/k_e (k = 50 vs 400, b = 60); damping sweep with ideal x_d (b = 30 vs 240, "

@@ -1,7 +1,7 @@
 """Fig. 7: TSMC, NTSMC, FTSMC, NFTSMC surfaces on the double integrator from e(0) = 1.
 
 Paper values gamma1 = 3, gamma2 = 1.5, K1 = 6, K2 = 5, h = 0.1 (reaching exponent);
-m = n = 1 (ours); FTSMC alpha = 0.2 (ours); RK4 at 1 ms, 12 s.  Both gain conventions
+m = n = 1 (ours); FTSMC alpha = 0.2 (ours); RK4 at 2 ms, 12 s.  Both gain conventions
 (literal multipliers and the reciprocal reading, equations.md sec. 4) are run; the
 literal one is primary.
 """
@@ -14,7 +14,7 @@ from core.position.surfaces import KINDS, simulate_surface
 from paper_repro.scenarios.common import Result
 
 FIGURES = ("fig7",)
-T, DT, TOL = 12.0, 1e-3, 1e-3
+T, DT, TOL = 12.0, 2e-3, 1e-3
 
 
 def jobs(backends6):
@@ -35,14 +35,14 @@ def run(backend, part, ctx) -> Result:
         r.measure("fig7.nftsmc.fastest", "model", tr, order, "time_to_reach", combine="margin", scenario="fig7",
                   variant=variant, threshold=TOL)
         r.measure("fig7.nftsmc.steepest", "model", tr, order, "max_abs_error", combine="margin", scenario="fig7",
-                  variant=variant, t0=0.9995, t1=1.0005)
+                  variant=variant, t0=0.999, t1=1.001)
         r.measure("abstract.no_singularity", "model", tr, "u_nftsmc", "max_abs_error", scenario="fig7",
                   variant=variant)
         for k in KINDS:
             r.measure(None, "model", tr, f"e_{k}", "time_to_reach", scenario="fig7", controller=k,
                       label="t(|e|<1e-3) [s]", variant=variant, threshold=TOL)
         r.info.setdefault("n_clipped", {})[conv] = {k: s["n_clipped"] for k, s in sims.items()}
-    r.info["choices"] = {"fig7": "double integrator e''=u, e(0)=1, m=n=1 (ours), FTSMC alpha=0.2 (ours), RK4 1 ms; "
+    r.info["choices"] = {"fig7": "double integrator e''=u, e(0)=1, m=n=1 (ours), FTSMC alpha=0.2 (ours), RK4 2 ms; "
                                  "singular TSMC/FTSMC equivalent control clipped at 1e3; literal gains primary, "
                                  "reciprocal reading as variant"}
     return r

@@ -1,0 +1,208 @@
+"""Write claims.csv, cross_sim.csv/.md, run.json and REPORT.md (each atomically)."""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from paper_repro import calibration
+from paper_repro.audit import audit
+
+__all__ = ["write_all", "rewrite", "CLAIM_COLUMNS"]
+
+CLAIM_COLUMNS = ("claim_id", "source", "quantity", "backend", "paper_value", "measured", "unit", "tolerance",
+                 "verdict", "trace", "signal", "variant", "expected", "kind", "role", "recipe", "note")
+
+
+def _atomic(path: Path, text: str) -> None:
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", newline="") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def _csv(rows, cols) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(cols), extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def _num(s, nd=4):
+    try:
+        v = float(s)
+    except (TypeError, ValueError):
+        return s or ""
+    if math.isinf(v) or math.isnan(v):
+        return str(v)
+    return f"{v:.{nd}g}"
+
+
+def cross_sim(results) -> list[dict]:
+    import backends as _b
+
+    six = set(_b.available())
+    groups: dict = {}
+    for res in results:
+        for r in res["rows"]:
+            m = r["m"]
+            if m.backend not in six:
+                continue
+            key = (m.scenario, m.controller, m.claim_id or m.label, m.variant)
+            groups.setdefault(key, {})[m.backend] = r["value"]
+    out = []
+    order = [b for b in _b.available()]
+    for (sc, ctl, metric, var), vals in sorted(groups.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+        fin = [v for v in vals.values() if math.isfinite(v)]
+        row = {"scenario": sc, "controller": ctl, "metric": metric, "variant": var}
+        for b in order:
+            row[b] = repr(vals[b]) if b in vals else ""
+        if len(fin) == len(vals) and fin:
+            sp = max(fin) - min(fin)
+            row["spread"] = repr(sp)
+            mean = float(np.mean(np.abs(fin)))
+            row["rel_spread"] = repr(sp / mean) if mean > 0 else "0.0"
+        else:
+            row["spread"] = row["rel_spread"] = "inf/nan"
+        out.append(row)
+    return out
+
+
+def _versions() -> dict:
+    import backends as _b
+
+    v = {"python": platform.python_version()}
+    for name in _b.available():
+        v.update(_b.versions(name))
+    import numba
+    import numpy
+    import torch
+
+    v.update({"numpy": numpy.__version__, "numba": numba.__version__, "torch": torch.__version__})
+    return v
+
+
+def write_all(out: Path, rows, results, cal, wall, jobs) -> dict:
+    out = Path(out)
+    _atomic(out / "claims.csv", _csv(rows, CLAIM_COLUMNS))
+    cs = cross_sim(results)
+    import backends as _b
+
+    cols = ["scenario", "controller", "metric", "variant", *_b.available(), "spread", "rel_spread"]
+    _atomic(out / "cross_sim.csv", _csv(cs, cols))
+    md = ["# Cross-simulator table", "", "Each scenario x controller x metric on every 6-DOF plant; spread = max - min "
+          "across plants, rel_spread = spread / mean |value|.", "",
+          "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in cs:
+        md.append("| " + " | ".join(_num(r.get(c, "")) if c not in cols[:4] else str(r.get(c, "")) for c in cols)
+                  + " |")
+    _atomic(out / "cross_sim.md", "\n".join(md) + "\n")
+    choices, errors, secs = {}, [], {}
+    for res in results:
+        choices.update(res["info"].get("choices", {}))
+        if res["error"]:
+            errors.append(("/".join(res["job"]), res["error"]))
+        secs["/".join(res["job"])] = round(res["seconds"], 2)
+    run = {"wall_seconds": wall, "jobs": jobs, "job_seconds": secs, "choices": choices,
+           "errors": [e[0] for e in errors], "versions": _versions(),
+           "n_clipped_fig7": next((r["info"]["n_clipped"] for r in results if "n_clipped" in r["info"]), None)}
+    _atomic(out / "run.json", json.dumps(run, indent=2, sort_keys=True) + "\n")
+    _atomic(out / "REPORT.md", render(rows, run, cal))
+    counts: dict = {}
+    for r in rows:
+        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+    unexpected = [r for r in rows if r["expected"] == "reproduced" and r["verdict"] != "reproduced"]
+    return {"counts": counts, "errors": errors, "unexpected": unexpected}
+
+
+def rewrite(out: Path) -> None:
+    out = Path(out)
+    with open(out / "claims.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    with open(out / "run.json") as f:
+        run = json.load(f)
+    _atomic(out / "REPORT.md", render(rows, run, calibration.load()))
+
+
+def render(rows, run, cal) -> str:
+    from paper_repro.scenarios.common import rnn_table
+
+    L = ["# Reproduction report: Wei et al. 2026, Sci Rep 16:4190", "",
+         f"Generated by `python -m paper_repro run --jobs {run['jobs']}`; wall time **{run['wall_seconds']:.1f} s**.",
+         "Every row of `claims.csv` names the trace CSV and column(s) it was computed from, and the recipe "
+         "(core.metrics function + arguments) that recomputes it.", ""]
+    prim = [r for r in rows if r["variant"] in ("primary", "")]
+    backs = sorted({r["backend"] for r in prim})
+    L += ["## Verdicts per plant (primary variant)", "", "| plant | reproduced | deviates | not-simulable |",
+          "|---|---|---|---|"]
+    for b in backs:
+        rb = [r for r in prim if r["backend"] == b]
+        L.append(f"| {b} | " + " | ".join(str(sum(r['verdict'] == v for r in rb))
+                                          for v in ("reproduced", "deviates", "not-simulable")) + " |")
+    L += ["", "Plants: `model` = closed forms / double integrator; `force1d` = the 1-DOF normal-direction force "
+          "plant (backends/reference/force1d.py); the others are the 6-DOF plants (same controller code).", ""]
+    varis = sorted({r["variant"] for r in rows if r["variant"] not in ("primary", "")})
+    if varis:
+        L += ["## Variants (gain convention, step vs ramp)", "", "| variant | plant | reproduced | deviates |",
+              "|---|---|---|---|"]
+        for v in ["primary", *varis]:
+            for b in backs:
+                rv = [r for r in rows if r["variant"] == v and r["backend"] == b and r["role"] == "validate"]
+                if rv and (v != "primary" or b in ("force1d", "reference")):
+                    L.append(f"| {v} | {b} | {sum(r['verdict'] == 'reproduced' for r in rv)} | "
+                             f"{sum(r['verdict'] == 'deviates' for r in rv)} |")
+        L += ["", "Counts over validation claims only. Primary = what the paper literally says (Gamma = P^-1 in (57), "
+              "ideal steps in Fig. 10, literal K1/K2 multipliers in (13)).", ""]
+    L += ["## Calibration split", "", "Calibrated on (and only on): " + ", ".join(f"`{k}` = {v}" for k, v in
+                                                                               cal["subset"].items()) + ".",
+          f"Objective: {cal['objective_definition']}; exhaustive grid {cal['grid']}; fixed {cal['fixed']}. "
+          f"Recompute: `{cal['command']}`.", "", "| convention | b | k | x_e0 | objective | max [N] | settling [s] |",
+          "|---|---|---|---|---|---|---|"]
+    for conv, c in cal["conventions"].items():
+        L.append(f"| {conv} | {c['b']} | {c['k']} | {c['x_e0']} | {c['objective']:.4g} | {c['max']:.4g} | "
+                 f"{c['settling']:.4g} |")
+    cal_ids = sorted({r["claim_id"] for r in rows if r["role"].startswith("calibrate")})
+    L += ["", f"Calibration claims (never used to validate): {', '.join(cal_ids)}. Every other simulable claim "
+          "validates. Not calibrated (a-priori defaults): NFTSMC m = n = 5, h = kappa = 0.5, phi = 0.01; DOB Y = 20 I; "
+          "SMC c = 5; the network (Table 1).", ""]
+    L += ["## Table 1 (lost in the paper): the network parameters we use (ours)", "", "| parameter | value |",
+          "|---|---|"]
+    for k, v in rnn_table(cal).items():
+        L.append(f"| {k} | {v} |")
+    L += ["", "## Audit of the paper's own numbers", "", "| item | statements | computed | consistent | comment |",
+          "|---|---|---|---|---|"]
+    for a in audit():
+        L.append(f"| {a['item']} | {a['statements']} | {a['computed']} | {'yes' if a['consistent'] else 'NO'} | "
+                 f"{a['comment']} |")
+    L += ["", "## Scenario choices", ""]
+    for k, v in sorted(run["choices"].items()):
+        L.append(f"- **{k}**: {v}")
+    if run.get("n_clipped_fig7"):
+        L.append(f"- Fig. 7 clipped singular evaluations: {run['n_clipped_fig7']}")
+    L += ["", "## Every claim row", "", "| claim | plant | variant | paper | measured | tol | verdict | expected | "
+          "trace:signal |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        tr = f"[{r['trace']}]({r['trace']}):`{r['signal'][:40]}`" if r["trace"] else ""
+        L.append(f"| {r['claim_id']} | {r['backend']} | {r['variant']} | {_num(r['paper_value'])} {r['unit']} | "
+                 f"{_num(r['measured'])} | {r['tolerance']} | **{r['verdict']}** | {r['expected']} | {tr} |")
+    notes = {r["claim_id"]: r["note"] for r in rows if r["note"]}
+    if notes:
+        L += ["", "## Causes and notes", ""]
+        for k, v in notes.items():
+            L.append(f"- `{k}`: {v}")
+    L += ["", "## Figures", ""]
+    figdir = Path("figures")
+    for name in ("fig3", "fig5", "fig7", "fig8", "fig9", "fig10", "fig15", "fig16_17"):
+        L.append(f"- [{name}]({figdir / (name + '.png')})")
+    L += ["", "## Versions", "", ", ".join(f"{k} {v}" for k, v in sorted(run["versions"].items())),
+          "", "Job times (s): " + ", ".join(f"{k} {v}" for k, v in sorted(run["job_seconds"].items()))]
+    if run["errors"]:
+        L += ["", "## ERRORS", "", *[f"- {e}" for e in run["errors"]]]
+    return "\n".join(L) + "\n"

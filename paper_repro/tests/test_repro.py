@@ -1,0 +1,108 @@
+"""Reproduction checks: registry, recomputation from traces, determinism, expected verdicts."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from paper_repro import calibration, scenarios
+from paper_repro.audit import audit
+from paper_repro.measure import Measurement, evaluate, read_trace, write_trace
+from paper_repro.pipeline import claim_rows
+from paper_repro.registry import load_claims
+from paper_repro.verdict import judge
+
+RESULTS = Path(__file__).resolve().parents[2] / "results"
+
+
+def test_registry_loads_and_covers_the_issue():
+    ids = {c.claim_id for c in load_claims()}
+    for must in ("fig10a.aic.max", "fig10a.avic.ss_error", "fig10d.avic.max", "fig7.nftsmc.fastest",
+                 "fig8.nftsmc_vs_smc.faster_pct", "abstract.pid_improvement", "conclusion.smc_improvement",
+                 "fig15.aic.peak", "fig17.joints34.largest", "abstract.roughness", "conclusion.latency",
+                 "table1.network", "conclusion.adjust_62pct"):
+        assert must in ids
+
+
+def test_calibration_subset_is_not_validated():
+    cal = calibration.load()
+    for cid in cal["subset"]:
+        c = next(c for c in load_claims() if c.claim_id == cid)
+        assert c.role == "calibrate"
+
+
+def test_calibration_cheap_recompute():
+    cal = calibration.load()
+    best = cal["conventions"]["inverse"]
+    J, mx, st = calibration.objective(best["b"], best["k"], best["x_e0"], "inverse")
+    assert J == best["objective"] and mx == best["max"] and st == best["settling"]
+
+
+def test_audit_finds_the_known_inconsistencies():
+    items = {a["item"]: a["consistent"] for a in audit()}
+    assert items["Fig. 10a ss-error reduction"] is False
+    assert items["Tracking error unit"] is False
+    assert items["Surface roughness"] is False
+    assert items["Fig. 10a overshoot reduction"] is True
+
+
+def test_determinism_and_exact_roundtrip(tmp_path):
+    mod = scenarios.module("fig5")
+    r1 = mod.run("force1d", "fig5", {})
+    r2 = mod.run("force1d", "fig5", {})
+    for k in r1.traces:
+        assert r1.traces[k].equals(r2.traces[k])
+        p = tmp_path / f"{k}.csv"
+        write_trace(r1.traces[k], p)
+        back = read_trace(p)
+        assert (back.to_numpy() == r1.traces[k].to_numpy()).all()
+    for m in r1.measurements:
+        assert evaluate(r1.traces[m.trace], m) == evaluate(read_trace(tmp_path / f"{m.trace}.csv"), m)
+
+
+def test_model_claims_expected_verdicts():
+    res = []
+    for name in ("fig3", "fig5"):
+        mod = scenarios.module(name)
+        for be, part in mod.jobs([]):
+            r = mod.run(be, part, {})
+            res.append({"rows": [{"m": m, "value": evaluate(r.traces[m.trace], m)} for m in r.measurements]})
+    rows = claim_rows(res)
+    bad = [r for r in rows if r["expected"] in ("reproduced", "deviates") and r["verdict"] != r["expected"]]
+    assert not bad, bad
+
+
+def _results_rows():
+    p = RESULTS / "claims.csv"
+    if not p.exists():
+        pytest.skip("no committed results/")
+    import csv
+
+    with open(p, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_committed_rows_recompute_exactly_from_traces():
+    rows = [r for r in _results_rows() if r["trace"]]
+    sample = rows[:: max(1, len(rows) // 40)]
+    cache = {}
+    for r in sample:
+        rec = json.loads(r["recipe"])
+        m = Measurement(r["claim_id"], r["backend"], "", tuple(r["signal"].split(";")), rec["metric"], rec["kwargs"],
+                        rec["combine"], scale=rec["scale"])
+        if r["trace"] not in cache:
+            cache[r["trace"]] = read_trace(RESULTS / r["trace"])
+        v = evaluate(cache[r["trace"]], m)
+        assert repr(v) == r["measured"] or (math.isnan(v) and r["measured"] == ""), r
+
+
+def test_committed_verdicts_match_expectations():
+    claims = {c.claim_id: c for c in load_claims()}
+    for r in _results_rows():
+        c = claims[r["claim_id"]]
+        if r["measured"]:
+            assert judge(c, float(r["measured"])) == r["verdict"]
+        if r["expected"] == "reproduced":
+            assert r["verdict"] == "reproduced", r
