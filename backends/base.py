@@ -146,6 +146,7 @@ class Plant(ABC):
         self._w_ext = np.zeros(6)
         self._f_contact = np.zeros(3)
         self._wrench_meas = np.zeros(6)
+        self._true_w = np.zeros(6)
         self._tau_total = np.zeros(self.dof)
         self._fric = np.zeros(self.dof)
         try:  # compiled tool kinematics for the per-step contact path (revolute serial chains)
@@ -283,9 +284,9 @@ class Plant(ABC):
             self._f_contact[:] = c.surface.contact_wrench(self._p_tool, v, c.k_e, c.b_e)
         else:
             self._f_contact[:] = self._engine_contact_force()
-        true_w = np.zeros(6)
-        true_w[:3] = self._f_contact
-        self._wrench_meas[:] = self.sensor.sample(true_w)
+        tw = self._true_w
+        tw[:3] = self._f_contact
+        self._wrench_meas[:] = self.sensor.sample(tw)
 
     def _tool_kinematics(self, q: np.ndarray) -> None:
         """Tool position and Jacobian at q into ``self._p_tool`` / ``self._J`` (shared model)."""

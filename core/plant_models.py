@@ -119,19 +119,30 @@ class ForceSensor:
         self._buf = np.zeros((self.params.delay_steps + 1, self.size))
         self._k = 0
         self._out = np.zeros(self.size)
+        self._w = np.zeros(self.size)
 
     def sample(self, true_wrench: np.ndarray) -> np.ndarray:
+        """Measurement of this control step (an internal buffer: copy it to keep it)."""
         p = self.params
-        w = np.array(true_wrench, dtype=np.float64)
+        w = self._w
+        w[:] = true_wrench
         if p.noise_std > 0.0:
             w += p.noise_std * self._rng.standard_normal(self.size)
         if p.resolution > 0.0:
-            w = np.round(w / p.resolution) * p.resolution
+            np.round(w / p.resolution, out=w)
+            w *= p.resolution
+        if p.delay_steps == 0:
+            self._out[:] = w
+            self._k += 1
+            return self._out
         n = p.delay_steps + 1
         self._buf[self._k % n] = w
         self._k += 1
-        self._out[:] = self._buf[(self._k - 1 - p.delay_steps) % n] if self._k > p.delay_steps else 0.0
-        return self._out.copy()
+        if self._k > p.delay_steps:
+            self._out[:] = self._buf[(self._k - 1 - p.delay_steps) % n]
+        else:
+            self._out[:] = 0.0
+        return self._out
 
     def get_state(self) -> dict:
         return {"rng": self._rng.bit_generator.state, "buf": self._buf.copy(), "k": self._k, "out": self._out.copy()}

@@ -28,14 +28,14 @@ def test_ur5_like_friction_is_explicitly_stable_at_1khz(rng):
 
 def test_sensor_quantises_delays_and_is_reproducible():
     s = ForceSensor(SensorParams(noise_std=0.0, resolution=0.05, delay_steps=1))
-    a = s.sample(np.array([1.02, 0, 0, 0, 0, 0]))
-    b = s.sample(np.array([2.0, 0, 0, 0, 0, 0]))
+    a = s.sample(np.array([1.02, 0, 0, 0, 0, 0])).copy()  # sample() returns an internal buffer
+    b = s.sample(np.array([2.0, 0, 0, 0, 0, 0])).copy()
     assert a[0] == 0.0  # one-cycle delay: nothing measured yet
     assert b[0] == pytest.approx(1.0)  # 1.02 quantised to the 0.05 N grid
     n1 = ForceSensor(SensorParams(noise_std=0.1, resolution=0.0, seed=3))
     n2 = ForceSensor(SensorParams(noise_std=0.1, resolution=0.0, seed=3))
-    x = [n1.sample(np.zeros(6)) for _ in range(5)]
-    y = [n2.sample(np.zeros(6)) for _ in range(5)]
+    x = [n1.sample(np.zeros(6)).copy() for _ in range(5)]
+    y = [n2.sample(np.zeros(6)).copy() for _ in range(5)]
     np.testing.assert_array_equal(np.array(x), np.array(y))
     assert np.std(np.array(x)) > 0.01
 
