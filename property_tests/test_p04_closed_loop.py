@@ -12,21 +12,25 @@ Bound (stated, computed before the run):
    ``m S + n fal(S) = D`` (s starts at 0);
 4. ``|s| <= S`` keeps ``|e_i| <= E_i`` with ``E + k1 E^gamma1 = S`` (the sliding relation
    (13): where ``|e| + k1|e|^g1 > S``, ed has the sign of -e).
-Asserted: ``max_t |e_i(t)| <= E_i + allowance``, allowance ``= 1e-6 rad`` (discrete step).
+Asserted: ``max_t |e_i(t)| <= E_i + A_i`` with the discretisation allowance
+``A_i = 1e-6 + 20 dt^2 (1 + k1 g1) / (k2 g2)``: as gamma2 -> 2 the equivalent control
+``sig^(2-g2)(ed) / (k2 g2)`` becomes sign-like near ed = 0 and, held over a step, drives a
+limit cycle of amplitude O(dt^2 / (k2 g2)) from round-off (counterexample found by
+hypothesis, kept below: gamma2 = 1.984, zero disturbance, |e_6| = 1.7e-6 > 1e-6).
 """
 from __future__ import annotations
 
 import functools
 
 import numpy as np
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 from strategies import budget, floats, log_floats, nftsmc_gains
 
 import backends
 from core.model import RobotModel
-from core.params import DOBParams
+from core.params import DOBParams, NFTSMCParams
 from core.position.controller import DOBTrackingController
 from core.runner import Disturbance, run_closed_loop
 
@@ -45,6 +49,8 @@ def _fal(s, kappa, phi):
 
 
 @budget(ci=8, dev=30, fuzz=10_000)
+@example(NFTSMCParams(gamma1=2.0, gamma2=[1.5] * 5 + [1.984375], K1=1.0, K2=1.0, m=1.0, n=1.0, h=0.5,
+                     kappa=0.5, phi=0.01), 100.0, [0.0] * 6, 0.125)
 @given(nftsmc_gains(dof=6, K=(0.5, 10.0), mn=(1.0, 50.0), phi=(1e-3, 0.05), gamma1_max=6.0),
        log_floats(20.0, 500.0), st.lists(floats(-5.0, 5.0), min_size=6, max_size=6), floats(0.05, 0.2))
 def test_tracking_error_below_computed_bound(p, c, tau_d, ramp):
@@ -71,4 +77,5 @@ def test_tracking_error_below_computed_bound(p, c, tau_d, ramp):
             if D > 0 else 0.0
         k1, g1 = float(p.k1[i]), float(p.gamma1[i])
         E = brentq(lambda x, k1=k1, g1=g1, S=S: x + k1 * x ** g1 - S, 0.0, S) if S > 0 else 0.0
-        assert err[i] <= E + 1e-6, (i, err[i], E, S, D)
+        allow = 1e-6 + 20 * DT * DT * (1 + k1 * g1) / (float(p.k2[i]) * float(p.gamma2[i]))
+        assert err[i] <= E + allow, (i, err[i], E, S, D, allow)
