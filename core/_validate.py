@@ -14,6 +14,7 @@ import numpy as np
 from core.errors import InvalidParameter, InvalidShape
 
 __all__ = [
+    "real_array",
     "as_float",
     "as_vector",
     "as_matrix",
@@ -32,14 +33,30 @@ def frozen(a: np.ndarray) -> np.ndarray:
     return out
 
 
+def real_array(name: str, value: Any, allowed: str) -> np.ndarray:
+    """``value`` as a float64 array; non-numeric, complex or out-of-float-range input raises InvalidParameter."""
+    if isinstance(value, bool) or (isinstance(value, np.ndarray) and value.dtype == np.bool_):
+        raise InvalidParameter(name, value, allowed, "got a boolean")
+    if np.iscomplexobj(value):
+        raise InvalidParameter(name, value, allowed, "got a complex value")
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidParameter(name, value, allowed, str(exc)) from None
+    return arr
+
+
 def as_float(name: str, value: Any) -> float:
     """A finite real scalar."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        if isinstance(value, np.ndarray) and value.shape == ():
+        if isinstance(value, np.ndarray) and value.shape == () and not np.iscomplexobj(value):
             value = value.item()
         else:
             raise InvalidParameter(name, value, "a finite real number", f"got type {type(value).__name__}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:
+        raise InvalidParameter(name, value, "a finite real number", "out of float range") from None
     if not math.isfinite(v):
         raise InvalidParameter(name, value, "a finite real number")
     return v
@@ -60,12 +77,7 @@ def as_vector(name: str, value: Any, n: int) -> np.ndarray:
     Also accepts a diagonal matrix of shape (n, n) (the paper writes gains as
     ``diag(...)``); off-diagonal entries must then be zero.
     """
-    if isinstance(value, bool):
-        raise InvalidParameter(name, value, "a real scalar or a length-%d vector" % n)
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameter(name, value, f"a real scalar or a length-{n} vector", str(exc)) from None
+    arr = real_array(name, value, f"a real scalar or a length-{n} vector")
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     elif arr.ndim == 2 and arr.shape == (n, n):
@@ -82,10 +94,7 @@ def as_vector(name: str, value: Any, n: int) -> np.ndarray:
 
 
 def as_matrix(name: str, value: Any, shape: tuple[int, int]) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameter(name, value, f"a real array of shape {shape}", str(exc)) from None
+    arr = real_array(name, value, f"a real array of shape {shape}")
     if arr.shape != shape:
         raise InvalidShape(name, value, f"shape {shape}", f"got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

@@ -26,6 +26,7 @@ from core._validate import (
     check_positive,
     check_range,
     frozen,
+    real_array,
 )
 from core.errors import InvalidParameter
 
@@ -151,9 +152,7 @@ class DOBParams:
     def __post_init__(self) -> None:
         n = check_int("dof", self.dof, lo=1)
         raw = self.Y
-        arr = np.asarray(raw, dtype=np.float64) if not isinstance(raw, bool) else None
-        if arr is None:
-            raise InvalidParameter("Y", raw, "a positive scalar, a positive vector or an SPD matrix")
+        arr = real_array("Y", raw, "a positive scalar, a positive vector or an SPD matrix")
         if arr.ndim == 2:
             mat = as_matrix("Y", raw, (n, n))
             check_pos_def("Y", mat, original=raw)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from core._validate import as_float, check_int
+from core._validate import as_float, check_int, real_array
 from core.errors import InvalidParameter, SimulationDiverged
 
 __all__ = ["Disturbance", "run_closed_loop"]
@@ -49,8 +49,8 @@ class Disturbance:
         if r < 0 or 2 * r > d:
             raise InvalidParameter("ramp", r, f"0 <= ramp <= duration/2 = {d / 2}")
         object.__setattr__(self, "ramp", r)
-        tau = None if self.tau is None else np.asarray(self.tau, dtype=np.float64)
-        w = None if self.wrench is None else np.asarray(self.wrench, dtype=np.float64)
+        tau = None if self.tau is None else real_array("tau", self.tau, "a finite 1-D joint-torque vector")
+        w = None if self.wrench is None else real_array("wrench", self.wrench, "a finite 6-vector [f; m]")
         if tau is None and w is None:
             raise InvalidParameter("tau/wrench", None, "at least one of tau, wrench")
         if w is not None and (w.shape != (6,) or not np.all(np.isfinite(w))):

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from core._validate import check_range
+from core._validate import check_range, real_array
 from core.errors import InvalidParameter
 
 __all__ = [
@@ -42,22 +42,14 @@ __all__ = [
 
 
 def _param(name: str, value: Any) -> np.ndarray:
-    if isinstance(value, bool):
-        raise InvalidParameter(name, value, "a finite real number or array")
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameter(name, value, "a finite real number or array", str(exc)) from None
+    arr = real_array(name, value, "a finite real number or array")
     if not np.all(np.isfinite(arr)):
         raise InvalidParameter(name, value, "finite values")
     return arr
 
 
 def _arg(s: Any) -> np.ndarray:
-    try:
-        return np.asarray(s, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameter("s", s, "a real number or array", str(exc)) from None
+    return real_array("s", s, "a real number or array")
 
 
 def _out(x: np.ndarray) -> np.ndarray | float:

@@ -93,8 +93,6 @@ def test_tsmc_singularity_is_found(gamma2, K2):
     assert np.all(np.isfinite(nftsmc_torque([e_], [ed_], [0.0], np.eye(1), [0.0], [0.0], p)))
 
 
-@pytest.mark.xfail(strict=True, reason="bug: core.position.nftsmc ERR_CLIP=1e6 does not keep "
-                   "|e|^(gamma1-1) finite for large validated gamma1; inf*0 gives NaN torque")
 @budget(ci=30, dev=100)
 @given(floats(10.0, 200.0), floats(1e5, 1e300), st.sampled_from(["fal", "sig", "sgn"]))
 @example(60.0, 1e300, "fal")
@@ -102,7 +100,8 @@ def test_large_gamma1_overflow(gamma1, e, switching):
     """Claim of core/position/nftsmc.py: 'with validated parameters every intermediate is
     finite, so tau is finite for every finite e, ed'.  Only gamma1 > gamma2 is validated.
     Counterexample (kept as @example): gamma1 = 60, e = 1e300 (clipped to 1e6), ed = 0:
-    (1e6)^59 = inf and inf * sig^(2-g2)(0) = inf * 0 = NaN.  Strict xfail until fixed."""
+    (1e6)^59 = inf and inf * sig^(2-g2)(0) = inf * 0 = NaN.
+    Fixed by capping |e|^(gamma1-1) at POW_CLIP; kept as a regression case."""
     p = NFTSMCParams(gamma1=gamma1, gamma2=1.5, K1=1.0, K2=1.0, dof=1, switching=switching)
     tau = nftsmc_torque([e], [0.0], [0.0], np.eye(1), [0.0], [0.0], p)
     assert np.all(np.isfinite(tau)), tau

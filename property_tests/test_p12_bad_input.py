@@ -6,9 +6,9 @@ outside the range (open or closed ends), wrong types (str, None where not option
 bool, containers), wrong shapes for vector fields, one bad entry inside a vector,
 unknown choices for string options, non-integers for integer fields.
 
-Known gaps (strict xfail, reported as bugs): integers too large for a float
-(``10**400``) raise ``OverflowError`` instead, and complex arrays are silently
-accepted by vector fields (imaginary part discarded).
+Regression cases of bugs these campaigns found (now fixed): integers too large
+for a float (``10**400``) used to raise ``OverflowError``, complex arrays were
+silently accepted, non-numeric tau/wrench/Y raised a bare ValueError.
 """
 from __future__ import annotations
 
@@ -173,9 +173,8 @@ def _not_numeric(value) -> bool:
     return False
 
 
-#: (constructor, field) -> predicate on the value: cases of a known bug (strict xfail below)
-KNOWN_BUGS = {(Disturbance, "wrench"): _not_numeric, (Disturbance, "tau"): _not_numeric,
-              (DOBParams, "Y"): _not_numeric}
+#: (constructor, field) -> predicate on the value: cases of a known open bug (none at present)
+KNOWN_BUGS: dict = {}  # fixed: non-numeric tau/wrench/Y now raise InvalidParameter (regression test below)
 
 
 def _build(cls, field, value):
@@ -208,7 +207,7 @@ def test_invalid_parameters_rejected(data):
     """Every constructor in SPECS raises ``InvalidParameter`` naming the field for
     every generated invalid value of that field (all other fields valid).
     Region: all documented domains; excludes ints beyond float range and complex
-    arrays (see the two strict xfails)."""
+    arrays (tested separately below)."""
     cls, field = data.draw(st.sampled_from(CASES), label="constructor.field")
     value = data.draw(invalid_values(SPECS[cls][1][field]), label="value")
     bug = KNOWN_BUGS.get((cls, field))
@@ -219,8 +218,6 @@ def test_invalid_parameters_rejected(data):
     assert any(nm in str(info.value) for nm in names), str(info.value)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: core._validate.as_float/as_vector/check_int paths let "
-                   "OverflowError escape for ints beyond float range (10**400)")
 @budget(ci=20, dev=50)
 @given(st.sampled_from([(c, f) for c, f in CASES if SPECS[c][1][f][0] in ("real", "vec")]),
        st.integers(min_value=2**1024, max_value=2**1100))
@@ -233,8 +230,6 @@ def test_huge_int_rejected(case, value):
         _build(cls, field, value)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: core._validate.as_vector (and switching._param) accept complex "
-                   "arrays, silently discarding the imaginary part (ComplexWarning only)")
 @budget(ci=20, dev=50)
 @given(st.sampled_from([(c, f) for c, f in CASES if SPECS[c][1][f][0] == "vec"]))
 @example((NFTSMCParams, "K1"))
@@ -249,8 +244,6 @@ def test_complex_vector_rejected(case):
         _build(cls, field, np.full(n, base + 1j))
 
 
-@pytest.mark.xfail(strict=True, reason="bug: core.runner.Disturbance and core.params.DOBParams call "
-                   "np.asarray on tau/wrench/Y without catching TypeError/ValueError")
 @budget(ci=10, dev=30)
 @given(st.sampled_from([(Disturbance, "wrench"), (Disturbance, "tau"), (DOBParams, "Y")]),
        st.sampled_from(["abc", object(), [1.0, "x"], {"a": 1}]))

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from core._validate import as_float, as_vector, check_int, check_range, frozen
+from core._validate import as_float, as_vector, check_int, check_range, frozen, real_array
 from core.errors import InvalidParameter, InvalidShape
 
 __all__ = [
@@ -239,11 +239,7 @@ class RNNParams:
         n1 = check_int("n1", self.n1, lo=1, hi=64)
         check_int("n2", self.n2, lo=1, hi=64)
         raw = self.centers
-        try:
-            c = np.asarray(raw, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidParameter("centers", raw, f"a real array of shape ({n1},) or ({n1}, {n_in})",
-                                   str(exc)) from None
+        c = real_array("centers", raw, f"a real array of shape ({n1},) or ({n1}, {n_in})")
         if c.shape == (n1,):
             c = np.repeat(c[:, None], n_in, axis=1)
         if c.shape != (n1, n_in):

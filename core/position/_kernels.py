@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-from core.position.nftsmc import ACC_CLIP, ERR_CLIP
+from core.position.nftsmc import ACC_CLIP, ERR_CLIP, POW_CLIP
 
 __all__ = [
     "nftsmc_kernel", "dob_implicit_kernel", "controller_step", "make_scratch",
@@ -65,7 +65,7 @@ def _nftsmc_joint(ei, edi, P, i, mode):
     aed = abs(edi)
     sge = 1.0 if ei > 0.0 else (-1.0 if ei < 0.0 else 0.0)
     sged = 1.0 if edi > 0.0 else (-1.0 if edi < 0.0 else 0.0)
-    pe = ae ** (g1 - 1.0)
+    pe = min(ae ** (g1 - 1.0), POW_CLIP)
     p2 = aed ** (2.0 - g2)               # |ed|^(2-g2)
     sig2 = aed * (aed / p2) if aed > 0.0 else 0.0   # |ed|^g2
     s = ei + k1 * (ae * pe * sge) + k2 * (sig2 * sged)

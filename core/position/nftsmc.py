@@ -18,7 +18,9 @@ Hence ``tau = M (qdd_d + a) + nle + xi_hat`` with the commanded error accelerati
 
 Overflow guard (documented reconstruction choice): before the powers, ``e`` and
 ``ed`` are clipped to ``+-ERR_CLIP`` (1e6 rad, rad/s; physically irrelevant) and
-``a`` is clipped to ``+-ACC_CLIP`` (1e100).  With validated parameters every
+``a`` is clipped to ``+-ACC_CLIP`` (1e100); the power ``|e|^(g1-1)`` is capped
+at ``POW_CLIP`` (1e100) so that large ``gamma1`` (any value > gamma2 is valid)
+cannot overflow to inf and give ``inf * 0 = nan`` at ``ed = 0``.  With validated parameters every
 intermediate is then finite, so ``tau`` is finite for every finite ``e, ed`` and
 moderate ``qdd_d, M, nle, xi_hat``.  ``e = 0``, ``ed = 0`` and subnormals are
 harmless because every exponent (``g1-1``, ``2-g2``, ``g2-1``, ``h``, ``kappa``) is > 0.
@@ -32,13 +34,20 @@ from core.errors import InvalidShape
 from core.params import NFTSMCParams
 
 __all__ = [
-    "ERR_CLIP", "ACC_CLIP",
+    "ERR_CLIP", "ACC_CLIP", "POW_CLIP",
     "nftsmc_surface", "nftsmc_sdot", "nftsmc_equivalent_accel", "nftsmc_reaching_accel",
     "nftsmc_accel", "nftsmc_equivalent_torque", "nftsmc_torque",
 ]
 
 ERR_CLIP = 1.0e6
 ACC_CLIP = 1.0e100
+POW_CLIP = 1.0e100
+
+
+def _pow_e(e: np.ndarray, g1: np.ndarray) -> np.ndarray:
+    """``min(|e|^(g1-1), POW_CLIP)`` (e already clipped)."""
+    with np.errstate(over="ignore"):
+        return np.minimum(np.abs(e) ** (g1 - 1.0), POW_CLIP)
 
 
 def _vec(name: str, x, n: int) -> np.ndarray:
@@ -62,7 +71,7 @@ def nftsmc_surface(e, ed, params: NFTSMCParams) -> np.ndarray:
     n = params.dof
     e = _clip(_vec("e", e, n))
     ed = _clip(_vec("ed", ed, n))
-    return e + params.k1 * _spow(e, params.gamma1) + params.k2 * _spow(ed, params.gamma2)
+    return e + params.k1 * (np.abs(e) * _pow_e(e, params.gamma1) * np.sign(e)) + params.k2 * _spow(ed, params.gamma2)
 
 
 def nftsmc_sdot(e, ed, edd, params: NFTSMCParams) -> np.ndarray:
@@ -72,7 +81,7 @@ def nftsmc_sdot(e, ed, edd, params: NFTSMCParams) -> np.ndarray:
     ed = _clip(_vec("ed", ed, n))
     edd = _vec("edd", edd, n)
     g1, g2 = params.gamma1, params.gamma2
-    return (ed + params.k1 * g1 * np.abs(e) ** (g1 - 1.0) * ed
+    return (ed + params.k1 * g1 * _pow_e(e, g1) * ed
             + params.k2 * g2 * np.abs(ed) ** (g2 - 1.0) * edd)
 
 
@@ -85,7 +94,7 @@ def nftsmc_equivalent_accel(e, ed, params: NFTSMCParams) -> np.ndarray:
     e = _clip(_vec("e", e, n))
     ed = _clip(_vec("ed", ed, n))
     g1, g2 = params.gamma1, params.gamma2
-    return -(1.0 + params.k1 * g1 * np.abs(e) ** (g1 - 1.0)) * _spow(ed, 2.0 - g2) / (params.k2 * g2)
+    return -(1.0 + params.k1 * g1 * _pow_e(e, g1)) * _spow(ed, 2.0 - g2) / (params.k2 * g2)
 
 
 def nftsmc_reaching_accel(s, params: NFTSMCParams) -> np.ndarray:
