@@ -5,7 +5,7 @@ columns (``signals``), a metric (a function of :mod:`core.metrics` or one of the
 extras below, all of the form ``f(t, x, **kwargs)``) and a ``combine`` rule that turns
 the per-signal values into one number.  The run and the tests call the same
 :func:`evaluate`, so every measured value in ``claims.csv`` is recomputable from the
-written trace (traces are written with 17 significant digits: exact round trip).
+written trace (measured on the trace as read back from the written file).
 """
 from __future__ import annotations
 
@@ -171,16 +171,26 @@ def evaluate(df: pd.DataFrame, m: Measurement) -> float:
     return float(COMBINE[m.combine](vals)) * m.scale
 
 
-def write_trace(df: pd.DataFrame, path) -> None:
-    """CSV with 17 significant digits (exact float64 round trip), written atomically."""
+TRACE_DIGITS = 10
+
+
+def write_trace(df: pd.DataFrame, path) -> pd.DataFrame:
+    """CSV with ``TRACE_DIGITS`` significant digits, written atomically; returns the trace as read back.
+
+    Measured values are computed from the read-back trace, so every number in
+    claims.csv is exactly recomputable from the file (10 digits keep the 1e-4 N
+    residuals of Fig. 10 and the 1e-4 rad tracking errors to ~1e-9 relative,
+    at a third of the size of a 17-digit round-trip file).
+    """
     import os
 
     if df.columns[0] != "t":
         raise ValueError(f"trace {path}: first column must be 't'")
     tmp = f"{path}.tmp{os.getpid()}"
-    df.to_csv(tmp, index=False, float_format="%.17g")
+    df.to_csv(tmp, index=False, float_format=f"%.{TRACE_DIGITS}g")
     os.replace(tmp, path)
+    return read_trace(path)
 
 
 def read_trace(path) -> pd.DataFrame:
-    return pd.read_csv(path, float_precision="round_trip")
+    return pd.read_csv(path)

@@ -48,11 +48,10 @@ def _worker(args):
     t0 = time.perf_counter()
     try:
         res = scenarios.module(mod).run(be, part, {"cal": cal})
-        for name, df in res.traces.items():
-            write_trace(df, Path(tracedir) / f"{name}.csv")
+        stored = {name: write_trace(df, Path(tracedir) / f"{name}.csv") for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
-            rows.append({"m": m, "value": evaluate(res.traces[m.trace], m)})
+            rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
         return {"job": (mod, be, part), "rows": rows, "info": res.info, "error": None,
                 "seconds": time.perf_counter() - t0}
     except Exception:  # noqa: BLE001 - reported, makes the run fail

@@ -49,17 +49,21 @@ def test_audit_finds_the_known_inconsistencies():
 
 
 def test_determinism_and_exact_roundtrip(tmp_path):
+    """Same inputs -> bitwise-identical traces; the stored trace is what the measurement used."""
     mod = scenarios.module("fig5")
     r1 = mod.run("force1d", "fig5", {})
     r2 = mod.run("force1d", "fig5", {})
+    stored = {}
     for k in r1.traces:
         assert r1.traces[k].equals(r2.traces[k])
         p = tmp_path / f"{k}.csv"
-        write_trace(r1.traces[k], p)
-        back = read_trace(p)
-        assert (back.to_numpy() == r1.traces[k].to_numpy()).all()
+        stored[k] = write_trace(r1.traces[k], p)
+        # 10 significant digits: relative round-off 5e-11 of each value (plus 1e-300 for zeros)
+        a, b = stored[k].to_numpy(), r1.traces[k].to_numpy()
+        assert (abs(a - b) <= 5e-10 * abs(b) + 1e-300).all()
+        assert stored[k].equals(read_trace(p))  # re-reading the file gives the same numbers
     for m in r1.measurements:
-        assert evaluate(r1.traces[m.trace], m) == evaluate(read_trace(tmp_path / f"{m.trace}.csv"), m)
+        assert evaluate(stored[m.trace], m) == evaluate(read_trace(tmp_path / f"{m.trace}.csv"), m)
 
 
 def test_model_claims_expected_verdicts():
