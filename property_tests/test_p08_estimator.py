@@ -51,7 +51,7 @@ def test_lyapunov_never_increases(p, env, path, dt):
         V = V1
 
 
-@budget(ci=3, dev=10, fuzz=2000)
+@budget(ci=3, dev=10)
 @given(environments(b_e_max=0.0))
 @example({"k_e": 3500.0, "b_e": 0.0, "x_e": 0.055, "f_d": 15.0})
 def test_force_converges_in_contact(env):

@@ -172,3 +172,55 @@ def test_nan_torque_raises(backend_name, model):
             plant.step(np.full(model.dof, np.nan))
     finally:
         plant.close()
+
+
+def test_external_wrench_and_disturbance_agree_with_reference(backend_name, model):
+    """Tool wrenches (J^T w) and joint disturbances reach every engine identically."""
+    plant = backends.make(backend_name)
+    ref = backends.make("reference")
+    try:
+        out = []
+        for p in (plant, ref):
+            p.reset(Q0)
+            p.set_external_wrench([5.0, -3.0, 8.0, 0.2, 0.1, -0.1])
+            p.set_joint_disturbance([1.0, -1.0, 0.5, 0.2, -0.1, 0.05])
+            qs = []
+            for _ in range(300):
+                st = p.state()
+                # computed-torque PD hold (explicitly stable on the light last joint at 1 kHz)
+                p.step(model.gravity(st.q) + model.mass(st.q) @ (100.0 * (Q0 - st.q) - 20.0 * st.qd))
+                qs.append(p.state().q)
+            out.append(np.array(qs))
+        assert float(np.max(np.abs(out[0] - out[1]))) < 1e-6
+        assert float(np.max(np.abs(out[1][-1] - Q0))) > 1e-3  # the loads really moved the arm
+    finally:
+        plant.close()
+
+
+def test_static_press_analytic_contact(backend_name, model):
+    """Analytic contact: the measured normal force equals k_e x penetration (38), on every plant."""
+    from core.force.contact import Plane
+
+    p0, R0 = model.fk(Q0)
+    n = R0[:, 2]  # press along the tool axis
+    k_e = 3500.0
+    surf = Plane(p0 + 0.004 * n, n)  # surface 4 mm ahead of the tool
+    plant = backends.make(backend_name, contact=backends.Contact(surf, k_e=k_e, b_e=50.0))
+    try:
+        plant.reset(Q0)
+        f_push = 20.0
+        for _ in range(3000):
+            st = plant.state()
+            J = model.jacobian(st.q)
+            tau = model.gravity(st.q) + J[:3].T @ (f_push * n) - 2.0 * st.qd
+            plant.step(tau)
+        st = plant.state()
+        p, _ = model.fk(st.q)
+        depth = surf.signed_distance(p)
+        f_meas = float(plant.tool_wrench()[:3] @ n)
+        assert depth > 0
+        # static: contact force = k_e * depth exactly (b_e term vanishes at rest, |v| < 1e-6 m/s)
+        assert f_meas == pytest.approx(k_e * depth, rel=1e-4)
+        assert f_meas == pytest.approx(f_push, rel=1e-2)  # and it balances the push
+    finally:
+        plant.close()
