@@ -180,9 +180,11 @@ def _fig16_17(out, fd, rows):
     _hline(axs[2], 0.4, "abstract bound [deg]")
     axs[1].set(ylabel="q [rad] (Fig. 16)")
     axs[2].set(ylabel="e [deg] (Fig. 17)", xlabel="t [s]")
+    from paper_repro.scenarios.grinding import D1, D1_LEN, D2, D2_LEN
+
     for ax in axs:
-        ax.axvspan(4.0, 6.0, alpha=0.15)
-        ax.axvspan(8.0, 9.5, alpha=0.15)
+        ax.axvspan(D1, D1 + D1_LEN, alpha=0.15)
+        ax.axvspan(D2, D2 + D2_LEN, alpha=0.15)
     axs[1].legend(fontsize=6, ncol=6)
     axs[2].legend(fontsize=6, ncol=6)
     fig.tight_layout()

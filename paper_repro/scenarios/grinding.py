@@ -7,11 +7,11 @@ by cubic spline through 7 surface points (with a 10 mm lateral bulge), approach 
 k_e = 3500 N/m, b_e = 0 (ours).  Hybrid controller: admittance mode, DOB-NFTSMC literal
 gains, force loop basic / AIC / AVIC with the calibrated (m, b, k, initial estimates).
 
-Shortened timeline (the claims do not need the paper's 35 s): the paper's disturbances
-at 7 s (2 s) and 26.5 s (1.5 s) become 4 s (2 s) and 8 s (1.5 s), AVIC runs 11 s;
-basic impedance and AIC run 4 s (first contact + quiet window).  Disturbance: a 20 N
-pull along the surface normal (away from the work) at the tool.  Quiet window for
-means/fluctuations/tracking errors: [2.5, 4.0) s.
+Timeline: the paper's disturbances at 7 s (for 2 s) and 26.5 s (for 1.5 s); AVIC runs
+30 s along the whole path (its long trace is stored at 500 Hz, every second control
+step); basic impedance and AIC run 4 s (first contact + quiet window, stored at 1 kHz).
+Disturbance: a 20 N pull along the surface normal (away from the work) at the tool.
+Quiet window for means/fluctuations/tracking errors: [2.5, 4.0) s.
 """
 from __future__ import annotations
 
@@ -24,8 +24,9 @@ from paper_repro.scenarios.common import Result, force_controller
 
 FIGURES = ("fig15", "fig16", "fig17", "fig18")
 DT, FD, KE = 1e-3, 25.0, 3500.0
-T_SHORT, T_LONG = 4.0, 11.0
-D1, D1_LEN, D2, D2_LEN = 4.0, 2.0, 8.0, 1.5
+T_SHORT, T_LONG = 4.0, 30.0
+D1, D1_LEN, D2, D2_LEN = 7.0, 2.0, 26.5, 1.5
+LONG_STRIDE = 2  # store the 30 s AVIC trace at 500 Hz
 QUIET = (2.5, 4.0 - DT)
 F_DIST = 20.0
 
@@ -79,7 +80,7 @@ def run(backend, part, ctx) -> Result:
         first[f"K_d_{k}"] = df["K_d"].to_numpy()[:n_short]
         first[f"B_d_{k}"] = df["B_d"].to_numpy()[:n_short]
     tr1 = r.add_trace(f"grinding_first_contact_{backend}", pd.DataFrame(first))
-    dfa = runs["avic"][0]
+    dfa = runs["avic"][0].iloc[::LONG_STRIDE].reset_index(drop=True)
     full = {"t": dfa["t"].to_numpy(), "f_n": dfa["f_n"].to_numpy(), "f_d": dfa["f_d"].to_numpy(),
             "K_d": dfa["K_d"].to_numpy(), "B_d": dfa["B_d"].to_numpy()}
     e = np.degrees(dfa[[f"e{j}" for j in range(1, 7)]].to_numpy())
