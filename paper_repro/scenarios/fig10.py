@@ -12,6 +12,11 @@ with the tool starting on the surface, 1 kHz (the 6-DOF plants' rate; 0.2 ms wou
 5x slower), ideal sensor, friction ur5_like; inverse convention; events as 0.2 s ramps
 (k_e and x_e changed by moving/stiffening the plant's contact each step; f_d ramp as
 1 ms steps).  Calibrated impedance/estimates from data/calibration.json.
+
+Native-contact variant (``variant=native``, MuJoCo, PyBullet, DART): case (a) again with
+the engine's own soft contact, k_e mapped as in docs/BACKENDS.md, instead of the shared
+analytic spring.  The analytic runs agree across plants by construction; this variant
+shows how far the engines' own contact models move the reported numbers.
 """
 from __future__ import annotations
 
@@ -60,7 +65,7 @@ def ctxcal():
     return _CAL.get("cal")
 
 
-def _press_run(backend, case, kind, ctx):
+def _press_run(backend, case, kind, ctx, native=False):
     import backends
     from core.force.contact import InclinedPlane
     from core.hybrid import GrindingTask, HybridController
@@ -83,7 +88,7 @@ def _press_run(backend, case, kind, ctx):
     q0 = task.initial_configuration(model)
     fc = force_controller(kind, dt, "inverse", ctxcal())
     ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(), DOBParams(), dt=dt)
-    contact = backends.Contact(surf, KE, 0.0)
+    contact = backends.Contact(surf, KE, 0.0, mode="native" if native else "analytic")
     plant = backends.make(backend, dt=dt, contact=contact, sensor=SensorParams.ideal(),
                           friction=FrictionParams.ur5_like())
 
@@ -165,8 +170,19 @@ def run(backend, part, ctx) -> Result:
     for case in CASES:
         d[case] = {kind: _press_run(backend, case, kind, ctx) for kind in ("aic", "avic")}
     _emit(r, backend, "primary", backend, d, "fig10_6dof")
+    if backend != "reference":  # the engines' own soft contact: where the plants really differ
+        _native_case_a(r, backend, ctx)
     r.info["choices"] = {"fig10": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
     return r
+
+
+def _native_case_a(r, backend, ctx):
+    """Fig. 10a press with the engine's native contact (k_e mapped per docs/BACKENDS.md)."""
+    runs = {kind: _press_run(backend, "a", kind, ctx, native=True) for kind in ("aic", "avic")}
+    t = runs["aic"][0]
+    cols = {"t": t, "f_aic": runs["aic"][1], "f_avic": runs["avic"][1], "f_d": runs["aic"][2]["f_d"].to_numpy()}
+    tr = r.add_trace(f"fig10a_native_{backend}", pd.DataFrame(cols))
+    _measure_case(r, backend, "native", "a", tr, t, "fig10_6dof")
 
 
 def _emit(r, backend, variant, tag, runs, scen):
