@@ -17,7 +17,7 @@ import numpy as np
 
 from core._fastchecks import all_finite, state_status
 from core._rbd import SerialChainKernel
-from core._validate import as_float
+from core._validate import as_float, state_vector
 from core.errors import HfpcError, InvalidParameter, InvalidShape, SimulationDiverged
 from core.model import RobotModel
 from core.plant_models import ForceSensor, FrictionParams, SensorParams, friction_torque
@@ -266,12 +266,7 @@ class Plant(ABC):
 
     # ------------------------------------------------------------- internals
     def _vec(self, v, name: str) -> np.ndarray:
-        a = np.asarray(v, dtype=np.float64)
-        if a.shape != (self.dof,):
-            raise InvalidShape(name, v, f"shape ({self.dof},)", f"got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise InvalidParameter(name, v, "finite values")
-        return a
+        return state_vector(name, v, self.dof, finite=True)
 
     def _update_contact_and_sensor(self) -> None:
         c = self.contact

@@ -15,6 +15,7 @@ from core.errors import InvalidParameter, InvalidShape
 
 __all__ = [
     "real_array",
+    "state_vector",
     "as_float",
     "as_vector",
     "as_matrix",
@@ -136,3 +137,18 @@ def check_pos_def(name: str, mat: np.ndarray, original: Any = None) -> None:
     except np.linalg.LinAlgError:
         raise InvalidParameter(name, original if original is not None else mat,
                                "a symmetric positive-definite matrix", "not positive definite") from None
+
+
+def state_vector(name: str, x: Any, n: int, finite: bool = False) -> np.ndarray:
+    """A run-time state/command vector of shape ``(n,)`` (no copy when already float64).
+
+    Raises :class:`InvalidShape` for a wrong shape and, with ``finite=True``,
+    :class:`InvalidParameter` for non-finite entries.
+    """
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != (n,):
+        raise InvalidShape(name, x, f"shape ({n},)", f"got shape {a.shape}")
+    if finite and not np.all(np.isfinite(a)):
+        raise InvalidParameter(name, x, "finite values")
+    return a
+

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from core._validate import as_float, check_int
+from core._validate import as_float, check_int, state_vector
 from core.errors import InvalidParameter, InvalidShape
 
 __all__ = ["RobotModel", "default_urdf", "TOOL_FRAME", "SENSOR_FRAME"]
@@ -88,12 +88,7 @@ class RobotModel:
         return int(self.model.getFrameId(name))
 
     def _q(self, q, name: str = "q") -> np.ndarray:
-        a = np.asarray(q, dtype=np.float64)
-        if a.shape != (self.dof,):
-            raise InvalidShape(name, q, f"shape ({self.dof},)", f"got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise InvalidParameter(name, q, "finite values")
-        return a
+        return state_vector(name, q, self.dof, finite=True)
 
     def frame_id(self, frame: str | int | None) -> int:
         if frame is None:

@@ -28,8 +28,8 @@ def _value_at(t, x, at: float) -> float:
     return float(np.asarray(x, dtype=np.float64)[min(i, t.size - 1)])
 
 
-def _mean(t, x, t0=None, t1=None) -> float:
-    """mean of x over [t0, t1]."""
+def _masked(t, x, t0=None, t1=None):
+    """(t, x, mask of t0 <= t <= t1) as float arrays (None = open end)."""
     t = np.asarray(t, dtype=np.float64)
     x = np.asarray(x, dtype=np.float64)
     m = np.ones(t.size, dtype=bool)
@@ -37,6 +37,12 @@ def _mean(t, x, t0=None, t1=None) -> float:
         m &= t >= t0
     if t1 is not None:
         m &= t <= t1
+    return t, x, m
+
+
+def _mean(t, x, t0=None, t1=None) -> float:
+    """mean of x over [t0, t1]."""
+    t, x, m = _masked(t, x, t0, t1)
     return float(np.mean(x[m]))
 
 
@@ -47,25 +53,13 @@ def _half_p2p(t, x, t0=None, t1=None) -> float:
 
 def _mean_abs_dev(t, x, target: float, t0=None, t1=None) -> float:
     """mean |x - target| over [t0, t1]."""
-    t = np.asarray(t, dtype=np.float64)
-    x = np.asarray(x, dtype=np.float64)
-    m = np.ones(t.size, dtype=bool)
-    if t0 is not None:
-        m &= t >= t0
-    if t1 is not None:
-        m &= t <= t1
+    t, x, m = _masked(t, x, t0, t1)
     return float(np.mean(np.abs(x[m] - target)))
 
 
 def _max_jump(t, x, t0=None, t1=None) -> float:
     """max |x[k+1] - x[k]| over [t0, t1] (continuity of a sampled curve)."""
-    t = np.asarray(t, dtype=np.float64)
-    x = np.asarray(x, dtype=np.float64)
-    m = np.ones(t.size, dtype=bool)
-    if t0 is not None:
-        m &= t >= t0
-    if t1 is not None:
-        m &= t <= t1
+    t, x, m = _masked(t, x, t0, t1)
     return float(np.max(np.abs(np.diff(x[m]))))
 
 

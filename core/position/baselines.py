@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core._validate import state_vector
 from core.errors import InvalidShape
 from core.params import PIDParams, SMCParams
 
@@ -37,10 +38,7 @@ class PIDState:
 
 
 def _vec(name: str, x, n: int) -> np.ndarray:
-    a = np.asarray(x, dtype=np.float64)
-    if a.shape != (n,):
-        raise InvalidShape(name, x, f"shape ({n},)", f"got shape {a.shape}")
-    return a
+    return state_vector(name, x, n)
 
 
 def _mat(M, n: int) -> np.ndarray:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from core._validate import state_vector
 from core.errors import InvalidShape
 from core.params import NFTSMCParams
 
@@ -51,10 +52,7 @@ def _pow_e(e: np.ndarray, g1: np.ndarray) -> np.ndarray:
 
 
 def _vec(name: str, x, n: int) -> np.ndarray:
-    a = np.asarray(x, dtype=np.float64)
-    if a.shape != (n,):
-        raise InvalidShape(name, x, f"shape ({n},)", f"got shape {a.shape}")
-    return a
+    return state_vector(name, x, n)
 
 
 def _clip(x: np.ndarray) -> np.ndarray:

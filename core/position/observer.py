@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from core._validate import state_vector
 from core.errors import InvalidShape, SimulationDiverged
 from core.params import DOBParams
 
@@ -54,10 +55,7 @@ class DOBState:
 
 
 def _vec(name: str, x, n: int) -> np.ndarray:
-    a = np.asarray(x, dtype=np.float64)
-    if a.shape != (n,):
-        raise InvalidShape(name, x, f"shape ({n},)", f"got shape {a.shape}")
-    return a
+    return state_vector(name, x, n)
 
 
 def dob_init(qd0, params: DOBParams) -> DOBState:
