@@ -44,7 +44,7 @@ def make_all(out, rows) -> None:
     out = Path(out)
     fd = out / "figures"
     fd.mkdir(exist_ok=True)
-    for f in (_fig3, _fig5, _fig7, _fig8, _fig9, _fig10, _fig15, _fig16_17):
+    for f in (_fig3, _fig5, _fig7, _fig8, _fig9, _fig10, _fig15, _fig16_17, _fig18):
         f(out, fd, rows)
 
 
@@ -189,3 +189,24 @@ def _fig16_17(out, fd, rows):
     axs[2].legend(fontsize=6, ncol=6)
     fig.tight_layout()
     _save(fig, fd / "fig16_17.png")
+
+
+def _fig18(out, fd, rows):
+    """Fig. 18: position tracking error during the grinding run, every 6-DOF plant."""
+    from paper_repro.scenarios.grinding import D1, D1_LEN, D2, D2_LEN
+
+    tr = _six(out, "grinding_avic")
+    if not tr:
+        return
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for b, df in tr:
+        ax.plot(df["t"], df["emax_deg"], lw=0.7, label=b)
+    _hline(ax, 0.4, "abstract bound [deg]")
+    ax.axvspan(D1, D1 + D1_LEN, alpha=0.15)
+    ax.axvspan(D2, D2 + D2_LEN, alpha=0.15)
+    ax.set(xlabel="t [s]", ylabel="max_j |e_j| [deg]", yscale="log",
+           title="Fig. 18 AVIC grinding: joint tracking error (disturbances shaded)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, fd / "fig18.png")
+

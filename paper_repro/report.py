@@ -199,7 +199,7 @@ def render(rows, run, cal) -> str:
             L.append(f"- `{k}`: {v}")
     L += ["", "## Figures", ""]
     figdir = Path("figures")
-    for name in ("fig3", "fig5", "fig7", "fig8", "fig9", "fig10", "fig15", "fig16_17"):
+    for name in ("fig3", "fig5", "fig7", "fig8", "fig9", "fig10", "fig15", "fig16_17", "fig18"):
         L.append(f"- [{name}]({figdir / (name + '.png')})")
     L += ["", "## Versions", "", ", ".join(f"{k} {v}" for k, v in sorted(run["versions"].items())),
           "", "Job times (s): " + ", ".join(f"{k} {v}" for k, v in sorted(run["job_seconds"].items()))]
