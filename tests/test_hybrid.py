@@ -93,13 +93,28 @@ def test_closed_loop_is_bitwise_deterministic(model):
     assert a.equals(b)
 
 
-def test_literal_joint_mode_runs_and_is_reported(model):
+def _tangential_drift(model, df):
+    P = np.array([model.fk(r)[0] for r in df[[f"q{i}" for i in range(1, 7)]].values[::50]])
+    return float(np.max(np.linalg.norm((P - P[0])[:, :2], axis=1)))
+
+
+def test_literal_joint_mode_loses_the_tangential_position(model):
+    """Eq. (4) read literally (S on joint torques) reaches the force but lets the tool slide.
+
+    Measured on a 2 s press at 15 N: literal mode drifts 4.9 cm along the surface,
+    the admittance reading 1.8 mm (docs/RECONSTRUCTION.md, G4).
+    """
     surf = Plane([0.5, 0.11, 0.20], [0.0, 0.0, -1.0])
-    task = GrindingTask.press(surf, [0.5, 0.11, 0.20], f_d=15.0, duration=0.3)
-    ctrl = HybridController(model, task, make_force_controller("aic", 1e-3), NFT, DOB, mode="joint_literal")
-    plant = backends.make("reference", dt=1e-3, contact=backends.Contact(surf, k_e=3500.0))
-    df = run_closed_loop(plant, ctrl, 0.3, task.initial_configuration(model))
-    assert np.all(np.isfinite(df[["tau1", "tau2", "tau3", "tau4", "tau5", "tau6"]].values))
+    task = GrindingTask.press(surf, [0.5, 0.11, 0.20], f_d=15.0, duration=2.0)
+    drift = {}
+    for mode in ("admittance", "joint_literal"):
+        ctrl = HybridController(model, task, make_force_controller("aic", 1e-3), NFT, DOB, mode=mode)
+        plant = backends.make("reference", dt=1e-3, contact=backends.Contact(surf, k_e=3500.0))
+        df = run_closed_loop(plant, ctrl, 2.0, task.initial_configuration(model))
+        assert np.all(np.isfinite(df[["tau1", "tau2", "tau3", "tau4", "tau5", "tau6"]].values))
+        drift[mode] = _tangential_drift(model, df)
+    assert drift["admittance"] < 0.005
+    assert drift["joint_literal"] > 0.02
 
 
 def test_spoke_task_geometry(model):
