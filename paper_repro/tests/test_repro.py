@@ -36,7 +36,7 @@ def test_calibration_subset_is_not_validated():
 def test_calibration_cheap_recompute():
     cal = calibration.load()
     best = cal["conventions"]["inverse"]
-    J, mx, st = calibration.objective(best["b"], best["k"], best["x_e0"], "inverse")
+    J, mx, st = calibration.objective(best["b"], best["k"], best["x_e0"], "inverse", best["k_e0"])
     assert J == best["objective"] and mx == best["max"] and st == best["settling"]
 
 
