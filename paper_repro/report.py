@@ -163,7 +163,8 @@ def render(rows, run, cal) -> str:
     L += ["## Calibration split", "", "Calibrated on (and only on): " + ", ".join(f"`{k}` = {v}" for k, v in
                                                                                cal["subset"].items()) + ".",
           f"Objective: {cal['objective_definition']}; exhaustive grid {cal['grid']}; fixed {cal['fixed']}. "
-          f"Recompute: `{cal['command']}`.", "", "| convention | b | k | x_e0 | k_e0 | objective | max [N] | settling [s] |",
+          f"Recompute: `{cal['command']}`.", "",
+          "| convention | b | k | x_e0 | k_e0 | objective | max [N] | settling [s] |",
           "|---|---|---|---|---|---|---|---|"]
     for conv, c in cal["conventions"].items():
         L.append(f"| {conv} | {c['b']} | {c['k']} | {c['x_e0']} | {c.get('k_e0', 3000.0)} | {c['objective']:.4g} | "
