@@ -154,6 +154,8 @@ class Plant(ABC):
         except InvalidParameter:
             self._kin = None
         self._J = np.zeros((6, self.dof))
+        self._Jv = self._J[:3]
+        self._tmp = np.zeros(self.dof)
         self._p_tool = np.zeros(3)
         self._has_friction = not friction.is_zero
         self._has_wext = False
@@ -190,10 +192,12 @@ class Plant(ABC):
             if not analytic:  # otherwise self._J is current: computed after the last step
                 self._tool_kinematics(q)
             J = self._J
-            if analytic:
-                tot -= J[:3].T @ self._f_contact
+            if analytic:  # tau -= J_v^T f_e, without allocating
+                np.matmul(self._f_contact, self._Jv, out=self._tmp)
+                tot -= self._tmp
             if self._has_wext:
-                tot += J.T @ self._w_ext
+                np.matmul(self._w_ext, J, out=self._tmp)
+                tot += self._tmp
         self._engine_step(tot)
         self._t += self.dt
         q, qd = self._engine_q_qd()
