@@ -37,7 +37,7 @@ from scipy.interpolate import CubicSpline
 from core._rbd import SerialChainKernel, buffer_size, kin_packed, pack_model, packed_views, terms_packed
 from core._validate import as_float, as_vector, check_int
 from core.errors import InvalidParameter, InvalidShape, SimulationDiverged
-from core.force.controllers import force_step
+from core.force.controllers import S_BD, S_KD, S_KH, S_TH, S_XD, force_step
 from core.model import RobotModel
 from core.params import DOBParams, NFTSMCParams
 from core.position._kernels import W_TAU, W_TAU_PREV, W_XI, W_Z, controller_step, make_const, make_work
@@ -537,16 +537,16 @@ class HybridController:
 
     def signals(self, out: np.ndarray) -> None:
         HS, n = self._HS, self.dof
-        s = self.force_controller.signals
+        fb = self.force_controller.buffer  # read the kernel state directly (no per-step dict)
         out[0] = HS[H_FN]
         out[1] = HS[H_FD]
         out[2] = HS[H_XM]
         out[3] = HS[H_XC]
-        out[4] = s["x_d"]
-        out[5] = s["K_d"]
-        out[6] = s["B_d"]
-        out[7] = s["k_e_hat"]
-        out[8] = s["x_e_hat"]
+        out[4] = fb[S_XD]
+        out[5] = fb[S_KD]
+        out[6] = fb[S_BD]
+        out[7] = fb[S_KH]
+        out[8] = fb[S_TH] / fb[S_KH]
         out[9:9 + n] = self._last_q - self.q_d
         out[9 + n:9 + 2 * n] = self.last_xi_hat
 
