@@ -62,3 +62,15 @@ def test_importing_core_loads_no_simulator():
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == ""
+
+
+@pytest.mark.skipif(not __import__("os").environ.get("HFPC_FORBID_SIMULATORS"),
+                    reason="only in the simulator-free tox environment (HFPC_FORBID_SIMULATORS=1)")
+def test_environment_really_has_no_simulator():
+    """The `core` tox environment proves core and the reference plants work with no simulator installed."""
+    import importlib.util
+
+    import backends
+
+    assert [m for m in ("mujoco", "pybullet", "dartpy") if importlib.util.find_spec(m)] == []
+    assert backends.available() == ["reference"]
