@@ -116,6 +116,32 @@ def _path_eval(P, t, p, v, a):
             a[r] = 6.0 * c3 * s + 2.0 * c2
 
 
+@njit(cache=True)
+def _frame_eval(F, t, n_out):
+    """Linear interpolation of the frame table (see GrindingTask.frame_table); returns d, writes n (unit)."""
+    t0 = F[0]
+    h = F[1]
+    m = int(F[2])
+    rows = F[3:3 + 4 * m].reshape((m, 4))
+    if t <= t0:
+        k = 0
+        w = 0.0
+    elif t >= t0 + (m - 1) * h:
+        k = m - 2
+        w = 1.0
+    else:
+        k = min(int((t - t0) / h), m - 2)
+        w = (t - t0 - k * h) / h
+    nn = 0.0
+    for r in range(3):
+        n_out[r] = (1.0 - w) * rows[k, r] + w * rows[k + 1, r]
+        nn += n_out[r] * n_out[r]
+    nn = math.sqrt(nn)
+    for r in range(3):
+        n_out[r] /= nn
+    return (1.0 - w) * rows[k, 3] + w * rows[k + 1, 3]
+
+
 def tool_orientation(normal, tangent) -> np.ndarray:
     """Rotation whose z axis is ``normal`` (tool axis into the work) and x axis the projected ``tangent``."""
     n = np.asarray(normal, dtype=float)
@@ -194,12 +220,37 @@ class GrindingTask:
         return p - self.surface.signed_distance(p) * self.normal
 
     @property
-    def orientation(self) -> np.ndarray:
+    def tangent(self) -> np.ndarray:
+        """Reference tangent (the path's chord): the tool x axis is its projection on the local tangent plane."""
         pts = self.path.points
         tangent = pts[-1] - pts[0] if len(pts) > 1 else np.array([1.0, 0.0, 0.0])
         if np.linalg.norm(tangent) < 1e-9:
             tangent = np.array([1.0, 0.0, 0.0])
-        return tool_orientation(self.normal, tangent)
+        return tangent / np.linalg.norm(tangent)
+
+    @property
+    def orientation(self) -> np.ndarray:
+        """Tool orientation at the path start (z along the inward normal)."""
+        return tool_orientation(self.normal, self.tangent)
+
+    def frame_table(self, step: float = 0.01) -> np.ndarray:
+        """Local surface frame along the path: rows ``[n_x, n_y, n_z, d]`` every ``step`` seconds.
+
+        ``n`` is the inward surface normal at the path point ``p_path(t)`` and ``d``
+        that point's signed distance to the surface (0 for a path on the surface).
+        The compiled step interpolates it linearly, so curved faces get their local
+        normal; a planar face gives a constant table.
+        """
+        path = self.path
+        n = max(2, int(math.ceil(path.duration / step)) + 1)
+        ts = path.t_start + np.linspace(0.0, path.duration, n)
+        rows = np.empty((n, 4))
+        for i, t in enumerate(ts):
+            pp = path(t)[0]
+            rows[i, :3] = np.asarray(self.surface.normal(pp), dtype=float)
+            rows[i, :3] /= np.linalg.norm(rows[i, :3])
+            rows[i, 3] = float(self.surface.signed_distance(pp))
+        return np.concatenate([[path.t_start, ts[1] - ts[0], n], rows.ravel()])
 
     def f_d_at(self, t: float) -> float:
         s = self._sched
@@ -215,10 +266,11 @@ class GrindingTask:
         return q
 
     def packed(self) -> np.ndarray:
-        """Layout: n(3) p_surf(3) x_e_nom R_des(9) nf times(nf) values(nf) path..."""
+        """Layout: tangent(3) x_e_nom nf times(nf) values(nf) nframe frame-table(...) path..."""
         s = self._sched
-        return np.concatenate([self.normal, self.surface_point, [self.x_e_nominal], self.orientation.ravel(),
-                               [s.shape[0]], s[:, 0], s[:, 1], self.path.packed()])
+        ft = self.frame_table()
+        return np.concatenate([self.tangent, [self.x_e_nominal, s.shape[0]], s[:, 0], s[:, 1], [ft.size], ft,
+                               self.path.packed()])
 
     # ---------------------------------------------------------------- factories
     @classmethod
@@ -318,14 +370,15 @@ def _dls_solve(J, lam, rhs, A, L, y, out):
 def _hybrid_step(t, q, qd, wrench, MD, B, TK, HS, FB, W, C, mode):
     """One control step; the torque is left in ``W[n + W_TAU]``.  Returns a status code (0 = ok)."""
     n = q.shape[0]
-    nrm = TK[0:3]
-    psurf = TK[3:6]
-    xe_nom = TK[6]
-    Rdes = TK[7:16].reshape((3, 3))
-    nf = int(TK[16])
-    ftimes = TK[17:17 + nf]
-    fvals = TK[17 + nf:17 + 2 * nf]
-    PATH = TK[17 + 2 * nf:]
+    tang = TK[0:3]
+    xe_nom = TK[3]
+    nf = int(TK[4])
+    ftimes = TK[5:5 + nf]
+    fvals = TK[5 + nf:5 + 2 * nf]
+    o_f = 5 + 2 * nf
+    nfr = int(TK[o_f])
+    FRAME = TK[o_f + 1:o_f + 1 + nfr]
+    PATH = TK[o_f + 1 + nfr:]
     q_d = HS[H_QD0:H_QD0 + n]
     qd_d = HS[H_QD0 + n:H_QD0 + 2 * n]
     qdd_d = HS[H_QD0 + 2 * n:H_QD0 + 3 * n]
@@ -339,6 +392,8 @@ def _hybrid_step(t, q, qd, wrench, MD, B, TK, HS, FB, W, C, mode):
     ap = HS[o + 90:o + 93]
     vc = HS[o + 93:o + 99]
     dq = HS[o + 99:o + 99 + n]
+    nrm = HS[o + 99 + n:o + 102 + n]
+    Rdes = HS[o + 102 + n:o + 111 + n].reshape((3, 3))
     # --- model terms at the measured state
     terms_packed(q, qd, MD, B)
     p_tool = B[9 * n + 3 * n + 3 * n:9 * n + 3 * n + 3 * n + 3]
@@ -347,12 +402,29 @@ def _hybrid_step(t, q, qd, wrench, MD, B, TK, HS, FB, W, C, mode):
     oM = oJ + 6 * n
     M = B[oM:oM + n * n].reshape((n, n))
     nle = B[oM + n * n:oM + n * n + n]
-    # --- force loop along the normal
-    x_m = xe_nom
+    # --- local task frame at the path point: inward normal n(t), path offset d(t)
+    _path_eval(PATH, t, pp, vp, ap)
+    d_path = _frame_eval(FRAME, t, nrm)
+    # desired orientation: z = n, x = tangent projected on the local tangent plane
+    tn = tang[0] * nrm[0] + tang[1] * nrm[1] + tang[2] * nrm[2]
+    xx0 = tang[0] - tn * nrm[0]
+    xx1 = tang[1] - tn * nrm[1]
+    xx2 = tang[2] - tn * nrm[2]
+    nx = math.sqrt(xx0 * xx0 + xx1 * xx1 + xx2 * xx2)
+    xx0 /= nx
+    xx1 /= nx
+    xx2 /= nx
+    Rdes[0, 0], Rdes[1, 0], Rdes[2, 0] = xx0, xx1, xx2
+    Rdes[0, 1] = nrm[1] * xx2 - nrm[2] * xx1
+    Rdes[1, 1] = nrm[2] * xx0 - nrm[0] * xx2
+    Rdes[2, 1] = nrm[0] * xx1 - nrm[1] * xx0
+    Rdes[0, 2], Rdes[1, 2], Rdes[2, 2] = nrm[0], nrm[1], nrm[2]
+    # --- force loop along the normal (x grows into the work; the surface sits at x_e_nominal)
+    x_m = xe_nom + d_path
     xd_m = 0.0
     f_n = 0.0
     for r in range(3):
-        x_m += nrm[r] * (p_tool[r] - psurf[r])
+        x_m += nrm[r] * (p_tool[r] - pp[r])
         v = 0.0
         for k in range(n):
             v += J[r, k] * qd[k]
@@ -369,11 +441,9 @@ def _hybrid_step(t, q, qd, wrench, MD, B, TK, HS, FB, W, C, mode):
     if x_c != x_c:
         return 1
     # --- composite command: tangential from the path, normal from the force loop
-    _path_eval(PATH, t, pp, vp, ap)
-    xn_path = xe_nom
+    xn_path = xe_nom + d_path
     vn_path = 0.0
     for r in range(3):
-        xn_path += nrm[r] * (pp[r] - psurf[r])
         vn_path += nrm[r] * vp[r]
     xcd = 0.0 if first else (x_c - HS[H_XCPREV]) / dt_ctl
     for r in range(3):
@@ -491,7 +561,7 @@ class HybridController:
         self._B = np.zeros(buffer_size(n))
         self._views = packed_views(self._B, n)
         self._TK = np.ascontiguousarray(task.packed())
-        self._HS = np.zeros(H_QD0 + 3 * n + 99 + n)
+        self._HS = np.zeros(H_QD0 + 3 * n + 111 + n)
         self._W = make_work(n)
         self._C = make_const(np.ascontiguousarray(dob.Y), nftsmc.packed())
         self._mode_code = int(nftsmc.switching_code)
@@ -518,8 +588,9 @@ class HybridController:
         self._W[self.dof + W_Z] = np.ascontiguousarray(self.dob_params.Y) @ qd  # xi_hat(0) = 0
         p, _ = self.model.fk(q)
         J = self.model.jacobian(q)
-        nrm = self.task.normal
-        x_m = self.task.x_e_nominal + float(nrm @ (p - self.task.surface_point))
+        nrm = np.zeros(3)
+        d = _frame_eval(self.task.frame_table(), float(t), nrm)
+        x_m = self.task.x_e_nominal + d + float(nrm @ (p - self.task.path(float(t))[0]))
         self.force_controller.reset(x_m, float(nrm @ (J[:3] @ qd)))
         # the desired configuration starts at the measured one (the standoff pose)
         self.q_d[:] = q

@@ -150,3 +150,43 @@ def test_bad_task_arguments():
         GrindingTask.press(surf, [0, 0, 0], f_d=[(1.0, 15.0), (0.5, 30.0)])
     with pytest.raises(TypeError):
         GrindingTask.press(surf, [0, 0, 0], force=3)
+
+
+def test_curved_surface_follows_the_local_normal(model):
+    """On a spline (curved) face the task frame follows the local normal along the path."""
+    from core.force.contact import SplineSurface
+    from core.hybrid import CubicPath
+
+    xs = np.linspace(0.30, 0.70, 9)
+    ys = np.linspace(0.00, 0.25, 6)
+
+    arch = 0.20 + 0.02 * np.cos(np.pi * (xs - 0.5) / 0.3)  # a 2 cm arch along x, straight along y
+    surf = SplineSurface(xs, ys, np.repeat(arch[:, None], ys.size, axis=1))
+    px = np.linspace(0.44, 0.56, 5)
+    pts = np.column_stack([px, np.full(5, 0.11), [surf.height(x, 0.11) for x in px]])
+    task = GrindingTask(surf, CubicPath(pts, 1.0, 4.0), f_d=20.0, duration=5.5)
+    table = task.frame_table()[3:].reshape(-1, 4)
+    tilt = np.degrees(np.arccos(np.clip(-table[:, 2], -1, 1)))
+    assert tilt.max() > 2.0  # the normal really turns along this path (about 3.8 degrees)
+    ctrl = HybridController(model, task, make_force_controller("aic", 1e-3), NFT, DOB, dt=1e-3)
+    plant = backends.make("reference", dt=1e-3, contact=backends.Contact(surf, k_e=3500.0))
+    refs = []
+
+    def grab(k, t, pl):  # the joint reference the controller computed at the previous step
+        if k % 250 == 0 and t > 1.5:
+            refs.append(ctrl.q_d.copy())
+
+    df = run_closed_loop(plant, ctrl, 5.5, task.initial_configuration(model), on_step=grab)
+    moving = df[(df.t > 1.5) & (df.t < 5.0)]
+    # force tracked along the curved path (AIC with default gains: mean error well below 1 N)
+    assert float(np.mean(np.abs(moving.f_n - 20.0))) < 1.0
+    # the commanded tool axis is the local normal (IK converges each step: < 0.3 degree) ...
+    angles, z_axes = [], []
+    for q_d in refs:
+        p, R = model.fk(q_d)
+        angles.append(float(np.degrees(np.arccos(np.clip(R[:, 2] @ surf.normal(p), -1, 1)))))
+        z_axes.append(R[:, 2])
+    assert max(angles) < 0.3
+    # ... and it really turns along the path (a constant task frame would not)
+    turn = float(np.degrees(np.arccos(np.clip(z_axes[0] @ z_axes[-1], -1, 1))))
+    assert turn > 2.0
