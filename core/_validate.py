@@ -16,6 +16,7 @@ from core.errors import InvalidParameter, InvalidShape
 __all__ = [
     "real_array",
     "state_vector",
+    "state_matrix",
     "as_float",
     "as_vector",
     "as_matrix",
@@ -150,5 +151,13 @@ def state_vector(name: str, x: Any, n: int, finite: bool = False) -> np.ndarray:
         raise InvalidShape(name, x, f"shape ({n},)", f"got shape {a.shape}")
     if finite and not np.all(np.isfinite(a)):
         raise InvalidParameter(name, x, "finite values")
+    return a
+
+
+def state_matrix(name: str, x: Any, n: int) -> np.ndarray:
+    """A run-time ``(n, n)`` matrix (e.g. the inertia matrix M) as float64, shape-checked."""
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != (n, n):
+        raise InvalidShape(name, x, f"shape ({n}, {n})", f"got shape {a.shape}")
     return a
 

@@ -34,22 +34,15 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-12))
 
 
-def test_mass_matrix_matches_pinocchio(backend_name, model, rng):
+@pytest.mark.parametrize("term", ["mass_matrix", "gravity"])
+def test_model_term_matches_pinocchio(backend_name, model, rng, term):
+    """The engine's own M(q) and G(q) equal Pinocchio's (mass_matrix <-> mass, gravity <-> gravity)."""
+    ours = {"mass_matrix": model.mass, "gravity": model.gravity}[term]
     plant = backends.make(backend_name)
     try:
         for _ in range(N_CONFIGS):
             q = model.random_configuration(rng)
-            assert _rel(plant.mass_matrix(q), model.mass(q)) < 1e-9
-    finally:
-        plant.close()
-
-
-def test_gravity_matches_pinocchio(backend_name, model, rng):
-    plant = backends.make(backend_name)
-    try:
-        for _ in range(N_CONFIGS):
-            q = model.random_configuration(rng)
-            assert _rel(plant.gravity(q), model.gravity(q)) < 1e-9
+            assert _rel(getattr(plant, term)(q), ours(q)) < 1e-9
     finally:
         plant.close()
 

@@ -20,8 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core._validate import state_vector
-from core.errors import InvalidShape
+from core._validate import state_matrix, state_vector
 from core.params import PIDParams, SMCParams
 
 __all__ = ["PIDState", "pid_torque", "smc_surface", "smc_switch", "smc_torque"]
@@ -42,10 +41,7 @@ def _vec(name: str, x, n: int) -> np.ndarray:
 
 
 def _mat(M, n: int) -> np.ndarray:
-    a = np.asarray(M, dtype=np.float64)
-    if a.shape != (n, n):
-        raise InvalidShape("M", M, f"shape ({n}, {n})", f"got shape {a.shape}")
-    return a
+    return state_matrix("M", M, n)
 
 
 def _write(tau: np.ndarray, out):

@@ -30,8 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core._validate import state_vector
-from core.errors import InvalidShape
+from core._validate import state_matrix, state_vector
 from core.params import NFTSMCParams
 
 __all__ = [
@@ -119,9 +118,7 @@ def nftsmc_accel(e, ed, params: NFTSMCParams) -> tuple[np.ndarray, np.ndarray]:
 def nftsmc_equivalent_torque(e, ed, qdd_d, M, nle, xi_hat, params: NFTSMCParams) -> np.ndarray:
     """Equivalent control ``tau_q`` of eq. (20) alone (no reaching term): ``sdot = 0`` if ``xi_hat = xi``."""
     n = params.dof
-    M = np.asarray(M, dtype=np.float64)
-    if M.shape != (n, n):
-        raise InvalidShape("M", M, f"shape ({n}, {n})", f"got shape {M.shape}")
+    M = state_matrix("M", M, n)
     a = nftsmc_equivalent_accel(e, ed, params)
     return M @ (_vec("qdd_d", qdd_d, n) + a) + _vec("nle", nle, n) + _vec("xi_hat", xi_hat, n)
 
@@ -136,9 +133,7 @@ def nftsmc_torque(e, ed, qdd_d, M, nle, xi_hat, params: NFTSMCParams, out=None) 
     qdd_d = _vec("qdd_d", qdd_d, n)
     nle = _vec("nle", nle, n)
     xi_hat = _vec("xi_hat", xi_hat, n)
-    M = np.asarray(M, dtype=np.float64)
-    if M.shape != (n, n):
-        raise InvalidShape("M", M, f"shape ({n}, {n})", f"got shape {M.shape}")
+    M = state_matrix("M", M, n)
     a, _ = nftsmc_accel(e, ed, params)
     tau = M @ (qdd_d + a) + nle + xi_hat
     if out is None:

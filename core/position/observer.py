@@ -37,8 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from core._validate import state_vector
-from core.errors import InvalidShape, SimulationDiverged
+from core._validate import state_matrix, state_vector
+from core.errors import SimulationDiverged
 from core.params import DOBParams
 
 __all__ = ["DOBState", "dob_init", "dob_estimate", "dob_update", "dob_lyapunov"]
@@ -81,9 +81,7 @@ def dob_update(state: DOBState, tau, qd, M, nle, dt: float, params: DOBParams,
     tau = _vec("tau", tau, n)
     qd = _vec("qd", qd, n)
     nle = _vec("nle", nle, n)
-    M = np.asarray(M, dtype=np.float64)
-    if M.shape != (n, n):
-        raise InvalidShape("M", M, f"shape ({n}, {n})", f"got shape {M.shape}")
+    M = state_matrix("M", M, n)
     fh = np.zeros(n) if F_hat is None else _vec("F_hat", F_hat, n)
     Y = params.Y
     u = tau - nle - fh + Y @ qd
