@@ -48,12 +48,12 @@ def log_floats(lo: float, hi: float) -> st.SearchStrategy[float]:
 @st.composite
 def nftsmc_gains(draw, dof: int = 1, switching: str = "fal", convention: str = "literal",
                  K=(1e-2, 1e2), mn=(1e-2, 1e2), phi=(1e-4, 1.0), gamma1_max: float = GAMMA1_MAX,
-                 h=(0.05, 0.95), kappa_eq_h: bool = False) -> NFTSMCParams:
+                 h=(0.05, 0.95), kappa_eq_h: bool = False, gamma2=(1.01, 1.99)) -> NFTSMCParams:
     """A valid :class:`NFTSMCParams` (per-joint values) respecting (16) and (24)."""
     def vec(s):
         return np.array([draw(s) for _ in range(dof)])
 
-    g2 = vec(floats(1.01, 1.99))
+    g2 = vec(floats(*gamma2))
     g1 = np.array([draw(floats(float(x) + 0.01, gamma1_max)) for x in g2])
     hh = vec(floats(*h))
     kap = hh.copy() if kappa_eq_h else vec(floats(0.05, 0.95))

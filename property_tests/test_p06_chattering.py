@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from strategies import bounded_disturbances, budget, floats, log_floats, nftsmc_gains
 
 from core.metrics import chattering_index
+from core.params import NFTSMCParams
 
 
 def _ci(p, e0, ed0, dt, dist):
@@ -26,19 +27,60 @@ def _ci(p, e0, ed0, dt, dist):
     return chattering_index(t[w], u[w]), s[w]
 
 
+def _crosses(s) -> bool:
+    """The sliding variable changes sign in the window (the loop is on the surface, not still reaching)."""
+    return bool(np.any(np.diff(np.sign(s)) != 0))
+
+
+GAMMA2_BOUND_MAX = 1.75  # region of the B(phi, dt) bound (see test_bound_fails_as_gamma2_tends_to_2)
+
+
 @budget(ci=20, dev=100)
 @given(nftsmc_gains(dof=1, K=(0.5, 10.0), mn=(1.0, 20.0), phi=(0.005, 0.1), gamma1_max=6.0),
        log_floats(1e-4, 1e-3), floats(-1.0, 1.0), floats(-1.0, 1.0), st.data())
 def test_fal_chatters_less_than_sgn(p, dt, e0, ed0, data):
-    """``CI(fal) < CI(sgn)`` (equal only when both are 0: no error, no disturbance) and
-    ``CI(fal) <= 4 (m phi + n phi^kappa) + dt^2 sum|a_i| w_i^2``.
+    """``CI(fal) < CI(sgn)`` whenever the sgn loop is sliding (its s changes sign in the
+    window: a loop still in its reaching phase has no switching to compare), and
+    ``CI(fal) <= 4 (m phi + n phi^kappa) + dt^2 sum|a_i| w_i^2`` for gamma2 <= 1.75.
     Region: dt in [1e-4, 1e-3], phi in [0.005, 0.1], m, n in [1, 20], K in [0.5, 10],
-    gamma1 <= 6, disturbance amplitude <= 0.5 (m phi + n phi^kappa)."""
+    gamma1 <= 6, disturbance amplitude <= 0.5 (m phi + n phi^kappa).
+    Counterexamples found by the dev profile (kept below as explicit tests):
+    gamma2 = 1.9375 breaks the bound (the equivalent control turns sign-like);
+    K1 = 10, phi = 0.1 has both loops still reaching at t = 3 s (both indices ~1e-7)."""
     m, n, kap, phi = (float(getattr(p, a)[0]) for a in ("m", "n", "kappa", "phi"))
     dist = data.draw(bounded_disturbances(0.5 * (m * phi + n * phi ** kap)))
     ci_fal, _ = _ci(p, e0, ed0, dt, dist)
-    ci_sgn, _ = _ci(dataclasses.replace(p, switching="sgn"), e0, ed0, dt, dist)
+    ci_sgn, s_sgn = _ci(dataclasses.replace(p, switching="sgn"), e0, ed0, dt, dist)
     a, w, _ = dist
     smooth = dt * dt * float(np.sum(np.abs(a) * w * w))
-    assert ci_fal < ci_sgn or ci_sgn == 0.0 == ci_fal, (ci_fal, ci_sgn)
-    assert ci_fal <= 4 * (m * phi + n * phi ** kap) + smooth, (ci_fal, m * phi + n * phi ** kap)
+    if _crosses(s_sgn):
+        assert ci_fal < ci_sgn, (ci_fal, ci_sgn)
+    if float(p.gamma2[0]) <= GAMMA2_BOUND_MAX:
+        assert ci_fal <= 4 * (m * phi + n * phi ** kap) + smooth, (ci_fal, m * phi + n * phi ** kap)
+
+
+def _no_dist():
+    return np.zeros(1), np.ones(1), np.zeros(1)
+
+
+def test_bound_fails_as_gamma2_tends_to_2():
+    """Counterexample (dev profile): gamma1 = 2, gamma2 = 1.9375, K = m = n = 1, phi = 0.01,
+    dt = 1 ms, e0 = 1: CI(fal) = 0.83 > B = 0.44.  As gamma2 -> 2 the equivalent control
+    ``|ed|^(2-gamma2) sgn(ed)`` of (20) itself becomes sign-like, so the bound on the
+    reaching term alone no longer bounds the torque; fal still beats sgn."""
+    p = NFTSMCParams(gamma1=2.0, gamma2=1.9375, K1=1.0, K2=1.0, m=1.0, n=1.0, kappa=0.5, phi=0.01, dof=1)
+    ci_fal, _ = _ci(p, 1.0, 0.0, 1e-3, _no_dist())
+    ci_sgn, s_sgn = _ci(dataclasses.replace(p, switching="sgn"), 1.0, 0.0, 1e-3, _no_dist())
+    assert ci_fal > 4 * (0.01 + 0.01 ** 0.5)
+    assert _crosses(s_sgn) and ci_fal < ci_sgn
+
+
+def test_both_still_reaching_is_not_a_comparison():
+    """Counterexample (dev profile): gamma1 = 3, gamma2 = 1.5, K1 = 10, K2 = 1, phi = 0.1:
+    at t in [2, 3] s neither loop has reached s = 0, both torques are smooth (indices ~1e-7)
+    and the ordering is meaningless; the property compares only sliding loops."""
+    p = NFTSMCParams(gamma1=3.0, gamma2=1.5, K1=10.0, K2=1.0, m=1.0, n=1.0, kappa=0.5, phi=0.1, dof=1)
+    ci_fal, _ = _ci(p, 1.0, 0.0, 1e-3, _no_dist())
+    ci_sgn, s_sgn = _ci(dataclasses.replace(p, switching="sgn"), 1.0, 0.0, 1e-3, _no_dist())
+    assert not _crosses(s_sgn)
+    assert max(ci_fal, ci_sgn) < 1e-5

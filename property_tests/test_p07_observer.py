@@ -12,7 +12,7 @@ dt rho)^-k`` (-> ``exp(-rho t)`` as dt -> 0).
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from strategies import budget, floats, log_floats, spd_matrices
 
@@ -35,7 +35,7 @@ def _run(M, Y, dt, xi_of_k, steps, seed):
         xi = xi_of_k(k)
         qd = qd + dt * Minv @ (tau - nle - xi)
         xi_hat = dob_update(st_, tau, qd, M, nle, dt, p)
-        out.append((xi - xi_hat, xi))
+        out.append((xi - xi_hat, xi, float(np.max(np.abs(p.Y @ qd)))))
     return p, out
 
 
@@ -59,7 +59,7 @@ def test_constant_disturbance_decay_rate(M, Y, dt, xi0, seed):
     rho = p.guaranteed_rate(sigma, 0.0)
     assert rho > 0
     V_prev = dob_lyapunov(xi, M, p)  # xi_hat(0) = 0
-    for xt, _ in out:
+    for xt, _, _ in out:
         V = dob_lyapunov(xt, M, p)
         assert V <= V_prev / (1.0 + dt * rho) * (1 + 1e-9) + 1e-12 * (1 + V_prev)
         V_prev = V
@@ -68,6 +68,7 @@ def test_constant_disturbance_decay_rate(M, Y, dt, xi0, seed):
 @budget(ci=40, dev=200)
 @given(spd_matrices(N, 0.05, 5.0), log_floats(0.1, 500.0), log_floats(1e-4, 1e-2), floats(0.0, 100.0),
        st.lists(floats(0.0, 50.0), min_size=N, max_size=N), st.integers(0, 2**31))
+@example(np.eye(N), 486.9675251658631, 0.01, 0.0, [0.0, 0.0, 0.0], 0)  # dev profile: 1.8e-12 vs bound 0
 def test_bounded_rate_disturbance(M, c, dt, r, w, seed):
     """``xi_i(t) = (r / w_i) sin(w_i t)`` (so ``|dxi/dt| <= r sqrt(N)``), ``xi_tilde(0) = 0``:
     ``|xi_tilde(t)| <= sqrt(sigma / sigma_min) * sigma * r_max / c`` for all t, the ultimate
@@ -81,5 +82,8 @@ def test_bounded_rate_disturbance(M, c, dt, r, w, seed):
     p, out = _run(M, c, dt, lambda k: (r / wv) * np.sin(wv * k * dt), 400, seed)
     r_max = r * np.sqrt(N) * (1.0 + 2.0 * c * dt / smin)
     bound = np.sqrt(sigma / smin) * sigma * r_max / c
-    worst = max(float(np.linalg.norm(xt)) for xt, _ in out)
-    assert worst <= bound * (1 + 1e-9) + 1e-12, (worst, bound)
+    worst = max(float(np.linalg.norm(xt)) for xt, _, _ in out)
+    # round-off floor: xi_hat = z - Y qd cancels two terms of size |Y qd| (up to ~3e4 here), so
+    # float64 leaves ~eps |Y qd| even when the exact error is 0 (dev-profile counterexample below)
+    floor = 1e-12 + 64 * np.finfo(float).eps * max(sc for _, _, sc in out)
+    assert worst <= bound * (1 + 1e-9) + floor, (worst, bound, floor)
