@@ -5,7 +5,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
 python3 -m pip install -q -c constraints.txt tox
+# Each tox environment removes itself once its commands are done (scripts/tox_prune.py):
+# the peak disk use is the two environments running at once, not all seven.
+# HFPC_TOX_PRUNE=0 keeps them for local re-runs.
+export HFPC_TOX_PRUNE="${HFPC_TOX_PRUNE:-1}"
 status=0
 python3 -m tox -p 2 --parallel-live "$@" || status=$?
+df -h . | tail -1 | awk '{print "disk free after the matrix: " $4}'
 echo "test matrix finished in $(( $(date +%s) - start )) s"
 exit $status
