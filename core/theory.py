@@ -1,5 +1,9 @@
 """Closed forms of the stability and steady-state analysis: eqs (35), (36), (37), (45), (53).
 
+Plus one discrete-time quantity the paper's continuous analysis does not have:
+:func:`layer_step_gain`, which says whether a sampled NFTSMC loop can enter the
+``fal`` boundary layer at all (docs/RECONSTRUCTION.md, P section 11).
+
 All functions validate their inputs and raise :class:`core.errors.InvalidParameter`.
 """
 from __future__ import annotations
@@ -15,7 +19,7 @@ from core.errors import InvalidParameter, InvalidShape
 __all__ = [
     "reaching_time_bound", "nftsmc_reaching_time", "sliding_time", "total_time_bound",
     "steady_state_force_error", "characteristic_polynomial", "routh_conditions",
-    "natural_frequency_damping",
+    "natural_frequency_damping", "surface_gain", "layer_step_gain",
 ]
 
 
@@ -67,6 +71,50 @@ def nftsmc_reaching_time(s0, lambda1: float, lambda2: float, h: float) -> float:
     V0 = 0.5 * float(np.sum(s * s))
     psi = 0.5 * (1.0 + hh)
     return reaching_time_bound(V0, 2.0 * l1, 2.0 ** psi * l2, psi)
+
+
+def surface_gain(ed, K2, gamma2) -> np.ndarray | float:
+    """``Lambda = k2 gamma2 |ed|^(gamma2 - 1)``: the factor in ``sdot = -Lambda (m s + n fal(s) - d)``.
+
+    ``K2`` here is the effective multiplier ``k2`` of (13) (``NFTSMCParams.k2``, after the
+    gain convention).  Element-wise over arrays; ``ed = 0`` gives 0 (``gamma2 > 1``).
+    """
+    e = _arr("ed", ed)
+    k2 = _arr("K2", K2)
+    check_positive("K2", k2)
+    g2 = _arr("gamma2", gamma2)
+    check_range("gamma2", g2, lo=1.0, hi=2.0)
+    out = k2 * g2 * np.abs(e) ** (g2 - 1.0)
+    return float(out) if out.ndim == 0 else out
+
+
+def layer_step_gain(dt: float, Lambda, m, n, kappa, phi) -> np.ndarray | float:
+    """Discrete gain ``nu = dt Lambda (m + n phi^(kappa - 1))`` of the ``fal`` boundary layer.
+
+    Inside ``|s| <= phi`` the law (25) is linear, ``fal(s) = phi^(kappa-1) s``, so one
+    sample-and-hold step of ``sdot = -Lambda (m s + n fal(s))`` maps
+    ``s -> (1 - nu) s`` to first order.  For ``nu < 1`` the layer is entered and ``s``
+    decays monotonically, for ``1 <= nu < 2`` with alternating sign; for ``nu >= 2`` the
+    layer repels: ``s`` settles into a period-2 cycle *outside* ``|s| <= phi`` (a
+    quasi-sliding band wider than the layer), the reaching bound (36) no longer applies
+    and the torque chatters with amplitude ``~ 2 (m |s| + n |s|^kappa)`` although ``fal``
+    is continuous.  Found by the fuzz campaign (property_tests P2, P6).  ``Lambda``
+    from :func:`surface_gain`; element-wise over arrays.
+    """
+    h = as_float("dt", dt)
+    check_positive("dt", h)
+    lam = _arr("Lambda", Lambda)
+    check_range("Lambda", lam, lo=0.0, lo_open=False)
+    mm = _arr("m", m)
+    check_positive("m", mm)
+    nn = _arr("n", n)
+    check_positive("n", nn)
+    kap = _arr("kappa", kappa)
+    check_range("kappa", kap, lo=0.0, hi=1.0)
+    ph = _arr("phi", phi)
+    check_positive("phi", ph)
+    out = h * lam * (mm + nn * ph ** (kap - 1.0))
+    return float(out) if out.ndim == 0 else out
 
 
 def sliding_time(e0, K1, K2, gamma1, gamma2, convention: str = "literal") -> np.ndarray | float:

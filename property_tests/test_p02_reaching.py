@@ -9,6 +9,14 @@ Derivation used (equations.md (27)-(36)): on ``edd = a + d`` the NFTSMC law give
 ``Lambda_min`` is the minimum of Lambda over the reaching phase (the paper's
 ``lambda = min phi``; it is taken a posteriori from the trajectory, and the bound is
 vacuous (infinite) when ed crosses 0 -- the gap noted under (32)).
+
+Discrete-time region (found by the fuzz profile, kept below): (36) is a continuous-time
+bound.  The sampled loop behaves like it only while the boundary-layer step gain
+``nu = dt Lambda (m + n phi^(kappa-1))`` (:func:`core.theory.layer_step_gain`) stays
+<= 1: then one held step contracts ``s`` at least as fast as the flow does
+(``1 - x <= exp(-x)``).  For ``nu >= 2`` the layer repels and ``s`` locks into a period-2
+cycle just outside ``|s| <= phi``, so the layer is entered late or never.  The property is
+claimed for ``nu_max <= 1``, ``nu_max`` the largest ``nu`` on the trajectory up to entry.
 """
 from __future__ import annotations
 
@@ -16,17 +24,36 @@ import math
 
 import _sim
 import numpy as np
-from hypothesis import given
+import pytest
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 from strategies import bounded_disturbances, budget, floats, nftsmc_gains
 
-from core.theory import nftsmc_reaching_time
+from core.params import NFTSMCParams
+from core.theory import layer_step_gain, nftsmc_reaching_time, surface_gain
 
 DT = 1e-4
 T_CAP = 10.0
+NU_MAX = 1.0  # region of the claim: layer step gain nu <= 1 (module docstring)
+
+#: fuzz-profile counterexample (nu ~ 2.9 near the layer): s locks into +-1.6 phi, never enters
+NEVER_ENTERS = NFTSMCParams(gamma1=2.0, gamma2=1.125, K1=1.0, K2=10.0, m=1.0, n=31.6227766, h=0.25,
+                            kappa=0.25, phi=0.001, dof=1)
+#: fuzz-profile counterexample: enters at 5.63 s against a (36) bound of 0.64 s
+ENTERS_LATE = NFTSMCParams(gamma1=2.0, gamma2=1.5, K1=1.0, K2=10.0, m=1.0, n=31.6227766, h=0.25,
+                           kappa=0.25, phi=0.001, dof=1)
+_NO_DIST = (np.zeros(3), np.zeros(3), np.zeros(3))
+
+
+def _nu(p, ed):
+    """Layer step gain along a trajectory (array over samples)."""
+    lam = surface_gain(ed, p.k2[0], p.gamma2[0])
+    return layer_step_gain(DT, lam, p.m[0], p.n[0], p.kappa[0], p.phi[0])
 
 
 @budget(ci=30, dev=150)
+@example(NEVER_ENTERS, 0.0, 1.0, 0.0, _NO_DIST)
+@example(ENTERS_LATE, 1.0, 1.0, 0.0, _NO_DIST)
 @given(nftsmc_gains(dof=1, K=(0.2, 10.0), mn=(0.5, 50.0), phi=(1e-3, 0.1), gamma1_max=6.0, h=(0.2, 0.9),
                     kappa_eq_h=True),
        floats(-1.0, 1.0), floats(-1.0, 1.0), floats(0.0, 0.9), st.data())
@@ -34,16 +61,19 @@ def test_enters_boundary_layer_within_36(p, e0, ed0, rho, data):
     """First time ``|s| <= phi`` is at most the (36) bound plus ``2 dt`` (dt = 1e-4).
     Region: gains of ``nftsmc_gains(K in [0.2, 10], m, n in [0.5, 50], phi in [1e-3, 0.1],
     gamma1 <= 6, h = kappa in [0.2, 0.9])``, |e0|, |ed0| <= 1, rho in [0, 0.9],
-    smooth disturbances ``sum a_i sin(w_i t + p_i)`` with ``sum|a_i| <= d_max``."""
+    smooth disturbances ``sum a_i sin(w_i t + p_i)`` with ``sum|a_i| <= d_max``, and
+    layer step gain ``nu <= 1`` up to entry (module docstring; ``dist`` may also be given
+    directly as the ``(a, w, p)`` harmonics, for the explicit examples)."""
     m, n, h, phi = (float(getattr(p, a)[0]) for a in ("m", "n", "h", "phi"))
     d_max = rho * (m * phi + n * phi ** h)
-    dist = data.draw(bounded_disturbances(d_max))
+    dist = data if isinstance(data, tuple) else data.draw(bounded_disturbances(d_max))
     t, e, ed, s, u = _sim.run(p, e0, ed0, DT, T_CAP, dist)
     assert len(t) == int(round(T_CAP / DT)) + 1, "diverged"
     inside = np.flatnonzero(np.abs(s) <= phi)
     k_hit = int(inside[0]) if inside.size else len(t) - 1
     if k_hit == 0:
         return
+    assume(float(np.max(_nu(p, ed[:k_hit + 1]))) <= NU_MAX)
     lam = float(p.k2[0] * p.gamma2[0]) * np.abs(ed[:k_hit + 1]) ** (float(p.gamma2[0]) - 1.0)
     lam_min = float(np.min(lam))
     if lam_min <= 0.0:
@@ -54,3 +84,23 @@ def test_enters_boundary_layer_within_36(p, e0, ed0, rho, data):
         assert t[k_hit] <= bound + 2 * DT, (t[k_hit], bound)
     else:
         assert bound >= T_CAP, (bound, "did not reach the layer in T_CAP")
+
+
+@pytest.mark.parametrize("p,e0", [(NEVER_ENTERS, 0.0), (ENTERS_LATE, 1.0)], ids=["never", "late"])
+def test_outside_region_the_layer_repels(p, e0):
+    """The two fuzz counterexamples: with ``nu > 2`` near the layer, ``s`` alternates sign
+    at ``|s| > phi`` (a period-2 cycle), so (36) fails; with dt / 100 (``nu < 0.1``) the
+    same gains enter the layer within the bound."""
+    t, e, ed, s, u = _sim.run(p, e0, 1.0, DT, 1.0, _NO_DIST)
+    phi = float(p.phi[0])
+    late = slice(int(0.5 / DT), None)  # after the fast transient, while s sits next to the layer
+    assert np.all(np.abs(s[late]) > phi)
+    assert np.all(np.sign(s[late][1:]) != np.sign(s[late][:-1]))  # period-2 sign alternation
+    assert np.min(_nu(p, ed[late])) > 2.0
+    dt = DT / 100
+    t, e, ed, s, u = _sim.run(p, e0, 1.0, dt, 0.5, _NO_DIST)
+    k = int(np.flatnonzero(np.abs(s) <= phi)[0])
+    lam_min = float(np.min(surface_gain(ed[:k + 1], p.k2[0], p.gamma2[0])))
+    m, n, h = float(p.m[0]), float(p.n[0]), float(p.h[0])
+    bound = nftsmc_reaching_time([s[0]], m * lam_min, n * lam_min, h)
+    assert t[k] <= bound + 2 * dt, (t[k], bound)

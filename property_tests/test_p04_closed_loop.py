@@ -17,6 +17,9 @@ Asserted: ``max_t |e_i(t)| <= E_i + A_i`` with the discretisation allowance
 ``sig^(2-g2)(ed) / (k2 g2)`` becomes sign-like near ed = 0 and, held over a step, drives a
 limit cycle of amplitude O(dt^2 / (k2 g2)) from round-off (counterexample found by
 hypothesis, kept below: gamma2 = 1.984, zero disturbance, |e_6| = 1.7e-6 > 1e-6).
+``S`` is bracketed in ``[0, D/m]`` (``m S <= D``): the fuzz profile found a steep ramp
+(6.4 N m in 55 ms, c = 20.5) with ``D > 1e6``, beyond the first fixed bracket ``[0, 1e6]``
+(a bug of the test, kept below; the bound is then loose but still the stated one).
 """
 from __future__ import annotations
 
@@ -51,6 +54,8 @@ def _fal(s, kappa, phi):
 @budget(ci=8, dev=30, fuzz=10_000)
 @example(NFTSMCParams(gamma1=2.0, gamma2=[1.5] * 5 + [1.984375], K1=1.0, K2=1.0, m=1.0, n=1.0, h=0.5,
                      kappa=0.5, phi=0.01), 100.0, [0.0] * 6, 0.125)
+@example(NFTSMCParams(gamma1=2.0, gamma2=1.5, K1=1.0, K2=1.0, m=1.0, n=1.0, h=0.5, kappa=0.5, phi=0.01),
+         20.53525026457146, [0.0, 0.0, 0.0, 0.0, 4.0, 5.0], 0.0546875)
 @given(nftsmc_gains(dof=6, K=(0.5, 10.0), mn=(1.0, 50.0), phi=(1e-3, 0.05), gamma1_max=6.0),
        log_floats(20.0, 500.0), st.lists(floats(-5.0, 5.0), min_size=6, max_size=6), floats(0.05, 0.2))
 def test_tracking_error_below_computed_bound(p, c, tau_d, ramp):
@@ -73,7 +78,7 @@ def test_tracking_error_below_computed_bound(p, c, tau_d, ramp):
     err = np.max(np.abs(q - Q0), axis=0)
     for i in range(6):
         m, n, kap, phi = (float(getattr(p, a)[i]) for a in ("m", "n", "kappa", "phi"))
-        S = brentq(lambda s, m=m, n=n, kap=kap, phi=phi: m * s + n * _fal(s, kap, phi) - D, 0.0, 1e6) \
+        S = brentq(lambda s, m=m, n=n, kap=kap, phi=phi: m * s + n * _fal(s, kap, phi) - D, 0.0, D / m) \
             if D > 0 else 0.0
         k1, g1 = float(p.k1[i]), float(p.gamma1[i])
         E = brentq(lambda x, k1=k1, g1=g1, S=S: x + k1 * x ** g1 - S, 0.0, S) if S > 0 else 0.0

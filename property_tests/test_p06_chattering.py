@@ -18,13 +18,14 @@ from strategies import bounded_disturbances, budget, floats, log_floats, nftsmc_
 
 from core.metrics import chattering_index
 from core.params import NFTSMCParams
+from core.theory import layer_step_gain, surface_gain
 
 
 def _ci(p, e0, ed0, dt, dist):
     t, e, ed, s, u = _sim.run(p, e0, ed0, dt, 3.0, dist)
     assert len(t) == int(round(3.0 / dt)) + 1, "diverged"
     w = t >= 2.0
-    return chattering_index(t[w], u[w]), s[w]
+    return chattering_index(t[w], u[w]), s[w], ed[w]
 
 
 def _crosses(s) -> bool:
@@ -33,6 +34,12 @@ def _crosses(s) -> bool:
 
 
 GAMMA2_BOUND_MAX = 1.75  # region of the B(phi, dt) bound (see test_bound_fails_as_gamma2_tends_to_2)
+NU_BOUND_MAX = 1.0  # and layer step gain nu <= 1 in the window (see test_bound_fails_when_the_layer_repels)
+
+
+def _nu(p, dt, ed):
+    lam = surface_gain(ed, p.k2[0], p.gamma2[0])
+    return float(np.max(layer_step_gain(dt, lam, p.m[0], p.n[0], p.kappa[0], p.phi[0])))
 
 
 @budget(ci=20, dev=100)
@@ -41,21 +48,24 @@ GAMMA2_BOUND_MAX = 1.75  # region of the B(phi, dt) bound (see test_bound_fails_
 def test_fal_chatters_less_than_sgn(p, dt, e0, ed0, data):
     """``CI(fal) < CI(sgn)`` whenever the sgn loop is sliding (its s changes sign in the
     window: a loop still in its reaching phase has no switching to compare), and
-    ``CI(fal) <= 4 (m phi + n phi^kappa) + dt^2 sum|a_i| w_i^2`` for gamma2 <= 1.75.
+    ``CI(fal) <= 4 (m phi + n phi^kappa) + dt^2 sum|a_i| w_i^2`` for gamma2 <= 1.75 and
+    a layer step gain ``nu = dt Lambda (m + n phi^(kappa-1)) <= 1`` over the window.
     Region: dt in [1e-4, 1e-3], phi in [0.005, 0.1], m, n in [1, 20], K in [0.5, 10],
     gamma1 <= 6, disturbance amplitude <= 0.5 (m phi + n phi^kappa).
     Counterexamples found by the dev profile (kept below as explicit tests):
     gamma2 = 1.9375 breaks the bound (the equivalent control turns sign-like);
-    K1 = 10, phi = 0.1 has both loops still reaching at t = 3 s (both indices ~1e-7)."""
+    K1 = 10, phi = 0.1 has both loops still reaching at t = 3 s (both indices ~1e-7).
+    Found by the fuzz profile: kappa = 0.125, n = 10, dt = 1 ms gives nu ~ 3.3, the layer
+    repels and fal chatters at 24 > B = 22.5 (kept below)."""
     m, n, kap, phi = (float(getattr(p, a)[0]) for a in ("m", "n", "kappa", "phi"))
     dist = data.draw(bounded_disturbances(0.5 * (m * phi + n * phi ** kap)))
-    ci_fal, _ = _ci(p, e0, ed0, dt, dist)
-    ci_sgn, s_sgn = _ci(dataclasses.replace(p, switching="sgn"), e0, ed0, dt, dist)
+    ci_fal, _, ed_fal = _ci(p, e0, ed0, dt, dist)
+    ci_sgn, s_sgn, _ = _ci(dataclasses.replace(p, switching="sgn"), e0, ed0, dt, dist)
     a, w, _ = dist
     smooth = dt * dt * float(np.sum(np.abs(a) * w * w))
     if _crosses(s_sgn):
         assert ci_fal < ci_sgn, (ci_fal, ci_sgn)
-    if float(p.gamma2[0]) <= GAMMA2_BOUND_MAX:
+    if float(p.gamma2[0]) <= GAMMA2_BOUND_MAX and _nu(p, dt, ed_fal) <= NU_BOUND_MAX:
         assert ci_fal <= 4 * (m * phi + n * phi ** kap) + smooth, (ci_fal, m * phi + n * phi ** kap)
 
 
@@ -69,8 +79,8 @@ def test_bound_fails_as_gamma2_tends_to_2():
     ``|ed|^(2-gamma2) sgn(ed)`` of (20) itself becomes sign-like, so the bound on the
     reaching term alone no longer bounds the torque; fal still beats sgn."""
     p = NFTSMCParams(gamma1=2.0, gamma2=1.9375, K1=1.0, K2=1.0, m=1.0, n=1.0, kappa=0.5, phi=0.01, dof=1)
-    ci_fal, _ = _ci(p, 1.0, 0.0, 1e-3, _no_dist())
-    ci_sgn, s_sgn = _ci(dataclasses.replace(p, switching="sgn"), 1.0, 0.0, 1e-3, _no_dist())
+    ci_fal, _, _ = _ci(p, 1.0, 0.0, 1e-3, _no_dist())
+    ci_sgn, s_sgn, _ = _ci(dataclasses.replace(p, switching="sgn"), 1.0, 0.0, 1e-3, _no_dist())
     assert ci_fal > 4 * (0.01 + 0.01 ** 0.5)
     assert _crosses(s_sgn) and ci_fal < ci_sgn
 
@@ -80,7 +90,21 @@ def test_both_still_reaching_is_not_a_comparison():
     at t in [2, 3] s neither loop has reached s = 0, both torques are smooth (indices ~1e-7)
     and the ordering is meaningless; the property compares only sliding loops."""
     p = NFTSMCParams(gamma1=3.0, gamma2=1.5, K1=10.0, K2=1.0, m=1.0, n=1.0, kappa=0.5, phi=0.1, dof=1)
-    ci_fal, _ = _ci(p, 1.0, 0.0, 1e-3, _no_dist())
-    ci_sgn, s_sgn = _ci(dataclasses.replace(p, switching="sgn"), 1.0, 0.0, 1e-3, _no_dist())
+    ci_fal, _, _ = _ci(p, 1.0, 0.0, 1e-3, _no_dist())
+    ci_sgn, s_sgn, _ = _ci(dataclasses.replace(p, switching="sgn"), 1.0, 0.0, 1e-3, _no_dist())
     assert not _crosses(s_sgn)
     assert max(ci_fal, ci_sgn) < 1e-5
+
+
+def test_bound_fails_when_the_layer_repels():
+    """Counterexample (fuzz profile): gamma1 = 2, gamma2 = 1.5, K1 = 1, K2 = 10, m = 1, n = 10,
+    kappa = 0.125, phi = 0.01, dt = 1 ms, e0 = 1: the layer step gain is nu ~ 3.3 > 2, so
+    s locks into a period-2 cycle at |s| ~ 1.9 phi and CI(fal) = 24.2 > B = 22.5 although
+    fal is continuous.  At dt = 0.1 ms (nu ~ 0.35) the same gains give CI(fal) < 1e-6."""
+    p = NFTSMCParams(gamma1=2.0, gamma2=1.5, K1=1.0, K2=10.0, m=1.0, n=10.0, kappa=0.125, phi=0.01, dof=1)
+    B = 4 * (0.01 + 10.0 * 0.01 ** 0.125)
+    ci_fal, s, ed = _ci(p, 1.0, 0.0, 1e-3, _no_dist())
+    assert _nu(p, 1e-3, ed) > 2.0 and ci_fal > B
+    assert np.all(np.abs(s) > 0.01) and np.all(np.sign(s[1:]) != np.sign(s[:-1]))
+    ci_fine, _, ed = _ci(p, 1.0, 0.0, 1e-4, _no_dist())
+    assert _nu(p, 1e-4, ed) < 1.0 and ci_fine < 1e-6

@@ -116,8 +116,42 @@ def test_routh_and_polynomial():
     (lambda: theory.steady_state_force_error(1, 1, 1, -1, 0, 0, 0), "k_e"),
     (lambda: theory.steady_state_force_error(1, 1, -1, 1, 0, 0, 0), "k"),
     (lambda: theory.routh_conditions(1, float("inf"), 1, 1, 1), "b"),
+    (lambda: theory.surface_gain(0.1, 0.0, 1.5), "K2"),
+    (lambda: theory.surface_gain(0.1, 1.0, 2.5), "gamma2"),
+    (lambda: theory.layer_step_gain(0.0, 1.0, 1, 1, 0.5, 0.01), "dt"),
+    (lambda: theory.layer_step_gain(1e-3, -1.0, 1, 1, 0.5, 0.01), "Lambda"),
+    (lambda: theory.layer_step_gain(1e-3, 1.0, 1, 1, 1.5, 0.01), "kappa"),
+    (lambda: theory.layer_step_gain(1e-3, 1.0, 1, 1, 0.5, 0.0), "phi"),
 ])
 def test_validation(call, name):
     with pytest.raises(InvalidParameter) as info:
         call()
     assert name in str(info.value)
+
+
+@pytest.mark.parametrize("kappa,phi,n", [(0.5, 0.01, 1.0), (0.25, 0.001, 30.0), (0.8, 0.05, 5.0)])
+@pytest.mark.parametrize("frac", [0.5, -0.3, 1e-3])
+@pytest.mark.parametrize("dt", [1e-5, 1e-4])
+def test_layer_step_gain_is_the_one_step_contraction(kappa, phi, n, frac, dt):
+    """Inside the layer, one held Euler step of the reaching part of (25) changes s by
+    ``-nu s``: measured as the difference between a step under the full law and one under
+    the equivalent control alone (which removes the O(dt^2) drift of the e terms)."""
+    from scipy.optimize import brentq
+
+    from core.params import NFTSMCParams
+    from core.position.nftsmc import nftsmc_accel, nftsmc_equivalent_accel, nftsmc_surface
+
+    p = NFTSMCParams(gamma1=2.0, gamma2=1.5, K1=1.0, K2=1.0, m=1.0, n=n, kappa=kappa, phi=phi, dof=1)
+    e, s0 = 0.01, frac * phi
+    ed = brentq(lambda x: nftsmc_surface([e], [x], p)[0] - s0, -1.0, 1.0, xtol=1e-15)
+
+    def s_after(a):
+        ed1 = ed + dt * a
+        return nftsmc_surface([e + dt * ed1], [ed1], p)[0]
+
+    a, _ = nftsmc_accel([e], [ed], p)
+    measured = -(s_after(a[0]) - s_after(nftsmc_equivalent_accel([e], [ed], p)[0])) / s0
+    nu = theory.layer_step_gain(dt, theory.surface_gain(ed, p.k2[0], p.gamma2[0]), 1.0, n, kappa, phi)
+    # first-order map: the neglected terms (ds/de dt^2 a_r, curvature in ed) are O(dt) relative;
+    # measured rel/dt <= 16.4 over these cases (dt = 1e-6 ... 1e-3), so 25 dt has margin
+    assert measured == pytest.approx(nu, rel=25 * dt)
