@@ -12,7 +12,7 @@ import dataclasses
 
 import _sim
 import numpy as np
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 from strategies import bounded_disturbances, budget, floats, log_floats, nftsmc_gains
 
@@ -64,8 +64,14 @@ def test_fal_chatters_less_than_sgn(p, dt, e0, ed0, data):
     a, w, _ = dist
     smooth = dt * dt * float(np.sum(np.abs(a) * w * w))
     if _crosses(s_sgn):
+        event("ordering checked (sgn loop sliding)")
         assert ci_fal < ci_sgn, (ci_fal, ci_sgn)
-    if float(p.gamma2[0]) <= GAMMA2_BOUND_MAX and _nu(p, dt, ed_fal) <= NU_BOUND_MAX:
+    if float(p.gamma2[0]) > GAMMA2_BOUND_MAX:
+        event("bound not claimed: gamma2 > 1.75")
+    elif _nu(p, dt, ed_fal) > NU_BOUND_MAX:
+        event("bound not claimed: layer step gain nu > 1")
+    else:
+        event("bound checked")
         assert ci_fal <= 4 * (m * phi + n * phi ** kap) + smooth, (ci_fal, m * phi + n * phi ** kap)
 
 
