@@ -34,6 +34,7 @@ def _crosses(s) -> bool:
 
 
 GAMMA2_BOUND_MAX = 1.75  # region of the B(phi, dt) bound (see test_bound_fails_as_gamma2_tends_to_2)
+GAMMA2_ORDER_MAX = 1.9  # region of the ordering (see test_ordering_fails_as_gamma2_tends_to_2)
 NU_BOUND_MAX = 1.0  # and layer step gain nu <= 1 in the window (see test_bound_fails_when_the_layer_repels)
 
 
@@ -46,8 +47,8 @@ def _nu(p, dt, ed):
 @given(nftsmc_gains(dof=1, K=(0.5, 10.0), mn=(1.0, 20.0), phi=(0.005, 0.1), gamma1_max=6.0),
        log_floats(1e-4, 1e-3), floats(-1.0, 1.0), floats(-1.0, 1.0), st.data())
 def test_fal_chatters_less_than_sgn(p, dt, e0, ed0, data):
-    """``CI(fal) < CI(sgn)`` whenever the sgn loop is sliding (its s changes sign in the
-    window: a loop still in its reaching phase has no switching to compare), and
+    """``CI(fal) < CI(sgn)`` for gamma2 <= 1.9 whenever the sgn loop is sliding (its s changes
+    sign in the window: a loop still in its reaching phase has no switching to compare), and
     ``CI(fal) <= 4 (m phi + n phi^kappa) + dt^2 sum|a_i| w_i^2`` for gamma2 <= 1.75 and
     a layer step gain ``nu = dt Lambda (m + n phi^(kappa-1)) <= 1`` over the window.
     Region: dt in [1e-4, 1e-3], phi in [0.005, 0.1], m, n in [1, 20], K in [0.5, 10],
@@ -63,7 +64,9 @@ def test_fal_chatters_less_than_sgn(p, dt, e0, ed0, data):
     ci_sgn, s_sgn, _ = _ci(dataclasses.replace(p, switching="sgn"), e0, ed0, dt, dist)
     a, w, _ = dist
     smooth = dt * dt * float(np.sum(np.abs(a) * w * w))
-    if _crosses(s_sgn):
+    if float(p.gamma2[0]) > GAMMA2_ORDER_MAX:
+        event("ordering not claimed: gamma2 > 1.9")
+    elif _crosses(s_sgn):
         event("ordering checked (sgn loop sliding)")
         assert ci_fal < ci_sgn, (ci_fal, ci_sgn)
     if float(p.gamma2[0]) > GAMMA2_BOUND_MAX:
@@ -114,3 +117,19 @@ def test_bound_fails_when_the_layer_repels():
     assert np.all(np.abs(s) > 0.01) and np.all(np.sign(s[1:]) != np.sign(s[:-1]))
     ci_fine, _, ed = _ci(p, 1.0, 0.0, 1e-4, _no_dist())
     assert _nu(p, 1e-4, ed) < 1.0 and ci_fine < 1e-6
+
+
+def test_ordering_fails_as_gamma2_tends_to_2():
+    """Counterexample (fuzz profile): gamma1 = 2, gamma2 = 1.99, K1 = 1, K2 = 0.599, m = n = 1,
+    kappa = 0.5, phi = 0.1, dt = 1 ms, e0 = 0.875: the equivalent control
+    ``|ed|^(2-gamma2) sgn(ed)`` is sign-like and chatters both loops, CI(fal) = 0.537 >
+    CI(sgn) = 0.519.  On the same gains the ratio CI(fal)/CI(sgn) is 4e-7 at gamma2 = 1.9,
+    5e-6 at 1.95 and 0.19 at 1.97: the ordering is claimed for gamma2 <= 1.9."""
+    def ratio(g2):
+        p = NFTSMCParams(gamma1=2.0, gamma2=g2, K1=1.0, K2=0.59888543, m=1.0, n=1.0, kappa=0.5, phi=0.1, dof=1)
+        ci_fal, _, _ = _ci(p, 0.875, 0.0, 1e-3, _no_dist())
+        ci_sgn, s_sgn, _ = _ci(dataclasses.replace(p, switching="sgn"), 0.875, 0.0, 1e-3, _no_dist())
+        assert _crosses(s_sgn)
+        return ci_fal / ci_sgn
+    assert ratio(1.99) > 1.0
+    assert ratio(GAMMA2_ORDER_MAX) < 1e-5
