@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import scipy.special
 
-from core._validate import as_float, check_positive, check_range
+from core._validate import as_float, check_range
 from core.errors import InvalidParameter, InvalidShape
 
 __all__ = [
@@ -21,6 +21,24 @@ __all__ = [
     "steady_state_force_error", "characteristic_polynomial", "routh_conditions",
     "natural_frequency_damping", "surface_gain", "layer_step_gain",
 ]
+
+
+def _num(name: str, value: Any, lo: float | None = None, hi: float | None = None,
+         lo_open: bool = True, hi_open: bool = True) -> float:
+    """``as_float`` plus, when ``lo`` or ``hi`` is given, ``check_range``."""
+    v = as_float(name, value)
+    if lo is not None or hi is not None:
+        check_range(name, v, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
+    return v
+
+
+def _vals(name: str, value: Any, lo: float | None = None, hi: float | None = None,
+          lo_open: bool = True, original: Any = None) -> np.ndarray:
+    """``_arr`` plus, when ``lo`` or ``hi`` is given, ``check_range``."""
+    a = _arr(name, value)
+    if lo is not None or hi is not None:
+        check_range(name, a, lo=lo, hi=hi, lo_open=lo_open, original=original)
+    return a
 
 
 def _arr(name: str, value: Any) -> np.ndarray:
@@ -41,14 +59,10 @@ def reaching_time_bound(V0: float, Theta1: float, Theta2: float, psi: float) -> 
     Valid for ``dV/dt + Theta1 V + Theta2 V^psi <= 0`` (34), ``Theta1, Theta2 > 0``,
     ``0 < psi < 1``, ``V0 >= 0``.
     """
-    v = as_float("V0", V0)
-    check_range("V0", v, lo=0.0, lo_open=False)
-    t1 = as_float("Theta1", Theta1)
-    check_positive("Theta1", t1)
-    t2 = as_float("Theta2", Theta2)
-    check_positive("Theta2", t2)
-    p = as_float("psi", psi)
-    check_range("psi", p, lo=0.0, hi=1.0)
+    v = _num("V0", V0, lo=0.0, lo_open=False)
+    t1 = _num("Theta1", Theta1, lo=0.0)
+    t2 = _num("Theta2", Theta2, lo=0.0)
+    p = _num("psi", psi, lo=0.0, hi=1.0)
     return float(np.log1p(t1 * v ** (1.0 - p) / t2) / (t1 * (1.0 - p)))
 
 
@@ -62,12 +76,9 @@ def nftsmc_reaching_time(s0, lambda1: float, lambda2: float, h: float) -> float:
     ``lambda1 = min phi_1``, ``lambda2 = min phi_2`` of (32) must be > 0.
     """
     s = _arr("s0", s0)
-    l1 = as_float("lambda1", lambda1)
-    check_positive("lambda1", l1)
-    l2 = as_float("lambda2", lambda2)
-    check_positive("lambda2", l2)
-    hh = as_float("h", h)
-    check_range("h", hh, lo=0.0, hi=1.0)
+    l1 = _num("lambda1", lambda1, lo=0.0)
+    l2 = _num("lambda2", lambda2, lo=0.0)
+    hh = _num("h", h, lo=0.0, hi=1.0)
     V0 = 0.5 * float(np.sum(s * s))
     psi = 0.5 * (1.0 + hh)
     return reaching_time_bound(V0, 2.0 * l1, 2.0 ** psi * l2, psi)
@@ -80,10 +91,8 @@ def surface_gain(ed, K2, gamma2) -> np.ndarray | float:
     gain convention).  Element-wise over arrays; ``ed = 0`` gives 0 (``gamma2 > 1``).
     """
     e = _arr("ed", ed)
-    k2 = _arr("K2", K2)
-    check_positive("K2", k2)
-    g2 = _arr("gamma2", gamma2)
-    check_range("gamma2", g2, lo=1.0, hi=2.0)
+    k2 = _vals("K2", K2, lo=0.0)
+    g2 = _vals("gamma2", gamma2, lo=1.0, hi=2.0)
     out = k2 * g2 * np.abs(e) ** (g2 - 1.0)
     return float(out) if out.ndim == 0 else out
 
@@ -101,18 +110,12 @@ def layer_step_gain(dt: float, Lambda, m, n, kappa, phi) -> np.ndarray | float:
     is continuous.  Found by the fuzz campaign (property_tests P2, P6).  ``Lambda``
     from :func:`surface_gain`; element-wise over arrays.
     """
-    h = as_float("dt", dt)
-    check_positive("dt", h)
-    lam = _arr("Lambda", Lambda)
-    check_range("Lambda", lam, lo=0.0, lo_open=False)
-    mm = _arr("m", m)
-    check_positive("m", mm)
-    nn = _arr("n", n)
-    check_positive("n", nn)
-    kap = _arr("kappa", kappa)
-    check_range("kappa", kap, lo=0.0, hi=1.0)
-    ph = _arr("phi", phi)
-    check_positive("phi", ph)
+    h = _num("dt", dt, lo=0.0)
+    lam = _vals("Lambda", Lambda, lo=0.0, lo_open=False)
+    mm = _vals("m", m, lo=0.0)
+    nn = _vals("n", n, lo=0.0)
+    kap = _vals("kappa", kappa, lo=0.0, hi=1.0)
+    ph = _vals("phi", phi, lo=0.0)
     out = h * lam * (mm + nn * ph ** (kap - 1.0))
     return float(out) if out.ndim == 0 else out
 
@@ -132,14 +135,10 @@ def sliding_time(e0, K1, K2, gamma1, gamma2, convention: str = "literal") -> np.
     for scalar input.
     """
     e = np.abs(_arr("e0", e0))
-    k1 = _arr("K1", K1)
-    check_positive("K1", k1, original=K1)
-    k2 = _arr("K2", K2)
-    check_positive("K2", k2, original=K2)
-    g1 = _arr("gamma1", gamma1)
-    check_range("gamma1", g1, lo=1.0, original=gamma1)
-    g2 = _arr("gamma2", gamma2)
-    check_range("gamma2", g2, lo=1.0, original=gamma2)
+    k1 = _vals("K1", K1, lo=0.0, original=K1)
+    k2 = _vals("K2", K2, lo=0.0, original=K2)
+    g1 = _vals("gamma1", gamma1, lo=1.0, original=gamma1)
+    g2 = _vals("gamma2", gamma2, lo=1.0, original=gamma2)
     if convention == "reciprocal":
         k1, k2 = 1.0 / k1, 1.0 / k2
     elif convention != "literal":
@@ -159,8 +158,7 @@ def sliding_time(e0, K1, K2, gamma1, gamma2, convention: str = "literal") -> np.
 
 def total_time_bound(t_r: float, e_tr, K1, K2, gamma1, gamma2, convention: str = "literal") -> float:
     """``T_r = t_r + max_i t_s,i`` (37)."""
-    tr = as_float("t_r", t_r)
-    check_range("t_r", tr, lo=0.0, lo_open=False)
+    tr = _num("t_r", t_r, lo=0.0, lo_open=False)
     return tr + float(np.max(sliding_time(e_tr, K1, K2, gamma1, gamma2, convention)))
 
 
@@ -173,14 +171,10 @@ def steady_state_force_error(m: float, b: float, k: float, k_e: float, x_e: floa
     ``m > 0``, ``b > 0`` (with ``b_e >= 0``), ``k >= 0``, ``k_e > 0``.  Assumes the tool
     stays in contact (linear model (38)).
     """
-    mm = as_float("m", m)
-    check_positive("m", mm)
-    bb = as_float("b", b)
-    check_positive("b", bb)
-    kk = as_float("k", k)
-    check_range("k", kk, lo=0.0, lo_open=False)
-    ke = as_float("k_e", k_e)
-    check_positive("k_e", ke)
+    _num("m", m, lo=0.0)
+    _num("b", b, lo=0.0)
+    kk = _num("k", k, lo=0.0, lo_open=False)
+    ke = _num("k_e", k_e, lo=0.0)
     xe = as_float("x_e", x_e)
     xd = as_float("x_d", x_d)
     fd = as_float("f_d", f_d)

@@ -95,16 +95,23 @@ def rnn_config(p: RNNParams) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- numba kernels
 @njit(cache=True)
-def rnn_forward(cfg, theta, x, zprev, h, y, o):
-    """Forward pass (61)-(62); fills h, y, o and returns the unclipped (K_raw, B_raw)."""
+def _layout(cfg):
+    """Sizes and offsets of the flat weight vector theta: centres (n1 n_in), widths (n1),
+    W (n2 n1), recurrent U (n2), biases (n2), output weights for K (n2) and B (n2)."""
     n_in, n1, n2 = int(cfg[R_NIN]), int(cfg[R_N1]), int(cfg[R_N2])
-    alpha = cfg[R_ALPHA]
     ob = n1 * n_in
     ow = ob + n1
     ou = ow + n2 * n1
     obias = ou + n2
     o1 = obias + n2
-    o2 = o1 + n2
+    return n_in, n1, n2, ob, ow, ou, obias, o1, o1 + n2
+
+
+@njit(cache=True)
+def rnn_forward(cfg, theta, x, zprev, h, y, o):
+    """Forward pass (61)-(62); fills h, y, o and returns the unclipped (K_raw, B_raw)."""
+    n_in, n1, n2, ob, ow, ou, obias, o1, o2 = _layout(cfg)
+    alpha = cfg[R_ALPHA]
     for i in range(n1):
         s = 0.0
         for d in range(n_in):
@@ -133,14 +140,8 @@ def rnn_forward(cfg, theta, x, zprev, h, y, o):
 @njit(cache=True)
 def rnn_grad(cfg, theta, x, zprev, h, y, o, k_raw, b_raw, d_k, d_b, grad):
     """Gradient of ``L = d_k clip(K_raw) + d_b clip(B_raw)`` w.r.t. theta (z held constant)."""
-    n_in, n1, n2 = int(cfg[R_NIN]), int(cfg[R_N1]), int(cfg[R_N2])
+    n_in, n1, n2, ob, ow, ou, obias, o1, o2 = _layout(cfg)
     alpha = cfg[R_ALPHA]
-    ob = n1 * n_in
-    ow = ob + n1
-    ou = ow + n2 * n1
-    obias = ou + n2
-    o1 = obias + n2
-    o2 = o1 + n2
     mk = 1.0 if (k_raw >= cfg[R_KMIN] and k_raw <= cfg[R_KMAX]) else 0.0
     mb = 1.0 if (b_raw >= cfg[R_BMIN] and b_raw <= cfg[R_BMAX]) else 0.0
     gk = d_k * mk * cfg[R_KS]
@@ -186,13 +187,8 @@ def _clip(v, lo, hi):
 @njit(cache=True)
 def rnn_update(cfg, theta, vel, grad):
     """Momentum step ``v = mom v - eta g; theta = proj(theta + v)`` (box projections)."""
-    n_in, n1, n2 = int(cfg[R_NIN]), int(cfg[R_N1]), int(cfg[R_N2])
+    n_in, n1, n2, ob, ow, ou, obias, o1, _ = _layout(cfg)
     eta, mom = cfg[R_ETA], cfg[R_MOM]
-    ob = n1 * n_in
-    ow = ob + n1
-    ou = ow + n2 * n1
-    obias = ou + n2
-    o1 = obias + n2
     wmax, womax, umax = cfg[R_WMAX], cfg[R_WOMAX], cfg[R_UMAX]
     if cfg[R_LEARN_RBF] != 0.0:
         dfc, wmin = cfg[R_DFCLIP], cfg[R_WIDTH_MIN]
