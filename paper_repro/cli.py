@@ -10,9 +10,14 @@ __all__ = ["main"]
 
 
 def _run(a) -> int:
+    from core.errors import HfpcError
     from paper_repro.pipeline import run_all
 
-    s = run_all(Path(a.out), a.figure, a.backend, a.jobs, progress=not a.quiet)
+    try:
+        s = run_all(Path(a.out), a.figure, a.backend, a.jobs, progress=not a.quiet)
+    except HfpcError as exc:  # bad --figure / --backend: say why, no traceback
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     print(f"wrote {a.out}/ : {s['counts']}")
     for e in s["errors"]:
         print("ERROR in", e[0], "\n", e[1], file=sys.stderr)
@@ -67,8 +72,10 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m paper_repro", description=__doc__)
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run the reproduction and write the results folder")
-    r.add_argument("--figure", nargs="+", help="figure ids (fig3 fig5 fig7 fig8 fig9 fig10 fig15...)")
-    r.add_argument("--backend", nargs="+", help="6-DOF backends (default: every installed one)")
+    r.add_argument("--figure", nargs="+", action="extend",
+                   help="figure ids, repeatable (fig3 fig5 fig7 fig8 fig9 fig10 fig15...)")
+    r.add_argument("--backend", nargs="+", action="extend",
+                   help="6-DOF backends, repeatable (default: every installed one)")
     r.add_argument("--out", default="results")
     r.add_argument("--jobs", type=int, default=1)
     r.add_argument("--check", action="store_true", help="exit 1 if a claim expected to reproduce does not")

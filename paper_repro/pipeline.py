@@ -28,9 +28,24 @@ def backends6(requested=None) -> list[str]:
     return [b for b in av if requested is None or b in requested]
 
 
+def figure_ids() -> list[str]:
+    """Every figure id a scenario declares (``fig10a``-``fig10d`` select ``fig10``)."""
+    return sorted({f for mod in scenarios.MODULES for f in scenarios.module(mod).FIGURES})
+
+
 def plan(figures=None, backend_names=None) -> list[tuple[str, str, str]]:
     figs = None if not figures else {f.lower().rstrip("abcd") if f.lower().startswith("fig10") else f.lower()
                                      for f in figures}
+    if figs is not None:
+        known = figure_ids()
+        for f in sorted(figs - set(known)):
+            import difflib
+
+            from core.errors import InvalidParameter
+
+            close = difflib.get_close_matches(f, known, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else ""
+            raise InvalidParameter("figure", f, "one of " + ", ".join(known) + " (fig10a-d select fig10)", hint)
     b6 = backends6(backend_names)
     out = []
     for mod in scenarios.MODULES:

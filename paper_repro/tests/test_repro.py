@@ -110,3 +110,27 @@ def test_committed_verdicts_match_expectations():
             assert judge(c, float(r["measured"])) == r["verdict"]
         if r["expected"] == "reproduced":
             assert r["verdict"] == "reproduced", r
+
+
+def test_plan_selects_by_figure_and_rejects_unknown_ids():
+    from core.errors import InvalidParameter
+    from paper_repro.pipeline import figure_ids, plan
+
+    assert {"fig3", "fig10", "fig15", "fig18"} <= set(figure_ids())
+    mods = {j[0] for j in plan(["fig10c", "fig15"], ["reference"])}
+    assert mods == {"fig10", "grinding"}
+    with pytest.raises(InvalidParameter, match="figure='grinding'.*allowed one of fig10"):
+        plan(["grinding"], ["reference"])  # a scenario module name, not a figure id
+    with pytest.raises(InvalidParameter, match="did you mean 'fig9'"):
+        plan(["fig19"], ["reference"])
+
+
+def test_cli_repeated_figure_flags_accumulate_and_bad_ids_exit_2(tmp_path, capsys):
+    from paper_repro.cli import main
+
+    out = tmp_path / "r"
+    assert main(["run", "--figure", "fig3", "--figure", "fig99", "--out", str(out), "--quiet"]) == 2
+    assert "fig99" in capsys.readouterr().err and not out.exists()
+    assert main(["run", "--figure", "fig3", "--figure", "fig7", "--out", str(out), "--quiet"]) == 0
+    rows = (out / "claims.csv").read_text()
+    assert "fig3.fal.continuous" in rows and "fig7.nftsmc.steepest" in rows
