@@ -13,7 +13,7 @@ import math
 
 from numba import njit
 
-__all__ = ["cholesky_inplace", "cholesky_solve", "log3"]
+__all__ = ["cholesky_inplace", "cholesky_solve", "computed_torque", "log3"]
 
 _NEAR_PI = 1e-3  # below pi - _NEAR_PI the antisymmetric formula loses < 1e-13 relative accuracy
 
@@ -53,6 +53,16 @@ def cholesky_solve(L, rhs, out, n):
         for k in range(i + 1, n):
             acc -= L[k, i] * out[k]
         out[i] = acc / L[i, i]
+
+
+@njit(cache=True)
+def computed_torque(M, v, nle, xi, tau_out, n):
+    """``tau_out = M v + nle + xi`` (the computed-torque law of every joint controller), plain loops."""
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += M[i, j] * v[j]
+        tau_out[i] = acc + nle[i] + xi[i]
 
 
 @njit(cache=True)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from core._linalg import cholesky_inplace, cholesky_solve
+from core._linalg import cholesky_inplace, cholesky_solve, computed_torque
 from core.position.nftsmc import ACC_CLIP, ERR_CLIP, POW_CLIP
 
 __all__ = [
@@ -99,11 +99,7 @@ def nftsmc_kernel(e, ed, qdd_d, M, nle, xi_hat, P, mode, s_out, tau_out, scratch
         s, a = _nftsmc_joint(e[i], ed[i], P, i, mode)
         s_out[i] = s
         v[i] = qdd_d[i] + a
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += M[i, j] * v[j]
-        tau_out[i] = acc + nle[i] + xi_hat[i]
+    computed_torque(M, v, nle, xi_hat, tau_out, n)
 
 
 @njit(cache=True)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from core._linalg import computed_torque
 from core.errors import InvalidParameter
 from core.params import DOBParams, NFTSMCParams, PIDParams, SMCParams
 from core.position._kernels import (
@@ -72,14 +73,7 @@ def _observe(W, C, qd, M, nle, dt):
 @njit(cache=True)
 def _torque(W, M, nle, n):
     """tau = M v + nle + xi_hat with v in row W_V."""
-    v = W[n + W_V]
-    xi = W[n + W_XI]
-    tau = W[n + W_TAU]
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += M[i, j] * v[j]
-        tau[i] = acc + nle[i] + xi[i]
+    computed_torque(M, W[n + W_V], nle, W[n + W_XI], W[n + W_TAU], n)
 
 
 @njit(cache=True)
