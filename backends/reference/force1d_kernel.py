@@ -20,6 +20,10 @@ import numpy as np
 from numba import njit
 
 from core.force.contact import contact_force_scalar
+from core.force.avic_dampmap import avic_dampmap_step
+from core.force.avic_lookahead import avic_lookahead_step
+from core.force.avic_refmodel import avic_refmodel_step
+from core.force.avic_rtrl import avic_rtrl_step
 from core.force.controllers import aic_step, avic_step, basic_step
 from core.force.law import H_BD, H_BH, H_CONTACT, H_E, H_EF, H_KD, H_KH, H_MD, H_TH, H_XD
 from core.layout import Layout
@@ -44,7 +48,8 @@ SV_KIND, SV_PHI, SV_GAM = (SERVO.offset(c) for c in SERVO.names)
 SV_SIZE = SERVO.bind().size
 
 #: law codes of the built-in force laws (core.force.controllers), one compiled step each
-LAW_CODES = {basic_step: 0, aic_step: 1, avic_step: 2}
+LAW_CODES = {basic_step: 0, aic_step: 1, avic_step: 2,
+             avic_lookahead_step: 3, avic_rtrl_step: 4, avic_refmodel_step: 5, avic_dampmap_step: 6}
 
 
 def _compiled_step(controller):
@@ -71,6 +76,14 @@ def _law_step(law, buf, f_meas, x_m, xd_m, f_d):
         return basic_step(buf, f_meas, x_m, xd_m, f_d)
     if law == 1:
         return aic_step(buf, f_meas, x_m, xd_m, f_d)
+    if law == 3:
+        return avic_lookahead_step(buf, f_meas, x_m, xd_m, f_d)
+    if law == 4:
+        return avic_rtrl_step(buf, f_meas, x_m, xd_m, f_d)
+    if law == 5:
+        return avic_refmodel_step(buf, f_meas, x_m, xd_m, f_d)
+    if law == 6:
+        return avic_dampmap_step(buf, f_meas, x_m, xd_m, f_d)
     return avic_step(buf, f_meas, x_m, xd_m, f_d)
 
 

@@ -277,12 +277,19 @@ class AVICController(_KernelForceController):
 
 
 LAWS = {"basic": BasicImpedanceController, "aic": AICController, "avic": AVICController}
+# AVIC loss readings (issue 8), one file each; imported after AVICController, which they subclass
+from core.force.avic_dampmap import AVICDampingMap  # noqa: E402
+from core.force.avic_lookahead import AVICLookahead  # noqa: E402
+from core.force.avic_refmodel import AVICRefModel  # noqa: E402
+from core.force.avic_rtrl import AVICRTRL  # noqa: E402
+
+LAWS.update({c.kind: c for c in (AVICLookahead, AVICRTRL, AVICRefModel, AVICDampingMap)})
 
 
 def make_force_controller(kind: str, dt: float, **kwargs):
-    """``kind`` in {"basic", "aic", "avic"} -> controller instance (keywords passed on)."""
+    """``kind`` a key of :data:`LAWS` ("basic", "aic", "avic", the AVIC loss readings) -> controller instance."""
     if kind not in LAWS:
-        raise InvalidParameter("kind", kind, "one of " + ", ".join(repr(k) for k in KINDS))
+        raise InvalidParameter("kind", kind, "one of " + ", ".join(repr(k) for k in LAWS))
     return LAWS[kind](dt, **kwargs)
 
 

@@ -25,7 +25,7 @@ from core.force.params import RNNParams
 from core.layout import Layout
 
 __all__ = ["CFG", "THETA", "RNN_WORK", "theta_slices", "work_size", "rnn_config", "floor_zeta", "step_rates",
-           "rnn_forward", "rnn_grad", "rnn_update", "rnn_online_step", "OUT_KD", "OUT_BD", "OUT_KRAW", "OUT_BRAW"]
+           "rnn_forward", "rnn_grad", "rnn_update", "rnn_online_step", "damping_floor", "OUT_KD", "OUT_BD", "OUT_KRAW", "OUT_BRAW"]
 
 THETA = Layout("rnn_theta", [("c", ("n1", "n_in")), ("b", "n1"), ("W", ("n2", "n1")), ("U", "n2"), ("B", "n2"),
                              ("w1", "n2"), ("w2", "n2")])
@@ -228,6 +228,22 @@ def rnn_update(cfg, theta, vel, grad):
 
 
 @njit(cache=True)
+def damping_floor(cfg, kd, bd, k_hat):
+    """The damping floor (a projection, not differentiated): ``min(B_max, max(bd, 2 zeta sqrt(M_d kk)))``."""
+    fl = cfg[R_FLOOR]
+    if fl != 0.0:
+        kk = kd + k_hat if fl == 2.0 else kd
+        if kk < 0.0:
+            kk = 0.0
+        floor = 2.0 * cfg[R_ZETA] * math.sqrt(cfg[R_MD] * kk)
+        if bd < floor:
+            bd = floor
+        if bd > cfg[R_BMAX]:
+            bd = cfg[R_BMAX]
+    return bd
+
+
+@njit(cache=True)
 def rnn_online_step(cfg, theta, vel, z, work, df, df_prev, e, ed, k_hat, learn):
     """One network step: forward, damping floor, (if ``learn``) gradient + update, z <- o.
 
@@ -249,17 +265,7 @@ def rnn_online_step(cfg, theta, vel, z, work, df, df_prev, e, ed, k_hat, learn):
     x[X_DDF] = _clip(df - df_prev, -dfc, dfc) if n_in > 1 else 0.0
     k_raw, b_raw = rnn_forward(cfg, theta, x, z, h, y, o)
     kd = _clip(k_raw, cfg[R_KMIN], cfg[R_KMAX])
-    bd = _clip(b_raw, cfg[R_BMIN], cfg[R_BMAX])
-    fl = cfg[R_FLOOR]
-    if fl != 0.0:
-        kk = kd + k_hat if fl == 2.0 else kd
-        if kk < 0.0:
-            kk = 0.0
-        floor = 2.0 * cfg[R_ZETA] * math.sqrt(cfg[R_MD] * kk)
-        if bd < floor:
-            bd = floor
-        if bd > cfg[R_BMAX]:
-            bd = cfg[R_BMAX]
+    bd = damping_floor(cfg, kd, _clip(b_raw, cfg[R_BMIN], cfg[R_BMAX]), k_hat)
     if learn:
         dmax = cfg[R_DMAX]
         d_k = _clip(df * e, -dmax, dmax)
