@@ -29,9 +29,9 @@ from core.force.impedance import semi_implicit_step
 from core.force.law import H_DFPREV, H_DT, H_STATUS, P_THR, commit, estimate, filter_state, force_layout, inputs_finite
 from core.force.rnn_init import RNNState
 from core.force.rnn_kernels import (
+    OUT_BD,
     OUT_BRAW,
     OUT_KD,
-    OUT_BD,
     OUT_KRAW,
     R_DMAX,
     R_MD,
