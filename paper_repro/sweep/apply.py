@@ -19,6 +19,11 @@ avic_start     ``equal_to_aic``: ``damping_floor="impedance"`` (2 zeta sqrt(M_d 
                the start, inactive: AVIC starts at AIC's b); ``zeta_floor``:
                ``"closed_loop"`` (B_d = 51 > b = 45 at the start)
 avic_input     ``RNNParams.n_in`` 1 (dF) or 2 (dF, dF change)
+avic_loss      the AVIC force law (:data:`AVIC_LOSS_LAWS`): ``one_step`` AVIC itself, ``lookahead_*``
+               ``avic_lookahead`` (tau 10 / 20 ms), ``full_gradient`` ``avic_rtrl``,
+               ``reference_model`` ``avic_refmodel`` (zeta_m 1, omega_m 30 rad/s)
+avic_outputs   ``damping_map``: the ``avic_dampmap`` law (B_d = B_0 (1 + (1 - exp(-|dF| / 5 N))),
+               K_d by the one-step rule at the reading's avic_eta; only with avic_loss = one_step)
 event_shape    ideal step (ramp 0) or a linear ramp of the stated duration, 1-DOF and press
 fig10_sensor   ``quantised``: 0.05 N resolution and a one-cycle delay (1-DOF only)
 fig10_servo    ``servo_50hz``: the 50 Hz, zeta 0.7 position servo of force1d (1-DOF only)
@@ -35,13 +40,21 @@ import math
 from dataclasses import dataclass
 
 from backends.reference.force1d import SensorModel, ServoModel
+from core.errors import InvalidParameter
+from core.force.avic_dampmap import DampingMapParams
+from core.force.avic_lookahead import LookaheadParams
+from core.force.avic_refmodel import RefModelParams
 from core.force.controllers import make_force_controller
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
 from paper_repro.sweep.space import Reading
 
-__all__ = ["ForceSetup", "force_setup", "fig10_ctx", "fig8_ctx", "nftsmc_overrides", "TS_PAPER"]
+__all__ = ["ForceSetup", "force_setup", "fig10_ctx", "fig8_ctx", "nftsmc_overrides", "TS_PAPER", "AVIC_LOSS_LAWS"]
 
 TS_PAPER = 2e-4  # the paper's simulation step (Fig. 10 set-up)
+#: avic_loss option -> (force law of core.force.controllers.LAWS, its parameters) (issue 8, declared a priori)
+AVIC_LOSS_LAWS = {"one_step": ("avic", None), "lookahead_10ms": ("avic_lookahead", LookaheadParams(tau=0.01)),
+                  "lookahead_20ms": ("avic_lookahead", LookaheadParams(tau=0.02)), "full_gradient": ("avic_rtrl", None),
+                  "reference_model": ("avic_refmodel", RefModelParams(zeta_m=1.0, omega_m=30.0))}
 LAMBDAS = (0.74, 4.26, 7.79)
 
 
@@ -66,6 +79,22 @@ class ForceSetup:
     n_in: int
     stiffness_entry: bool
     momentum: float = 0.05
+    loss: str = "one_step"      # avic_loss: the AVIC force law (AVIC_LOSS_LAWS)
+    damping_map: bool = False   # avic_outputs = damping_map: the avic_dampmap law
+
+    def __post_init__(self) -> None:
+        if self.loss not in AVIC_LOSS_LAWS:
+            raise InvalidParameter("loss", self.loss, "one of " + ", ".join(AVIC_LOSS_LAWS))
+        if self.damping_map and self.loss != "one_step":
+            raise InvalidParameter("loss", self.loss, "'one_step' with avic_outputs = damping_map (the map law "
+                                   "learns K_d by the one-step rule)")
+
+    def _avic_law(self) -> tuple:
+        """(law kind, law keywords) of this reading's AVIC."""
+        if self.damping_map:
+            return "avic_dampmap", {"law": DampingMapParams(B_0=None, rise=1.0, F_s=5.0)}
+        kind, law = AVIC_LOSS_LAWS[self.loss]
+        return kind, ({} if law is None else {"law": law})
 
     def __call__(self, kind: str, dt: float, conv: str):
         if conv != self.conv:
@@ -80,7 +109,8 @@ class ForceSetup:
             rnn = RNNParams(K_d0=self.k, B_d0=self.b, M_d=self.m, eta=eta, momentum=mom,
                             damping_floor=self.damping_floor, n_in=self.n_in, rate_basis="per_step",
                             floor_reference="absolute")
-            ctrl = make_force_controller("avic", dt, estimator=est, rnn=rnn)
+            law_kind, law_kw = self._avic_law()
+            ctrl = make_force_controller(law_kind, dt, estimator=est, rnn=rnn, **law_kw)
         else:
             ctrl = make_force_controller(kind, dt, impedance=ImpedanceParams(m=self.m, b=self.b, k=self.k),
                                          estimator=est)
@@ -108,7 +138,8 @@ def force_setup(reading: Reading, cal: dict) -> ForceSetup:
                       k_e0=float(c.get("k_e0", 3000.0)), lambdas=_lambdas(conv, r["regressor_units"]),
                       eta=float(r["avic_eta"]), per_second=r["rate_unit"] == "per_second",
                       damping_floor={"equal_to_aic": "impedance", "zeta_floor": "closed_loop"}[r["avic_start"]],
-                      n_in={"dF": 1, "dF_dFdot": 2}[r["avic_input"]], stiffness_entry=r["xd_entry"] == "stiffness")
+                      n_in={"dF": 1, "dF_dFdot": 2}[r["avic_input"]], stiffness_entry=r["xd_entry"] == "stiffness",
+                      loss=r["avic_loss"], damping_map=r["avic_outputs"] == "damping_map")
 
 
 def _ramp(shape: str) -> float:

@@ -83,9 +83,10 @@ def test_designs():
 
 
 def test_unimplemented_options_are_declared_not_run():
-    r = SPACE.literal().replace(avic_loss="lookahead_20ms")
-    (blk,) = SPACE.not_run(r, "fig10/force1d")
-    assert blk[0] == "avic_loss" and "force law" in blk[2]
+    # any option still declared not runnable (found, not named: helpers make options runnable one by one)
+    ax, opt, why = next((a, o, w) for a in SPACE.axes for o, w in a.not_implemented if "@" not in o)
+    (blk,) = SPACE.not_run(SPACE.literal().replace(**{ax.name: opt}), ax.jobs[0])
+    assert blk == (ax.name, opt, why) and why
     assert SPACE.not_run(SPACE.literal().replace(xd_entry="stiffness"), "fig10/force1d") == []
     assert SPACE.not_run(SPACE.literal().replace(xd_entry="stiffness"), "fig10/reference")
 
