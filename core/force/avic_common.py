@@ -53,12 +53,14 @@ from core.force.rnn_kernels import (
 
 __all__ = ["avic_layout", "net_forward", "net_learn", "avic_begin", "avic_finish", "AVICLossLaw"]
 
-_NET_HEAD = (("learn", 1), ("k_raw", 1), ("b_raw", 1), ("var_off", 6), ("cfg", R_SIZE))
 _NET_VAR = (("theta", "nth"), ("vel", "nth"), ("z", "n2"), ("zprev", "n2"), ("work", "nwork"))
+N_VAROFF = len(_NET_VAR) + 1  # var_off: the bound offsets of the variable fields and the end
+_NET_HEAD = (("learn", 1), ("k_raw", 1), ("b_raw", 1), ("var_off", N_VAROFF), ("cfg", R_SIZE))
 _TEMPLATE = force_layout("avic_loss_template", _NET_HEAD + _NET_VAR)
 N_LEARN, N_KRAW, N_BRAW, N_OFF, N_CFG = _TEMPLATE.offsets("learn", "k_raw", "b_raw", "var_off", "cfg")
 N_CFG_END = N_CFG + R_SIZE
-NO_THETA, NO_VEL, NO_Z, NO_ZPREV, NO_WORK, NO_END = range(6)
+NO_THETA, NO_VEL, NO_Z, NO_ZPREV, NO_WORK, NO_END = range(N_VAROFF)
+N_OFF_END = N_OFF + N_VAROFF
 
 
 def avic_layout(name: str, fields=()):
@@ -73,7 +75,7 @@ def avic_layout(name: str, fields=()):
 @njit(cache=True, inline="always")
 def _net(buf):
     cfg = buf[N_CFG:N_CFG_END]
-    o = buf[N_OFF:N_OFF + 6]
+    o = buf[N_OFF:N_OFF_END]
     theta = buf[int(o[NO_THETA]):int(o[NO_VEL])]
     vel = buf[int(o[NO_VEL]):int(o[NO_Z])]
     z = buf[int(o[NO_Z]):int(o[NO_ZPREV])]
