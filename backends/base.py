@@ -180,6 +180,7 @@ class Plant(ABC):
         v.has_friction[0] = float(self._has_friction)
         v.fric_co[:], v.fric_v[:], v.fric_eps[0] = friction.f_c + friction.f_o, friction.f_v, friction.eps
         v.noise_std[0], v.resolution[0], v.delay[0] = sensor.noise_std, sensor.resolution, sensor.delay_steps
+        v.f_range[0] = sensor.force_range  # F/T range: saturation of the force channels
         if self._kin is not None:
             k = self._kin
             v.Rp[:], v.pp[:], v.ax[:], v.Rt[:], v.pt[:] = k.Rp, k.pp, k.ax, k.Rt, k.pt

@@ -16,11 +16,13 @@
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from core._validate import as_float, as_vector, check_int, check_range
+from core.errors import InvalidParameter
 
 __all__ = ["FrictionParams", "friction_torque", "SensorParams", "ForceSensor"]
 
@@ -84,14 +86,27 @@ def friction_torque(qd: np.ndarray, fp: FrictionParams, out: np.ndarray | None =
 
 @dataclass(frozen=True)
 class SensorParams:
-    """Force/torque sensor model.  ``resolution=0`` disables quantisation."""
+    """Force/torque sensor model.  ``resolution=0`` disables quantisation.
+
+    ``force_range`` [N] > 0: the measurement range of the force channels; each measured
+    force component is saturated to ``[-force_range, force_range]`` after noise and
+    quantisation (the torque channels are not: the paper states no torque range).  Default
+    200 N, the platform's sensor ("a typical measurement range of +-200 N", Sec. 5);
+    ``math.inf`` disables the saturation.
+    """
 
     noise_std: float = 0.0
     resolution: float = 0.05
     delay_steps: int = 0
     seed: int = 0
+    force_range: float = 200.0
 
     def __post_init__(self) -> None:
+        fr = self.force_range
+        if (isinstance(fr, bool) or not isinstance(fr, (int, float, np.integer, np.floating))
+                or math.isnan(float(fr)) or not float(fr) > 0.0):
+            raise InvalidParameter("force_range", fr, "a force range > 0 N (math.inf: no saturation)")
+        object.__setattr__(self, "force_range", float(fr))
         ns = as_float("noise_std", self.noise_std)
         check_range("noise_std", ns, lo=0.0, lo_open=False)
         res = as_float("resolution", self.resolution)
@@ -131,6 +146,8 @@ class ForceSensor:
         if p.resolution > 0.0:
             np.round(w / p.resolution, out=w)
             w *= p.resolution
+        if p.force_range < math.inf:  # the force channels saturate at +-force_range
+            np.clip(w[:3], -p.force_range, p.force_range, out=w[:3])
         if p.delay_steps == 0:
             self._out[:] = w
             self._k += 1

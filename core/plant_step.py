@@ -11,7 +11,7 @@ compiled functions per step around the engine's own step:
 * :func:`post_engine` (after it): time, divergence check, tool kinematics (the
   compiled serial chain of :mod:`core._rbd`), plane contact (38) and the F/T
   sensor model (noise from a block drawn up front from the sensor's seeded
-  numpy Generator, resolution, delay line).
+  numpy Generator, resolution, force-range saturation, delay line).
 
 The readable numpy path in ``backends/base.py`` is the reference twin; the two are
 tested to agree (``tests/test_plant_step.py``): bitwise for the sensor model and
@@ -35,7 +35,7 @@ PLANT = Layout("plant_step", [
     ("dt", 1), ("t", 1), ("qd_max", 1), ("has_friction", 1), ("analytic", 1), ("has_wext", 1), ("sensing", 1),
     ("plane", 1), ("contact_on", 1), ("fric_co", "n"), ("fric_v", "n"), ("fric_eps", 1),
     ("surf_point", 3), ("surf_normal", 3), ("k_e", 1), ("b_e", 1),
-    ("noise_std", 1), ("resolution", 1), ("delay", 1), ("sens_k", 1), ("noise_pos", 1),
+    ("noise_std", 1), ("resolution", 1), ("f_range", 1), ("delay", 1), ("sens_k", 1), ("noise_pos", 1),
     ("log_on", 1), ("log_every", 1), ("log_k", 1), ("log_row", 1), ("log_rows", 1),
     ("tau_d", "n"), ("w_ext", 6), ("f_contact", 3), ("wrench", 6), ("true_w", 6), ("w_work", 6),
     ("tau_total", "n"), ("fric", "n"), ("tmp", "n"), ("p_tool", 3), ("v_tool", 3), ("J", (6, "n")),
@@ -45,7 +45,7 @@ PLANT = Layout("plant_step", [
 ])
 
 (DT, T, QD_MAX, HAS_FRIC, ANALYTIC, HAS_WEXT, SENSING, PLANE, CONTACT_ON, FRIC_CO, FRIC_V, FRIC_EPS, SURF_P, SURF_N,
- K_E, B_E, NOISE_STD, RES, DELAY, SENS_K, NOISE_POS, LOG_ON, LOG_EVERY, LOG_K, LOG_ROW, LOG_ROWS, TAU_D, W_EXT,
+ K_E, B_E, NOISE_STD, RES, F_RANGE, DELAY, SENS_K, NOISE_POS, LOG_ON, LOG_EVERY, LOG_K, LOG_ROW, LOG_ROWS, TAU_D, W_EXT,
  F_CONTACT, WRENCH, TRUE_W, W_WORK, TAU_TOTAL, FRIC, TMP, P_TOOL, V_TOOL, JAC, RP, PP, AX, RT, PT, RR, PJ, ZZ, R_TOOL,
  DELAY_BUF, NOISE) = PLANT.indices(*PLANT.names)
 
@@ -154,6 +154,12 @@ def sense(buf, off):
     if res > 0.0:
         for i in range(6):
             w[i] = np.round(w[i] / res) * res
+    fr = buf[off[F_RANGE]]
+    for i in range(3):  # the force channels saturate at +-force_range (inf: never)
+        if w[i] > fr:
+            w[i] = fr
+        elif w[i] < -fr:
+            w[i] = -fr
     d = int(buf[off[DELAY]])
     k = int(buf[off[SENS_K]])
     if d == 0:

@@ -61,13 +61,15 @@ def _pd_loop(a, b, model, q0, steps, target, events=None):
 def test_sensor_kernel_is_bitwise_the_forcesensor():
     for p in (SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
               SensorParams(noise_std=0.3, resolution=0.0, delay_steps=3, seed=1),
-              SensorParams(noise_std=0.0, resolution=0.01, delay_steps=0)):
+              SensorParams(noise_std=0.0, resolution=0.01, delay_steps=0),
+              SensorParams(noise_std=0.5, resolution=0.05, delay_steps=1, seed=2, force_range=30.0)):
         ref = ForceSensor(p, 6)
         drw = ForceSensor(p, 6)
         b = PLANT.bind(n=6, nb=p.delay_steps + 1, nz=6 * 500 if p.noise_std > 0 else 0)
         buf = b.alloc()
         v = b.views(buf)
         v.noise_std[0], v.resolution[0], v.delay[0] = p.noise_std, p.resolution, p.delay_steps
+        v.f_range[0] = p.force_range
         if p.noise_std > 0:
             v.noise[:] = drw.draw(500)
         rng = np.random.default_rng(3)
