@@ -88,7 +88,36 @@ def _time_to_reach_window(t, x, threshold: float, t0=None, t1=None) -> float:
     return metrics.time_to_reach(t[m], x[m], threshold, t0)
 
 
+def _first_entry(t, x, threshold: float, offset: float = 0.0) -> float:
+    """(first time with |x| <= threshold) - offset; inf if never (a bound's margin when offset = the bound)."""
+    t = np.asarray(t, dtype=np.float64)
+    hit = np.flatnonzero(np.abs(np.asarray(x, dtype=np.float64)) <= threshold)
+    return float(t[hit[0]] - offset) if hit.size else math.inf
+
+
+def _decay_rate_ratio(t, x, hi: float = 1e-1, lo: float = 1e-12) -> float:
+    """Log-decay rate of |x| over its last decade before ``lo`` divided by that over its first decade after ``hi``.
+
+    Rate of a decade ``[a, a/10]`` = ln(10) / (time between the first samples with |x| <= a and <= a/10).
+    Exponential decay gives 1; a finite-time decay ``|x| ~ (t_f - t)^p`` speeds up by ``10^(1/p)`` per
+    decade (inf when |x| is exactly 0 before the last decade ends).  NaN if |x| never gets below ``lo``.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    a = np.abs(np.asarray(x, dtype=np.float64))
+
+    def first(level):
+        k = np.flatnonzero(a <= level)
+        return float(t[k[0]]) if k.size else math.nan
+
+    d_first, d_last = first(hi / 10.0) - first(hi), first(lo) - first(10.0 * lo)
+    if not (math.isfinite(d_first) and math.isfinite(d_last)):
+        return math.nan
+    return math.inf if d_last <= 0.0 else d_first / d_last
+
+
 METRICS = {
+    "first_entry": _first_entry,
+    "decay_rate_ratio": _decay_rate_ratio,
     "time_to_reach_window": _time_to_reach_window,
     "peak": metrics.peak,
     "minimum": metrics.minimum,
@@ -130,6 +159,10 @@ def _c_diff(v):  # first - second
     return v[0] - v[1]
 
 
+def _c_abs_diff(v):  # |first - second|
+    return abs(v[0] - v[1])
+
+
 def _c_min(v):
     return min(v)
 
@@ -151,7 +184,7 @@ def _c_ratio_halves(v):  # mean(first half) / mean(second half)
     return float(np.mean(v[:h]) / np.mean(v[h:]))
 
 
-COMBINE = {"pair_margin": _c_pair_margin, "ratio_halves": _c_ratio_halves,
+COMBINE = {"pair_margin": _c_pair_margin, "abs_diff": _c_abs_diff, "ratio_halves": _c_ratio_halves,
            "first": _c_first, "improve_pct": _c_improve_pct, "margin": _c_margin, "ratio": _c_ratio,
            "diff": _c_diff, "min": _c_min, "max": _c_max, "top2_margin": _c_top2_margin}
 

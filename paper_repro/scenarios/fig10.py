@@ -27,6 +27,7 @@ import pandas as pd
 
 from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, run_force_1d
 from core.force.params import ContactParams
+from paper_repro.scenarios import _fig10_theory
 from paper_repro.scenarios.common import Result, force_controller
 from paper_repro.scenarios.suite import SUITE
 
@@ -37,7 +38,8 @@ CLAIMS = tuple(
     + [f"fig10a.{k}.overshoot" for k in ("aic", "avic")]
     + [f"fig10{c}.{k}.min" for c in "bc" for k in ("aic", "avic")] + ["fig10d.aic.min"]
     + [f"fig10a.reduction.{q}" for q in ("ss_error", "overshoot", "settling")]
-    + ["fig10c.aic.ss_error_increase", "fig10.avic.faster_recovery", "fig10.avic.smaller_overshoot"])
+    + ["fig10c.aic.ss_error_increase", "fig10.avic.faster_recovery", "fig10.avic.smaller_overshoot"]
+    + list(_fig10_theory.CLAIMS))  # issue 15: (52) and Fig. 10c "remains unchanged"
 CASES = ("a", "b", "c", "d")
 T, T_EV, RAMP = 3.0, 1.5, 0.2
 KE, KE2, XE, XE2, FD, FD2 = 3500.0, 5500.0, 0.055, 0.065, 15.0, 30.0
@@ -233,3 +235,4 @@ def _emit(r, backend, variant, tag, runs, scen):
               scenario=scen, variant=variant, target=1.0, t_event=0.0, band=0.02)
     r.measure("fig10.avic.smaller_overshoot", backend, tr, order, "peak", combine="pair_margin", scenario=scen,
               variant=variant)
+    _fig10_theory.emit(r, backend, variant, tag, runs, scen)  # issue 15 claims on the same runs
