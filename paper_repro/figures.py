@@ -43,6 +43,9 @@ def make_all(out, rows) -> None:
     fd.mkdir(exist_ok=True)
     for f in (_fig3, _fig5, _fig7, _fig8, _fig9, _fig10, _fig15, _fig16_17, _fig18):
         f(out, fd, rows)
+    from paper_repro import figure_fig5
+
+    figure_fig5.figure(out, fd, rows)  # figures/fig5.png: the activation curve of (61), the paper's Fig. 5
     from paper_repro import removal
 
     removal.figure(out, fd, rows)  # figures/removal.png and removal.csv
@@ -62,7 +65,7 @@ def _fig3(out, fd, rows):
 
 
 def _fig5(out, fd, rows):
-    df = _tr(out, "fig5_force1d")
+    df = _tr(out, "fig5_impedance_sweep_force1d")  # the text's k/b statement, not the paper's Fig. 5
     if df is None:
         return
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.5))
@@ -72,10 +75,10 @@ def _fig5(out, fd, rows):
         ax[1].plot(df["t"], df[c], label=c)
     for a, ttl in zip(ax, ("stiffness k (x_d 2 mm short)", "damping b")):
         _hline(a, 15.0, "f_d")
-        a.set(xlabel="t [s]", ylabel="f_e [N]", title=f"Fig. 5: force error vs {ttl}")
+        a.set(xlabel="t [s]", ylabel="f_e [N]", title=f"force error vs {ttl} (text beside Fig. 5)")
         a.legend(fontsize=7)
     fig.tight_layout()
-    _save(fig, fd / "fig5.png")
+    _save(fig, fd / "fig5_impedance_sweep.png")
 
 
 def _fig7(out, fd, rows):

@@ -115,7 +115,14 @@ def _decay_rate_ratio(t, x, hi: float = 1e-1, lo: float = 1e-12) -> float:
     return math.inf if d_last <= 0.0 else d_first / d_last
 
 
+def _rank_corr_abs(t, x) -> float:
+    """Spearman rank correlation of x with |t| (< 0: x falls as |t| grows; pandas' spearman)."""
+    return float(pd.Series(np.abs(np.asarray(t, dtype=np.float64))).corr(
+        pd.Series(np.asarray(x, dtype=np.float64)), method="spearman"))
+
+
 METRICS = {
+    "rank_corr_abs": _rank_corr_abs,
     "first_entry": _first_entry,
     "decay_rate_ratio": _decay_rate_ratio,
     "time_to_reach_window": _time_to_reach_window,

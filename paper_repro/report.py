@@ -48,7 +48,9 @@ _VERDICTS = ("reproduced", "deviates", "not-simulable")
 
 FIGURE_FILES = (
     ("fig3", "Fig. 3, switching-function curves"),
-    ("fig5", "impedance step responses over k and b (the text's stiffness/damping statement; not the paper's Fig. 5)"),
+    ("fig5", "Fig. 5, activation-function characteristic curve of (61) from the network parameters in use"),
+    ("fig5_impedance_sweep", "impedance step responses over k and b (the text's stiffness/damping statement "
+     "beside Fig. 5; not the paper's Fig. 5)"),
     ("fig7", "Fig. 7, sliding-surface convergence"),
     ("fig8", "Fig. 8, joint tracking errors of every controller"),
     ("fig9", "Fig. 9, joint torques of every controller"),

@@ -38,7 +38,8 @@ __all__ = ["JOB_PARTS", "jobs_for", "code_version", "run_task", "Task", "plan_ta
 
 #: job -> (scenario module, plant, part of the full run)
 JOB_PARTS = {"fig3/model": ("fig3", "model", "fig3"), "fig7/model": ("fig7", "model", "fig7"),
-             "fig5/force1d": ("fig5", "force1d", "fig5"), "fig10/force1d": ("fig10", "force1d", None),
+             "fig5/force1d": ("fig5_impedance_sweep", "force1d", "impedance_sweep"),
+             "fig10/force1d": ("fig10", "force1d", None),
              "fig10/reference": ("fig10", "reference", None), "fig8_9/reference": ("fig8_9", "reference", "fig8_9"),
              "grinding/reference": ("grinding", "reference", "grinding")}
 CAL_JOB = "fig10/force1d"  # where the calibration claims are measured (verdicts.CAL_PLANT)

@@ -42,7 +42,7 @@ def _files(folder):
 
 
 def test_serial_and_process_pool_give_identical_claims_and_traces(tmp_path):
-    figs = ["fig3", "fig5"]
+    figs = ["fig3", "fig5_impedance_sweep"]
     run_all(tmp_path / "serial", figs, ["reference"], jobs=1, progress=False, executor="serial")
     with ProcessExecutor(2) as ex:
         assert ex._pool._mp_context.get_start_method() == "spawn"

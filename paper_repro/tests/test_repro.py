@@ -54,9 +54,9 @@ def test_audit_finds_the_known_inconsistencies():
 
 def test_determinism_and_exact_roundtrip(tmp_path):
     """Same inputs -> bitwise-identical traces; the stored trace is what the measurement used."""
-    mod = scenarios.module("fig5")
-    r1 = mod.run("force1d", "fig5", {})
-    r2 = mod.run("force1d", "fig5", {})
+    mod = scenarios.module("fig5_impedance_sweep")
+    r1 = mod.run("force1d", "impedance_sweep", {})
+    r2 = mod.run("force1d", "impedance_sweep", {})
     stored = {}
     for k in r1.traces:
         assert r1.traces[k].equals(r2.traces[k])
@@ -72,7 +72,7 @@ def test_determinism_and_exact_roundtrip(tmp_path):
 
 def test_model_claims_expected_verdicts():
     res = []
-    for name in ("fig3", "fig5"):
+    for name in ("fig3", "fig5_activation", "fig5_impedance_sweep"):
         mod = scenarios.module(name)
         for be, part in mod.jobs([]):
             r = mod.run(be, part, {})
