@@ -27,7 +27,7 @@ def figure(out, fd, rows=None) -> None:
     for c in (c for c in df.columns if c.startswith("h_")):
         ax.plot(df["t"], df[c], lw=1.0, label=c)
     ax.set(xlabel="force error dF [N]", ylabel="h_i(dF)",
-           title="Fig. 5: activation function characteristic curve (61), parameters in use")
+           title="Fig. 5: activation curves (61), network in use")
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(Path(fd) / "fig5.png", dpi=90)

@@ -3,7 +3,8 @@
 Not the paper's Fig. 5 (its caption: "Activation function characteristic curve", drawn by the
 ``fig5_activation`` scenario): these step responses test the sentence "the magnitude of the force
 error is inversely proportional to the stiffness coefficient and the damping coefficient", a
-statement of the text (claims ``rnn.force_error_vs_*``).  Was the ``fig5`` scenario (issue 15).
+statement of the text (claims ``fig5.force_error_vs_*``, ids kept so that the committed results stay
+valid; their rows say they are the text's).  Was the ``fig5`` scenario (issue 15).
 
 Basic impedance control (fixed x_d, fixed m, b, k) on the 1-DOF plant (k_e = 3500,
 x_e = 0.055, f_d = 15 N, 0.2 ms, ideal servo).  Stiffness sweep: x_d is 2 mm short of
@@ -22,7 +23,7 @@ from paper_repro.scenarios.common import Result
 from paper_repro.scenarios.suite import SUITE
 
 FIGURES = ("fig5_impedance_sweep",)
-CLAIMS = ("rnn.force_error_vs_stiffness", "rnn.force_error_vs_damping")
+CLAIMS = ("fig5.force_error_vs_stiffness", "fig5.force_error_vs_damping")
 KE, XE, FD, DT, T = 3500.0, 0.055, 15.0, 2e-4, 2.0
 
 
@@ -51,9 +52,9 @@ def run(backend, part, ctx) -> Result:
         cols[f"f_b{int(b)}"] = df["f_e"]
     out = pd.DataFrame({"t": t, **cols})
     tr = r.add_trace("fig5_impedance_sweep_force1d", out)
-    r.measure("rnn.force_error_vs_stiffness", "force1d", tr, ("f_k50", "f_k400"), "steady_state_error",
+    r.measure("fig5.force_error_vs_stiffness", "force1d", tr, ("f_k50", "f_k400"), "steady_state_error",
               combine="diff", scenario="fig5_impedance_sweep", target=FD)
-    r.measure("rnn.force_error_vs_damping", "force1d", tr, ("df_b30", "df_b240"), "peak", combine="diff", t0=0.1,
+    r.measure("fig5.force_error_vs_damping", "force1d", tr, ("df_b30", "df_b240"), "peak", combine="diff", t0=0.1,
               scenario="fig5_impedance_sweep")
     r.info["choices"] = {"fig5_impedance_sweep": "basic impedance on the 1-DOF plant; stiffness sweep with x_d 2 mm "
                                                  "short of x_e + f_d/k_e (k = 50 vs 400, b = 60); damping sweep with "

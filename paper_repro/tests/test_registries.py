@@ -96,7 +96,7 @@ def test_missing_and_undeclared_measurements_fail_the_run():
     assert coverage_errors([_res("fig3", fig3)]) == []
     errs = coverage_errors([_res("fig3", fig3[1:])])
     assert len(errs) == 1 and fig3[0] in errs[0]["error"] and "no measurement" in errs[0]["error"]
-    errs = coverage_errors([_res("fig3", fig3 + ["rnn.force_error_vs_damping"])])
+    errs = coverage_errors([_res("fig3", fig3 + ["fig5.force_error_vs_damping"])])
     assert len(errs) == 1 and "not declared by scenario 'fig3'" in errs[0]["error"]
     # a scenario whose job failed already fails the run: its missing claims are not reported twice
     assert coverage_errors([_res("fig3", [], error="Traceback ...")]) == []
