@@ -205,5 +205,6 @@ def run(backend, part, ctx) -> Result:
     _gas(r)
     _estimator(r, "inverse", "primary")
     _estimator(r, "direct", "direct")
-    r.info["choices"] = {"theory": __doc__.split("\n\n", 2)[2].replace("\n", " ")}
+    bullets = " ".join(__doc__.split("\n\n", 2)[2].split())  # the docstring's list, one line
+    r.info["choices"] = {"theory": bullets.replace("* **", "").replace("**", "")}
     return r
