@@ -13,6 +13,7 @@ __all__ = [
     "InvalidParameter",
     "InvalidShape",
     "SimulationDiverged",
+    "TaskOutOfReach",
 ]
 
 
@@ -50,6 +51,18 @@ class InvalidParameter(HfpcError, ValueError):
 
 class InvalidShape(InvalidParameter):
     """An array parameter has the wrong shape."""
+
+
+class TaskOutOfReach(InvalidParameter):
+    """A task target that a robot's tool frame cannot reach (raised before any simulation).
+
+    Names the robot (URDF path), the tool frame, the target point (m, world) and the
+    reach (m, from the first joint's origin)."""
+
+    def __init__(self, robot: str, frame: str, target: Any, reach: float, detail: str = "") -> None:
+        self.robot, self.frame, self.reach = robot, frame, float(reach)
+        super().__init__("task target", target, f"a point that tool frame {frame!r} of {robot} can reach "
+                         f"(reach {self.reach:.3f} m from its first joint)", detail)
 
 
 class SimulationDiverged(HfpcError, RuntimeError):

@@ -30,7 +30,8 @@ def _run(a) -> int:
     try:
         out = chk.check_out_dir(a.out)
         requested = chk.check_backends(a.backend)
-        todo = plan(a.figure, requested)
+        robot = _robot(a)  # --robot/--tool-frame: your own arm (paper_repro/robot_task.py); None otherwise
+        todo = plan(a.figure, requested, robot)
         empty = chk.zero_job_plants(requested, todo)
         if empty:
             raise chk.CliError(f"no job runs on the requested plant(s) {', '.join(empty)} for the selected figures "
@@ -53,7 +54,7 @@ def _run(a) -> int:
         print(f"WARNING: {calibration.CAL_FILE} is stale for the {conv!r} convention: {why}", file=sys.stderr)
     chk.sigterm_as_interrupt()
     try:
-        s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet)
+        s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet, robot=robot)
     except KeyboardInterrupt:
         print("interrupted: nothing written (the temporary folder was removed)", file=sys.stderr)
         return 130
@@ -70,6 +71,28 @@ def _run(a) -> int:
     if a.check:
         return _check(a, out, s, requested, todo, baseline, stale)
     return 0
+
+
+def _robot(a):
+    """The --robot block: a RobotSpec (validated, nothing simulated) or None; prints what is skipped."""
+    from paper_repro import _cli_checks as chk
+
+    if a.robot is None and a.tool_frame is None and a.task_scale is None:
+        return None
+    if a.robot is None or a.tool_frame is None:
+        raise chk.CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
+    if a.check:
+        raise chk.CliError("--check compares with the project arm's verdicts; it does not apply to --robot")
+    if a.out == "results":
+        raise chk.CliError("a --robot run does not write results/ (the project arm's results): pass --out DIR")
+    from paper_repro.pipeline import robot_skipped
+    from paper_repro.robot_task import load_robot
+
+    spec = load_robot(a.robot, a.tool_frame, a.task_scale)
+    print(f"robot: {spec.label()}; task scale {spec.scale:.4g} ({spec.scale_source})")
+    for job, why in robot_skipped(a.figure, chk.check_backends(a.backend)):
+        print(f"skipped on this robot: {job}: {why}")
+    return spec
 
 
 def _check(a, out, s, requested, todo, baseline, stale) -> int:
@@ -182,6 +205,11 @@ def main(argv=None) -> int:
     r.add_argument("--baseline", default=None,
                    help="claims.csv to compare with under --check (default: the repository's results/claims.csv)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--robot", metavar="PATH", help="run on your own arm (a 6-joint URDF): Figs. 8-9, the Fig. 10 "
+                   "press and grinding, home poses by IK; the other figures are skipped and listed (docs/ROBOT.md)")
+    r.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot (e.g. tool0)")
+    r.add_argument("--task-scale", type=float, metavar="S", help="scale of the task placement on --robot "
+                   "(default: the ratio of the robot's reach to the project arm's)")
     sub.add_parser("list", help="list the claims and the jobs")
     rp = sub.add_parser("report", help="rewrite REPORT.md from an existing results folder")
     rp.add_argument("--out", default="results", help="existing results folder (default: results)")

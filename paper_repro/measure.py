@@ -195,7 +195,7 @@ def trace_file(name: str) -> str:
     return f"{name}{TRACE_SUFFIX}"
 
 
-def write_trace(df: pd.DataFrame, path) -> pd.DataFrame:
+def write_trace(df: pd.DataFrame, path, metadata: dict | None = None) -> pd.DataFrame:
     """CSV with ``TRACE_DIGITS`` significant digits; returns the trace as read back.
 
     Written in place: the pipeline writes every trace into a temporary results folder
@@ -215,6 +215,9 @@ def write_trace(df: pd.DataFrame, path) -> pd.DataFrame:
         import pyarrow.parquet as pq
 
         table = pa.Table.from_pandas(df, preserve_index=False)
+        if metadata:  # e.g. the robot of a --robot run, as parquet key-value metadata
+            table = table.replace_schema_metadata({**table.schema.metadata, **{
+                f"hfpc.{k}".encode(): str(v).encode() for k, v in metadata.items()}})
         pq.write_table(table, path, compression="zstd", use_dictionary=False, use_byte_stream_split=True)
     else:
         df.to_csv(path, index=False, float_format=f"%.{TRACE_DIGITS}g")

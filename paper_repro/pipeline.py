@@ -34,7 +34,9 @@ def figure_ids() -> list[str]:
     return sorted({f for spec in scenarios.registry().values() for f in spec.figures})
 
 
-def plan(figures=None, backend_names=None) -> list[tuple[str, str, str]]:
+def plan(figures=None, backend_names=None, robot=None) -> list[tuple[str, str, str]]:
+    """Jobs ``(scenario, backend, part)``, slowest first.  ``robot`` (a ``--robot`` run): only the jobs
+    that run on another arm (``robot_task.ROBOT_SCENARIOS``); :func:`robot_skipped` says which not and why."""
     figs = None if not figures else {f.lower().rstrip("abcd") if f.lower().startswith("fig10") else f.lower()
                                      for f in figures}
     if figs is not None:
@@ -54,17 +56,35 @@ def plan(figures=None, backend_names=None) -> list[tuple[str, str, str]]:
         if figs is not None and not (set(spec.figures) & figs):
             continue
         for be, part in spec.jobs(b6):
+            if robot is not None and not _on_robot(name, be, part):
+                continue
             out.append((name, be, part))
     out.sort(key=lambda j: -reg[j[0]].cost_of(j[2]))  # slowest first (stable: registry order otherwise)
     return out
 
 
+def _on_robot(mod, be, part) -> bool:
+    from paper_repro.robot_task import ROBOT_SCENARIOS
+
+    parts = ROBOT_SCENARIOS.get(mod, ())
+    return be not in ("force1d", "model") and (parts is None or part in parts)
+
+
+def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
+    """[(job, why)] of the planned jobs a ``--robot`` run skips (printed by the CLI, listed in REPORT.md)."""
+    from paper_repro.robot_task import skipped
+
+    return skipped(plan(figures, backend_names), plan(figures, backend_names, robot=True))
+
+
 def _worker(args):
-    mod, be, part, tracedir, cal = args
+    mod, be, part, tracedir, cal, robot = args
     t0 = time.perf_counter()
     try:
-        res = scenarios.registry()[mod].run(be, part, {"cal": cal})
-        stored = {name: write_trace(df, Path(tracedir) / trace_file(name)) for name, df in res.traces.items()}
+        ctx = {"cal": cal} if robot is None else {"cal": cal, "robot": robot}
+        res = scenarios.registry()[mod].run(be, part, ctx)
+        meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
+        stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
@@ -81,7 +101,9 @@ def _fmt(v) -> str:
     return repr(float(v))
 
 
-def claim_rows(results: list[dict], claims=None) -> list[dict]:
+def claim_rows(results: list[dict], claims=None, robot=None) -> list[dict]:
+    """One row per (claim, measurement).  ``robot`` (a ``--robot`` run): every verdict is labelled
+    ``other-robot:<verdict>`` and ``expected`` is ``other-robot`` (the paper's values are for its own arm)."""
     claims = load_claims() if claims is None else claims
     by_id: dict = {}
     for res in results:
@@ -105,9 +127,15 @@ def claim_rows(results: list[dict], claims=None) -> list[dict]:
             exp = c.expected(m.backend) if m.variant == "primary" else "info"
             if c.role in ("calibrate", "calibrate-derived") and exp not in ("info",):
                 exp = "info"
+            if robot is not None:
+                v, exp = f"other-robot:{v}", "other-robot"
             out.append({**base, "backend": m.backend, "variant": m.variant, "measured": _fmt(r["value"]),
                         "verdict": v, "expected": exp, "trace": f"traces/{trace_file(m.trace)}",
                         "signal": ";".join(m.signals), "recipe": m.recipe(), "note": c.note})
+    if robot is not None:  # the registry's notes describe the project arm's results
+        for row in out:
+            row.update(robot_urdf=robot.urdf, tool_frame=robot.tool_frame, robot_dof=robot.dof,
+                       note=f"[note on the project arm's results] {row['note']}" if row["note"] else "")
     return out
 
 
@@ -153,7 +181,7 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
-            executor: str | Executor = "process", address: str | None = None) -> dict:
+            executor: str | Executor = "process", address: str | None = None, robot=None) -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -165,14 +193,20 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     out = Path(out)
     t_start = time.perf_counter()
     cal = calibration.load()
-    todo = plan(figures, backend_names)
+    todo = plan(figures, backend_names, robot)
+    skipped = []
+    if robot is not None:  # every home pose solved (and every target checked for reach) before any job
+        from paper_repro.robot_task import preflight
+
+        robot = preflight(robot, {j[0] for j in todo})
+        skipped = robot_skipped(figures, backend_names)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, jobs, address) if own else executor
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal) for mod, be, part in todo]
+    args = [(mod, be, part, str(tmp / "traces"), cal, robot) for mod, be, part in todo]
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
@@ -180,7 +214,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
             if own:
                 ex.close()
         results.sort(key=lambda r: r["job"])
-        rows = claim_rows(results)
+        rows = claim_rows(results, robot=robot)
         results += coverage_errors(results)
         from paper_repro import figures as figmod
         from paper_repro import report
@@ -188,6 +222,11 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         figmod.make_all(tmp, rows)
         wall = time.perf_counter() - t_start
         summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs)
+        if robot is not None:
+            from paper_repro.robot_task import write_robot_outputs
+
+            write_robot_outputs(tmp, rows, robot, skipped)
+        summary["skipped"] = skipped
         # swap the finished folder in (never leaves a half-written results/)
         old = None
         if out.exists():

@@ -70,3 +70,75 @@ def rnn_table(cal: dict | None = None) -> dict:
         v = getattr(p, k)
         out[k] = np.asarray(v).ravel().tolist() if isinstance(v, np.ndarray) else v
     return out
+
+
+# ------------------------------------------------------------------ your own arm (--robot; paper_repro.robot_task)
+def robot_spec(ctx):
+    """The ``--robot`` run's :class:`paper_repro.robot_task.RobotSpec`, or None (the project arm)."""
+    return (ctx or {}).get("robot")
+
+
+def robot_model(ctx):
+    """The Pinocchio model of the run's robot (the project arm without ``--robot``)."""
+    from core.model import RobotModel
+
+    spec = robot_spec(ctx)
+    return RobotModel() if spec is None else spec.model()
+
+
+def make_plant(backend, ctx, **options):
+    """``backends.make(backend, **options)`` on the run's robot (and its tool frame)."""
+    import backends
+
+    spec = robot_spec(ctx)
+    if spec is None:
+        return backends.make(backend, **options)
+    return backends.make(backend, robot=spec.urdf, tool_frame=spec.tool_frame, **options)
+
+
+def place(ctx, point) -> np.ndarray:
+    """A task point of the project arm, placed for the run's robot (itself without ``--robot``)."""
+    spec = robot_spec(ctx)
+    return np.asarray(point, dtype=float) if spec is None else spec.place(point)
+
+
+def initial_configuration(task, model, ctx) -> np.ndarray:
+    """The task's start pose: ``task.initial_configuration(model)`` on the project arm, CLIK on another."""
+    spec = robot_spec(ctx)
+    if spec is None:
+        return task.initial_configuration(model)
+    from paper_repro.robot_task import task_home
+
+    return task_home(spec, model, task)
+
+
+def joint_home(ctx, q_home, margin: float, model=None) -> np.ndarray:
+    """A joint-space home of the project arm (``q_home``), as the robot's IK pose of the same (placed)
+    tool pose, ``margin`` rad inside its joint limits; ``q_home`` itself without ``--robot``."""
+    spec = robot_spec(ctx)
+    if spec is None:
+        return np.asarray(q_home, dtype=float)
+    from paper_repro.robot_task import pose_home
+
+    return pose_home(spec, spec.model() if model is None else model, q_home, margin, what="Fig. 8 home")
+
+
+def robot_home_targets(modules) -> dict:
+    """{scenario: fn(spec, model) -> q} of the home poses the scenarios ``modules`` solve on another arm
+    (what ``robot_task.preflight`` checks before any simulation: the same calls the scenarios make)."""
+    out = {}
+    if "fig8_9" in modules:
+        from paper_repro.scenarios import fig8_9 as f8
+
+        out["fig8_9"] = lambda spec, model: joint_home({"robot": spec}, f8.Q_HOME, f8.A + f8.OFFSET, model)
+    if "fig10" in modules:
+        from paper_repro.scenarios import fig10 as f10
+
+        out["fig10"] = lambda spec, model: initial_configuration(f10.press_task({"robot": spec}), model,
+                                                                 {"robot": spec})
+    if "grinding" in modules:
+        from paper_repro.scenarios import grinding as gr
+
+        out["grinding"] = lambda spec, model: initial_configuration(gr._task({"robot": spec}), model,
+                                                                    {"robot": spec})
+    return out

@@ -27,7 +27,8 @@ import pandas as pd
 
 from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, run_force_1d
 from core.force.params import ContactParams
-from paper_repro.scenarios.common import Result, force_controller
+from paper_repro.scenarios.common import (Result, force_controller, initial_configuration, make_plant, place,
+                                          robot_model)
 from paper_repro.scenarios.suite import SUITE
 
 FIGURES = ("fig10",)
@@ -41,6 +42,7 @@ CLAIMS = tuple(
 CASES = ("a", "b", "c", "d")
 T, T_EV, RAMP = 3.0, 1.5, 0.2
 KE, KE2, XE, XE2, FD, FD2 = 3500.0, 5500.0, 0.055, 0.065, 15.0, 30.0
+PRESS_CENTRE = (0.50, 0.11, 0.20)  # the press point of the project arm (placed for a --robot run)
 VARIANTS_1D = {("inverse", "step"): "primary", ("inverse", "ramp"): "inverse/ramp",
                ("direct", "step"): "direct/step", ("direct", "ramp"): "direct/ramp"}
 
@@ -78,17 +80,25 @@ def _controller(ctx, kind, dt, conv):
     return force_controller(kind, dt, conv, ctx.get("cal"))
 
 
+def press_task(ctx, f_d=FD):
+    """The press: a horizontal plane through PRESS_CENTRE (placed for a --robot run), tool starting on it."""
+    from core.force.contact import InclinedPlane
+    from core.hybrid import GrindingTask
+
+    centre = place(ctx, PRESS_CENTRE)
+    return GrindingTask.press(InclinedPlane(centre, 0.0, "y"), centre, f_d=f_d, duration=T, standoff=0.0)
+
+
 def _press_run(backend, case, kind, ctx, native=False):
     import backends
     from core.force.contact import InclinedPlane
-    from core.hybrid import GrindingTask, HybridController
-    from core.model import RobotModel
+    from core.hybrid import HybridController
     from core.params import DOBParams, NFTSMCParams
     from core.plant_models import FrictionParams, SensorParams
     from core.runner import run_closed_loop
 
     dt = 1e-3
-    centre = np.array([0.50, 0.11, 0.20])
+    centre = place(ctx, PRESS_CENTRE)
     surf = InclinedPlane(centre, 0.0, "y")
     n = surf.normal()
     ramp = float(ctx.get("press_ramp", RAMP))
@@ -97,14 +107,14 @@ def _press_run(backend, case, kind, ctx, native=False):
         sched = [(0.0, FD)] + [(T_EV + (i + 1) * dt, FD + (FD2 - FD) * (i + 1) / k) for i in range(k)]
     else:
         sched = FD
-    task = GrindingTask.press(surf, centre, f_d=sched, duration=T, standoff=0.0)
-    model = RobotModel()
-    q0 = task.initial_configuration(model)
+    task = press_task(ctx, sched)
+    model = robot_model(ctx)
+    q0 = initial_configuration(task, model, ctx)
     fc = _controller(ctx, kind, dt, ctx.get("press_convention", "inverse"))
     ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(**ctx.get("nftsmc", {})), DOBParams(), dt=dt)
     contact = backends.Contact(surf, KE, 0.0, mode="native" if native else "analytic")
-    plant = backends.make(backend, dt=dt, contact=contact, sensor=SensorParams.ideal(),
-                          friction=FrictionParams.ur5_like())
+    plant = make_plant(backend, ctx, dt=dt, contact=contact, sensor=SensorParams.ideal(),
+                       friction=FrictionParams.ur5_like())
 
     def on_step(k, t, pl):
         if case not in ("b", "c") or t < T_EV or t > T_EV + ramp + dt:

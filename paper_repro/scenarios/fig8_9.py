@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from paper_repro.scenarios.common import Result
+from paper_repro.scenarios.common import Result, joint_home, make_plant, robot_model
 from paper_repro.scenarios.suite import SUITE
 
 FIGURES = ("fig8", "fig9")
@@ -33,9 +33,9 @@ def jobs(backends6):
     return [(b, "fig8_9") for b in backends6]
 
 
-def reference(t):
+def reference(t, home=Q_HOME):
     w = 2 * np.pi * F
-    return Q_HOME + A * np.sin(w * t), np.full(6, A * w * np.cos(w * t)), np.full(6, -A * w * w * np.sin(w * t))
+    return home + A * np.sin(w * t), np.full(6, A * w * np.cos(w * t)), np.full(6, -A * w * w * np.sin(w * t))
 
 
 def _controller(name, model, ctx=None):
@@ -53,26 +53,27 @@ def _controller(name, model, ctx=None):
         law, p = "pid", PIDParams.paper_fig8()
     else:
         law, p = "smc", SMCParams(**(ctx or {}).get("smc", {"c": 5.0, "h": 6.0}))
-    return DOBTrackingController(model, law, p, DOBParams(), reference)
+    home = (ctx or {}).get("q_home", Q_HOME)  # another arm's IK home (--robot), else Q_HOME
+    return DOBTrackingController(model, law, p, DOBParams(), lambda t: reference(t, home))
 
 
 @SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=8.0)
 def run(backend, part, ctx) -> Result:
-    import backends
-    from core.model import RobotModel
     from core.plant_models import FrictionParams
     from core.runner import Disturbance, run_closed_loop
 
     r = Result()
-    model = RobotModel()
-    q0 = reference(0.0)[0] + OFFSET
+    model = robot_model(ctx)
+    home = joint_home(ctx, Q_HOME, A + OFFSET, model)  # Q_HOME itself on the project arm
+    ctx = {**(ctx or {}), "q_home": home}
+    q0 = reference(0.0, home)[0] + OFFSET
     cols = {}
     for name in CTRLS:
-        with backends.make(backend, dt=DT, friction=FrictionParams.ur5_like()) as plant:  # closed on error too
+        with make_plant(backend, ctx, dt=DT, friction=FrictionParams.ur5_like()) as plant:  # closed on error too
             df = run_closed_loop(plant, _controller(name, model, ctx), T, q0,
                                  disturbances=[Disturbance(T_DIST, D_DIST, tau=TAU_DIST)])
         t = df["t"].to_numpy()
-        qd = np.array([reference(x)[0] for x in t])
+        qd = np.array([reference(x, home)[0] for x in t])
         e = np.degrees(df[[f"q{i + 1}" for i in range(6)]].to_numpy() - qd)
         cols["t"] = t
         for j in range(6):

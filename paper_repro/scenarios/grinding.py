@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from paper_repro import removal
-from paper_repro.scenarios.common import Result, force_controller
+from paper_repro.scenarios.common import Result, force_controller, initial_configuration, make_plant, place, robot_model
 from paper_repro.scenarios.suite import SUITE
 
 FIGURES = ("fig15", "fig16", "fig17", "fig18")
@@ -32,6 +32,7 @@ CLAIMS = ("fig15.basic.mean_force", "fig15.basic.fluctuation", "fig15.aic.peak",
           "conclusion.ss_force_error", "conclusion.adjust_62pct", "conclusion.latency",
           "experiment.uniform_force_distribution")
 DT, FD, KE = 1e-3, 25.0, 3500.0
+SPOKE_CENTRE = (0.50, 0.11, 0.20)  # the spoke face's centre for the project arm (placed for a --robot run)
 T_SHORT, T_LONG = 4.0, 30.0
 D1, D1_LEN, D2, D2_LEN = 7.0, 2.0, 26.5, 1.5
 LONG_STRIDE = 2  # store the 30 s AVIC trace at 500 Hz
@@ -48,27 +49,27 @@ def jobs(backends6):
     return [(b, "grinding") for b in backends6]
 
 
-def _task():
+def _task(ctx=None):
     from core.hybrid import GrindingTask
 
-    return GrindingTask.spoke(duration=T_LONG, t_approach=T_APPROACH, path_time=T_LONG - 1.5, f_d=FD)
+    return GrindingTask.spoke(duration=T_LONG, t_approach=T_APPROACH, path_time=T_LONG - 1.5, f_d=FD,
+                              centre=place(ctx, SPOKE_CENTRE))  # placed for a --robot run
 
 
 def _run(backend, kind, T, ctx):
     import backends
     from core.hybrid import HybridController
-    from core.model import RobotModel
     from core.params import DOBParams, NFTSMCParams
     from core.plant_models import FrictionParams, SensorParams
     from core.runner import Disturbance, run_closed_loop
 
-    task = _task()
-    model = RobotModel()
-    q0 = task.initial_configuration(model)
+    task = _task(ctx)
+    model = robot_model(ctx)
+    q0 = initial_configuration(task, model, ctx)
     ctrl = HybridController(model, task, force_controller(kind, DT, "inverse", ctx.get("cal")),
                             NFTSMCParams.paper_fig8(), DOBParams(), dt=DT)
     surface, on_step = removal.process_surface(task, ctx.get("process"), DT)  # process disturbances (opt-in)
-    plant = backends.make(backend, dt=DT, contact=backends.Contact(surface, KE, 0.0),
+    plant = make_plant(backend, ctx, dt=DT, contact=backends.Contact(surface, KE, 0.0),
                           sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
                           friction=FrictionParams.ur5_like())
     w = np.zeros(6)
@@ -155,8 +156,6 @@ def run(backend, part, ctx) -> Result:
     r.measure("conclusion.latency", backend, tr3, "step_ms", "mean", scenario=sc, controller="avic",
               label="controller step [ms]")
     r.info["choices"] = {"grinding": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
-    from core.model import RobotModel
-
-    removal.add_outputs(r, backend, {k: df for k, (df, _) in runs.items()}, _task(), RobotModel(),
+    removal.add_outputs(r, backend, {k: df for k, (df, _) in runs.items()}, _task(ctx), robot_model(ctx),
                         quiet_start=QUIET[0], windows=((D1, D1_LEN), (D2, D2_LEN)))
     return r

@@ -1,0 +1,311 @@
+"""Your own arm: the scenarios' tasks placed on another robot, its home poses by IK, the reach check.
+
+``python -m paper_repro run --robot PATH --tool-frame NAME`` runs the scenarios that make sense on
+another arm (Figs. 8-9 tracking, the Fig. 10 press, grinding) on the URDF at ``PATH``.
+
+Placement (how a task of the project arm becomes a task of another robot).  Every task target of
+the project arm (``core/robots/ur5_grinder.urdf``) is a world point ``p`` plus a tool orientation
+``R``.  On the robot it becomes
+
+    p' = s0' + s (p - s0),    R' = R,
+
+where ``s0`` and ``s0'`` are the origins of the first joint (the shoulder) of the project arm and of
+the robot, and ``s`` is the task scale: by default the ratio of the two arms' reaches
+(``reach' / reach``), or the user's ``--task-scale``.  The reach of an arm is the length of its
+kinematic chain from the first joint to the tool frame (the sum of the joint-to-joint offsets and
+the tool frame's offset): an upper bound on the distance between shoulder and tool.  The task's
+shape (path length, Fig. 8 amplitude in joint space, forces) is not scaled.
+
+Home poses come from inverse kinematics on Pinocchio: the closed-loop IK (CLIK) of Pinocchio's
+examples (``log6`` error, ``Jlog6`` Jacobian, damped least squares, ``pinocchio.integrate``), for
+the tool frame, started from deterministic seeds, each iterate clamped into the joint limits
+(less a margin: for Fig. 8 the trajectory's amplitude plus its initial offset, so the whole
+trajectory stays inside the limits).  A target farther from the shoulder than the reach, or one
+IK cannot reach within the limits from any seed, raises :class:`core.errors.TaskOutOfReach`
+naming the robot, the tool frame, the target and the reach, before any simulation.
+
+The scenarios' gains, disturbances and the hybrid controller's task frame are 6-joint quantities,
+so the robot must have 6 joints (UR5, UR10, Z1 without gripper, ...); another count is an
+:class:`~core.errors.InvalidParameter` naming the robot and its joint count.
+"""
+from __future__ import annotations
+
+import difflib
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from core.errors import InvalidParameter, TaskOutOfReach
+
+__all__ = ["RobotSpec", "load_robot", "solve_ik", "pose_home", "task_home", "preflight", "ROBOT_SCENARIOS",
+           "skipped", "IK_EPS", "DOF"]
+
+DOF = 6
+#: CLIK settings (Pinocchio's inverse-kinematics example: eps 1e-4, DT 0.1, damp 1e-12, 1000 iterations;
+#: a tighter eps, since the home pose is the task's start, and more iterations for the clamped steps)
+IK_EPS, IK_DT, IK_DAMP, IK_ITERS, IK_RANDOM_SEEDS = 1e-9, 0.5, 1e-6, 2000, 16
+
+#: scenario -> parts that run on another arm (None: every 6-DOF part)
+ROBOT_SCENARIOS = {"fig8_9": None, "fig10": ("press",), "grinding": None}
+
+
+def _chain_reach(model, frame_id: int) -> tuple[float, np.ndarray]:
+    """(reach from the first joint to the frame, the first joint's origin in world) of a Pinocchio model."""
+    import pinocchio as pin
+
+    fr = model.frames[frame_id]
+    chain = []
+    j = fr.parentJoint if hasattr(fr, "parentJoint") else fr.parent
+    while j > 0:
+        chain.append(j)
+        j = model.parents[j]
+    if not chain:
+        raise InvalidParameter("tool_frame", fr.name, "a frame moved by at least one joint")
+    chain.reverse()
+    reach = float(np.linalg.norm(fr.placement.translation))
+    reach += sum(float(np.linalg.norm(model.jointPlacements[j].translation)) for j in chain[1:])
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    return reach, np.array(data.oMi[chain[0]].translation)
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The robot of a ``--robot`` run (picklable: it travels to the worker processes in ``ctx``)."""
+
+    urdf: str
+    tool_frame: str
+    dof: int
+    reach: float
+    shoulder: tuple
+    scale: float
+    scale_source: str  # "reach ratio" or "--task-scale"
+    project_reach: float
+    project_shoulder: tuple
+    homes: dict = field(default_factory=dict, compare=False)  # scenario -> q (filled by preflight)
+
+    @property
+    def name(self) -> str:
+        return Path(self.urdf).stem
+
+    def label(self) -> str:
+        return f"{self.urdf} (tool frame {self.tool_frame!r}, {self.dof} DOF)"
+
+    def place(self, point) -> np.ndarray:
+        """The project arm's world point ``point`` as a point of this robot's task (see the module doc)."""
+        p = np.asarray(point, dtype=float)
+        return np.asarray(self.shoulder) + self.scale * (p - np.asarray(self.project_shoulder))
+
+    def model(self):
+        from core._urdf import frame_names
+        from core.model import SENSOR_FRAME, RobotModel
+
+        sensor = SENSOR_FRAME if SENSOR_FRAME in frame_names(self.urdf) else None
+        return RobotModel(self.urdf, tool_frame=self.tool_frame, sensor_frame=sensor)
+
+    def as_dict(self) -> dict:
+        return {"urdf": self.urdf, "tool_frame": self.tool_frame, "dof": self.dof, "reach_m": self.reach,
+                "shoulder": list(self.shoulder), "task_scale": self.scale, "task_scale_source": self.scale_source,
+                "project_reach_m": self.project_reach, "project_shoulder": list(self.project_shoulder),
+                "homes": {k: list(map(float, v)) for k, v in self.homes.items()}}
+
+
+def load_robot(path, tool_frame, task_scale: float | None = None) -> RobotSpec:
+    """Validate ``--robot PATH --tool-frame NAME [--task-scale S]`` and measure the robot (no simulation).
+
+    Raises :class:`InvalidParameter`: a missing file, a frame the URDF does not have (listing its
+    frames, with a "did you mean" hint), a robot without exactly 6 joints, a bad scale."""
+    from core._urdf import build_model
+    from core.model import RobotModel
+
+    if not isinstance(path, (str, os.PathLike)) or not str(path):
+        raise InvalidParameter("robot", path, "a path to a URDF file")
+    p = Path(path).expanduser()
+    if not p.is_file():
+        raise InvalidParameter("robot", str(path), "an existing URDF file", "no such file")
+    p = p.resolve()
+    md = build_model(str(p))
+    names = [f.name for f in md.frames]
+    if not isinstance(tool_frame, str) or not md.existFrame(tool_frame):
+        close = difflib.get_close_matches(str(tool_frame), names, n=1, cutoff=0.5)
+        hint = f"Did you mean {close[0]!r}?" if close else f"the last frame of {p.name} is {names[-1]!r}"
+        raise InvalidParameter("tool_frame", tool_frame, f"one of the frames of {p.name}: {names}", hint)
+    if md.nv != DOF:
+        raise InvalidParameter("robot", str(p), f"an arm with {DOF} joints (the scenarios' gains, disturbances "
+                               "and the hybrid controller's task frame are 6-joint quantities)",
+                               f"{p.name} has {md.nv} joints: " + ", ".join(md.names[1:]))
+    if task_scale is not None:
+        s = float(task_scale)
+        if not (np.isfinite(s) and s > 0):
+            raise InvalidParameter("task_scale", task_scale, "a finite number > 0")
+    reach, shoulder = _chain_reach(md, md.getFrameId(tool_frame))
+    proj = RobotModel()
+    preach, pshoulder = _chain_reach(proj.model, proj.tool_id)
+    scale, src = (reach / preach, "reach ratio") if task_scale is None else (float(task_scale), "--task-scale")
+    return RobotSpec(str(p), tool_frame, int(md.nv), reach, tuple(map(float, shoulder)), scale, src, preach,
+                     tuple(map(float, pshoulder)))
+
+
+def solve_ik(spec: RobotSpec, model, p_target, R_target, seeds=(), margin: float = 0.0, what: str = "task"):
+    """Joint angles putting the tool frame at (``p_target``, ``R_target``), inside the limits less ``margin``.
+
+    Pinocchio's CLIK (see the module doc) from each seed in turn: the given ``seeds`` (those of the
+    right length), the neutral configuration, the middle of the limits, then ``IK_RANDOM_SEEDS``
+    configurations drawn with seed 0.  The first converged solution is returned."""
+    import pinocchio as pin
+
+    p_target = np.asarray(p_target, dtype=float)
+    dist = float(np.linalg.norm(p_target - np.asarray(spec.shoulder)))
+    if dist > spec.reach:
+        raise TaskOutOfReach(spec.urdf, spec.tool_frame, p_target.round(4).tolist(), spec.reach,
+                             f"{what}: the target is {dist:.3f} m from the first joint; task scale {spec.scale:.3g} "
+                             f"({spec.scale_source})")
+    md, data = model.model, model.model.createData()
+    fid = model.tool_id
+    oMdes = pin.SE3(np.asarray(R_target, dtype=float), p_target)
+    lo = np.asarray(md.lowerPositionLimit, dtype=float) + margin
+    hi = np.asarray(md.upperPositionLimit, dtype=float) - margin
+    bounded = np.isfinite(lo) & np.isfinite(hi) & (np.abs(lo) < 1e6) & (np.abs(hi) < 1e6)
+    if np.any(lo[bounded] > hi[bounded]):
+        raise InvalidParameter("margin", margin, "less than half of every joint's range")
+    mid = np.where(bounded, 0.5 * (lo + hi), 0.0)
+    rng = np.random.default_rng(0)
+    cands = [np.asarray(s, dtype=float) for s in seeds if np.asarray(s).shape == (model.dof,)]
+    cands = [model.to_pinocchio(s) for s in cands] + [pin.neutral(md), mid]
+    cands += [np.where(bounded, rng.uniform(np.where(bounded, lo, -np.pi), np.where(bounded, hi, np.pi)), 0.0)
+              for _ in range(IK_RANDOM_SEEDS)]
+    best = np.inf
+    for q in cands:
+        q = np.where(bounded, np.clip(q, lo, hi), q)
+        for _ in range(IK_ITERS):
+            pin.framesForwardKinematics(md, data, q)
+            iMd = data.oMf[fid].actInv(oMdes)
+            err = pin.log6(iMd).vector
+            if np.linalg.norm(err) < IK_EPS:
+                return model.from_pinocchio(q)
+            J = -pin.Jlog6(iMd.inverse()) @ pin.computeFrameJacobian(md, data, q, fid, pin.LOCAL)
+            v = -J.T @ np.linalg.solve(J @ J.T + IK_DAMP * np.eye(6), err)
+            q = pin.integrate(md, q, v * IK_DT)
+            q = np.where(bounded, np.clip(q, lo, hi), q)
+        best = min(best, float(np.linalg.norm(err)))
+    raise TaskOutOfReach(spec.urdf, spec.tool_frame, p_target.round(4).tolist(), spec.reach,
+                         f"{what}: IK found no pose within the joint limits (margin {margin:g}) from "
+                         f"{len(cands)} seeds; smallest pose error {best:.3g}; task scale {spec.scale:.3g} "
+                         f"({spec.scale_source})")
+
+
+def pose_home(spec: RobotSpec, model, q_project, margin: float = 0.0, what: str = "home"):
+    """The robot's joint angles for the project arm's tool pose at ``q_project`` (placed as in the module doc)."""
+    from core.model import RobotModel
+
+    p, R = RobotModel().fk(np.asarray(q_project, dtype=float))
+    return solve_ik(spec, model, spec.place(p), R, seeds=(q_project,), margin=margin, what=what)
+
+
+def task_home(spec: RobotSpec, model, task, what: str = "task start"):
+    """IK of a GrindingTask's start pose: tool ``standoff`` above the path start, tool z along the normal
+    (what ``GrindingTask.initial_configuration`` does on the project arm)."""
+    p0 = task.path.points[0] - task.standoff * task.normal
+    return solve_ik(spec, model, p0, task.orientation, seeds=((0.0, -1.57, 1.57, -1.57, -1.57, 0.0),), what=what)
+
+
+def preflight(spec: RobotSpec, modules) -> RobotSpec:
+    """Every home pose the planned scenarios ``modules`` need, solved now (before any simulation).
+
+    A target out of reach raises :class:`TaskOutOfReach`.  Returns ``spec`` with ``homes`` filled."""
+    from paper_repro.scenarios.common import robot_home_targets
+
+    model = spec.model()
+    homes = {}
+    for key, fn in robot_home_targets(modules).items():
+        homes[key] = tuple(map(float, fn(spec, model)))
+    return RobotSpec(**{**{f: getattr(spec, f) for f in spec.__dataclass_fields__}, "homes": homes})
+
+
+def skipped(plan_all, planned) -> list[tuple[str, str]]:
+    """[(scenario job, why)] of the jobs a ``--robot`` run does not run (never silently)."""
+    from paper_repro import scenarios
+
+    reg = scenarios.registry()
+    ran = set(planned)
+    out = {}
+    for mod, be, part in plan_all:
+        if (mod, be, part) in ran:
+            continue
+        if be in ("force1d", "model"):
+            why = (f"runs on the {'1-DOF force plant' if be == 'force1d' else 'closed forms / 1-DOF model'} "
+                   f"({be!r}), not on an arm: its numbers do not depend on the robot")
+        elif mod not in ROBOT_SCENARIOS:
+            why = ("the paper's own-arm figure (" + ", ".join(reg[mod].figures) + "): not declared runnable on "
+                   "another arm (paper_repro.robot_task.ROBOT_SCENARIOS)")
+        else:
+            why = f"part {part!r} is not one of the parts that run on another arm {ROBOT_SCENARIOS[mod]}"
+        out.setdefault(f"{mod}/{be}/{part}" if be in ("force1d", "model") else f"{mod}/{part}", why)
+    return sorted(out.items())
+
+
+ROBOT_COLUMNS = ("robot_urdf", "tool_frame", "robot_dof")
+
+
+def write_robot_outputs(out, rows, spec: RobotSpec, skipped_jobs) -> None:
+    """Name the robot in every output of a ``--robot`` run written to ``out`` (the run's temporary folder):
+    claims.csv and cross_sim.csv gain ``robot_urdf, tool_frame, robot_dof`` columns, run.json a ``robot``
+    entry (placement, homes) and the skipped jobs, REPORT.md its robot section (``report_lines``).
+    The traces carry the same three keys as parquet metadata (``hfpc.robot``, ``hfpc.tool_frame``, ``hfpc.dof``)."""
+    import csv
+    import json
+
+    from paper_repro import report
+
+    out = Path(out)
+    extra = {"robot_urdf": spec.urdf, "tool_frame": spec.tool_frame, "robot_dof": spec.dof}
+    (out / "claims.csv").write_text(report._csv(rows, (*report.CLAIM_COLUMNS, *ROBOT_COLUMNS)))
+    cs = out / "cross_sim.csv"
+    if cs.is_file():
+        with open(cs, newline="") as f:
+            rd = csv.DictReader(f)
+            cols, crow = list(rd.fieldnames or []), [{**r, **extra} for r in rd]
+        cs.write_text(report._csv(crow, (*cols, *ROBOT_COLUMNS)))
+    md = out / "cross_sim.md"
+    if md.is_file():
+        text = md.read_text().split("\n", 1)
+        md.write_text(text[0] + f"\n\nRobot: {spec.label()} (a `--robot` run, not the project arm).\n"
+                      + (text[1] if len(text) > 1 else ""))
+    run = json.loads((out / "run.json").read_text())
+    run["robot"] = spec.as_dict()
+    run["skipped"] = [list(s) for s in skipped_jobs]
+    (out / "run.json").write_text(json.dumps(run, indent=2, sort_keys=True) + "\n")
+    report.rewrite(out)
+
+
+def report_lines(run: dict) -> list[str]:
+    """REPORT.md's section for a ``--robot`` run (empty for the project arm)."""
+    rb = run.get("robot")
+    if not rb:
+        return []
+    L = ["## Robot: not the project arm (`--robot`)", "",
+         f"This run is on **{rb['urdf']}**, tool frame `{rb['tool_frame']}`, {rb['dof']} DOF, not on the project "
+         "arm (`core/robots/ur5_grinder.urdf`). Every row of `claims.csv` and `cross_sim.csv` names it "
+         "(columns `robot_urdf`, `tool_frame`, `robot_dof`), and so does every trace (parquet metadata "
+         "`hfpc.robot`, `hfpc.tool_frame`, `hfpc.dof`).", "",
+         "**How to read the verdicts.** The paper's values are for its own arm. On another robot they are a "
+         "yardstick, not an expectation: every verdict is labelled `other-robot:reproduced` or "
+         "`other-robot:deviates` (the measured value is, or is not, within the claim's tolerance of the paper's "
+         "value), and `expected` is `other-robot`, so the headline counts of reproduced / deviating claims below "
+         "are zero by design. A deviation on another arm says nothing about the paper; compare the measured values "
+         "with a project-arm run (`python -m paper_repro run`) instead. The controller gains, disturbances, "
+         "friction and contact stiffness are the project arm's (not re-tuned for this robot).", "",
+         f"**Task placement.** Every task point p of the project arm becomes s0' + s (p - s0): s0 = "
+         f"{[round(x, 4) for x in rb['project_shoulder']]} m and s0' = {[round(x, 4) for x in rb['shoulder']]} m "
+         f"are the first-joint origins of the project arm and of this robot, s = {rb['task_scale']:.4g} "
+         f"({rb['task_scale_source']}; reaches {rb['project_reach_m']:.4f} m and {rb['reach_m']:.4f} m, the chain "
+         "length from the first joint to the tool frame). Tool orientations are kept. Home poses by Pinocchio "
+         "CLIK inside the joint limits (`paper_repro/robot_task.py`):", "",
+         "| scenario | home q [rad] |", "|---|---|"]
+    for k, q in sorted(rb.get("homes", {}).items()):
+        L.append(f"| {k} | {[round(x, 4) for x in q]} |")
+    L += ["", "**Skipped on this robot** (not run, and why):", ""]
+    L += [f"- `{job}`: {why}" for job, why in run.get("skipped", [])] or ["- nothing"]
+    return L + [""]
