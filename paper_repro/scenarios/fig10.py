@@ -27,8 +27,7 @@ import pandas as pd
 
 from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, run_force_1d
 from core.force.params import ContactParams
-from paper_repro.scenarios.common import (Result, force_controller, initial_configuration, make_plant, place,
-                                          robot_model)
+from paper_repro.scenarios.common import Result, force_controller, initial_configuration, make_plant, place, robot_model
 from paper_repro.scenarios.suite import SUITE
 
 FIGURES = ("fig10",)
