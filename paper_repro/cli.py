@@ -83,7 +83,7 @@ def _robot(a):
         raise chk.CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
     if a.check:
         raise chk.CliError("--check compares with the project arm's verdicts; it does not apply to --robot")
-    if a.out == "results":
+    if a.out == "results" or Path(a.out).resolve() == chk.REPO_RESULTS.resolve():
         raise chk.CliError("a --robot run does not write results/ (the project arm's results): pass --out DIR")
     from paper_repro.pipeline import robot_skipped
     from paper_repro.robot_task import load_robot
