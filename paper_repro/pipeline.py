@@ -127,8 +127,8 @@ def claim_rows(results: list[dict], claims=None, robot=None) -> list[dict]:
             exp = c.expected(m.backend) if m.variant == "primary" else "info"
             if c.role in ("calibrate", "calibrate-derived") and exp not in ("info",):
                 exp = "info"
-            if robot is not None:
-                v, exp = f"other-robot:{v}", "other-robot"
+            if robot is not None:  # the paper's values are for its own arm
+                v, exp = (v if v == "not-simulable" else f"other-robot:{v}"), "other-robot"
             out.append({**base, "backend": m.backend, "variant": m.variant, "measured": _fmt(r["value"]),
                         "verdict": v, "expected": exp, "trace": f"traces/{trace_file(m.trace)}",
                         "signal": ";".join(m.signals), "recipe": m.recipe(), "note": c.note})

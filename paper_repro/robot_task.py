@@ -105,6 +105,13 @@ class RobotSpec:
         sensor = SENSOR_FRAME if SENSOR_FRAME in frame_names(self.urdf) else None
         return RobotModel(self.urdf, tool_frame=self.tool_frame, sensor_frame=sensor)
 
+    def key(self) -> str:
+        """A short digest of what the numbers depend on (the sweep's cache folder name)."""
+        import hashlib
+
+        h = hashlib.sha256(Path(self.urdf).read_bytes() + f"|{self.tool_frame}|{self.scale!r}".encode())
+        return f"{self.name}-{h.hexdigest()[:10]}"
+
     def as_dict(self) -> dict:
         return {"urdf": self.urdf, "tool_frame": self.tool_frame, "dof": self.dof, "reach_m": self.reach,
                 "shoulder": list(self.shoulder), "task_scale": self.scale, "task_scale_source": self.scale_source,
@@ -309,3 +316,47 @@ def report_lines(run: dict) -> list[str]:
     L += ["", "**Skipped on this robot** (not run, and why):", ""]
     L += [f"- `{job}`: {why}" for job, why in run.get("skipped", [])] or ["- nothing"]
     return L + [""]
+
+
+# ------------------------------------------------------------------ the sweep (python -m paper_repro sweep --robot)
+def sweep_jobs(job_list, job_parts) -> tuple[list[str], list[tuple[str, str]]]:
+    """(the jobs of ``job_list`` that run on another arm, [(job, why)] of the others)."""
+    keep, skip = [], []
+    for job in job_list:
+        mod, be, part = job_parts[job]
+        parts = ROBOT_SCENARIOS.get(mod, ())
+        if be in ("force1d", "model"):
+            skip.append((job, f"runs on the {'1-DOF force plant' if be == 'force1d' else 'closed forms'} ({be!r}), "
+                              "not on an arm: its numbers do not depend on the robot"))
+        elif mod not in ROBOT_SCENARIOS:
+            skip.append((job, "the paper's own-arm figure: not declared runnable on another arm"))
+        elif parts is not None and part is not None and part not in parts:
+            skip.append((job, f"part {part!r} does not run on another arm"))
+        else:
+            keep.append(job)
+    return keep, skip
+
+
+_PLAIN = ("", "calibration", "not-simulable", "not-run", "nan")
+
+
+def label_frame(df, spec):
+    """A sweep table for writing: unchanged for the project arm (``spec`` None); on another robot every
+    verdict column is labelled ``other-robot:<verdict>`` and the robot columns are added."""
+    if spec is None:
+        return df
+    df = df.copy()
+    for c in [c for c in df.columns if c == "verdict" or c.endswith("_verdict")]:
+        df[c] = [v if str(v) in _PLAIN else f"other-robot:{v}" for v in df[c]]
+    return df.assign(robot_urdf=spec.urdf, tool_frame=spec.tool_frame, robot_dof=spec.dof)
+
+
+def sweep_note(meta: dict) -> str:
+    """SWEEP.md's opening for a ``--robot`` sweep (the robot, how to read its verdicts, what it skipped)."""
+    rb = meta["robot"]
+    lines = [f"**Robot: {rb['urdf']}** (tool frame `{rb['tool_frame']}`, {rb['dof']} DOF; task scale "
+             f"{rb['task_scale']:.4g}, {rb['task_scale_source']}), not the project arm. Verdicts are labelled "
+             "`other-robot:` (the paper's values are for its own arm: a yardstick here, not an expectation; see "
+             "docs/ROBOT.md). Skipped on this robot:"]
+    lines += [f"- `{j}`: {why}" for j, why in meta.get("skipped_on_robot", [])] or ["- nothing"]
+    return "\n".join(lines) + "\n\n"

@@ -28,6 +28,11 @@ def add_parser(sub) -> None:
                    help="allow a results/ folder with uncommitted space.toml / calibration_set.toml (marked)")
     s.add_argument("--fig10-only", action="store_true", help="skip the literal-only jobs (Figs. 3, 5, 7, 8-9, 15-18)")
     s.add_argument("--quiet", action="store_true")
+    s.add_argument("--robot", metavar="PATH", help="sweep on your own arm (a 6-joint URDF; as `run --robot`): "
+                   "the Figs. 8-9, press and grinding jobs on the reference plant; the others are skipped and listed")
+    s.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot")
+    s.add_argument("--task-scale", type=float, metavar="S",
+                   help="task placement scale on --robot (default: reach ratio)")
     s.set_defaults(func=main)
 
 
@@ -36,13 +41,24 @@ def main(a) -> int:
     from paper_repro.sweep.run import run_sweep
 
     try:
+        robot = None
+        if a.robot is not None or a.tool_frame is not None or a.task_scale is not None:  # your own arm
+            from paper_repro._cli_checks import CliError
+            from paper_repro.robot_task import load_robot
+
+            if a.robot is None or a.tool_frame is None:
+                raise CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
+            robot = load_robot(a.robot, a.tool_frame, a.task_scale)
+            print(f"robot: {robot.label()}; task scale {robot.scale:.4g} ({robot.scale_source})")
         meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed,
                          plants=tuple(_list(a.backend) or ()), jobs=a.jobs, scheduler=a.scheduler,
                          executor="serial" if a.serial else "dask", exploratory=a.exploratory,
-                         progress=not a.quiet, with_literal_only=not a.fig10_only)
+                         progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot)
     except HfpcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    for job, why in meta.get("skipped_on_robot", []):
+        print(f"skipped on this robot: {job}: {why}")
     pre = meta["preregistration"]
     print(f"wrote {a.out}/sweep/ : {meta['n_readings']} readings, {meta['tasks']} runs "
           f"({meta['cached']} cached), {meta['workers']} worker(s), {meta['seconds_total']:.1f} s"

@@ -83,8 +83,9 @@ class Task:
         return digest(self.job + "|" + self.reading.rid)
 
 
-def run_task(job: str, items: tuple, cal: dict) -> dict:
-    """Compute one job under one (projected) reading; returns metric rows (no traces)."""
+def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
+    """Compute one job under one (projected) reading; returns metric rows (no traces).
+    ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's ctx."""
     from paper_repro import scenarios
     from paper_repro.measure import evaluate
     from paper_repro.sweep.apply import fig8_ctx, fig10_ctx
@@ -98,6 +99,8 @@ def run_task(job: str, items: tuple, cal: dict) -> dict:
             ctx = fig8_ctx(Reading(items), cal)
         else:
             ctx = {"cal": cal}
+        if robot is not None:
+            ctx = {**ctx, "robot": robot}
         res = scenarios.module(mod).run(be, part, ctx)
         rows = []
         for m in res.measurements:
@@ -142,7 +145,7 @@ def _write_atomic(path: Path, obj) -> None:
     os.replace(tmp, path)
 
 
-def compute(tasks, cache: Path, executor, cal: dict, progress=True) -> tuple[dict, dict]:
+def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) -> tuple[dict, dict]:
     """Results of every distinct task (from the cache or computed); (results by key, stats)."""
     uniq = {t.key: t for t in tasks}
     results, todo = {}, []
@@ -157,7 +160,7 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True) -> tuple[dic
     stats = {"tasks": len(uniq), "cached": len(results), "computed": len(todo), "errors": [], "pids": set()}
     futs = {}
     for t in todo:
-        futs[executor.submit(run_task, t.job, t.reading.items, cal)] = t
+        futs[executor.submit(run_task, t.job, t.reading.items, cal, robot)] = t
     bar = None
     if progress and todo:
         from tqdm import tqdm

@@ -103,7 +103,7 @@ def _inside_results(out: Path) -> bool:
 
 
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
-              executor="dask", exploratory=False, progress=True, with_literal_only=True) -> dict:
+              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None) -> dict:
     t_start = time.perf_counter()
     out = Path(out)
     for p in plants:
@@ -117,12 +117,18 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     tagged = design_readings(space, design, axes, n, seed)
     readings = [r for _, r in tagged]
     job_list = engine.jobs_for(plants, with_literal_only)
+    skipped = []
+    if robot is not None:  # --robot: only the jobs that run on another arm; homes solved now (robot_task.py)
+        from paper_repro.robot_task import preflight, sweep_jobs
+
+        job_list, skipped = sweep_jobs(job_list, engine.JOB_PARTS)
+        robot = preflight(robot, {engine.JOB_PARTS[j][0] for j in job_list})
     per_reading, not_run = engine.plan_tasks(space, readings, job_list)
     from paper_repro import calibration
 
     cal = calibration.load()
     version = engine.code_version()
-    cache = out / "sweep" / "cache" / version
+    cache = out / "sweep" / "cache" / (version if robot is None else f"{version}-{robot.key()}")
     tasks = [t for d in per_reading.values() for t in d.values()]
     todo = [t for t in {t.key: t for t in tasks}.values() if not engine._cache_path(cache, t).exists()]
     t0 = time.perf_counter()
@@ -132,7 +138,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     ex = make_executor(executor if todo else "serial", jobs, None if not todo else scheduler)  # all cached: no cluster
     try:
         t0 = time.perf_counter()
-        results, stats = engine.compute(tasks, cache, ex, cal, progress)
+        results, stats = engine.compute(tasks, cache, ex, cal, progress, robot)
         t_compute = time.perf_counter() - t0
         n_workers = ex.workers
     finally:
@@ -148,7 +154,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         per2, nr2 = engine.plan_tasks(space, [pruned], job_list)
         per_reading.update(per2)
         not_run += nr2
-        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()], cache, SerialExecutor(), cal, False)
+        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()], cache, SerialExecutor(), cal, False,
+                                   robot)
         results.update(res2)
         stats["errors"] += st2["errors"]
         cbr = verdicts.claims_by_reading(per_reading, results, claims)
@@ -167,9 +174,11 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
                      "not_run_on": ";".join(sorted(blocked.get(r.rid, ())))})
     _csv(pd.DataFrame(rows, columns=["reading_id", *space.names, "design", "n_axes_changed", "not_run_on"]),
          d / "readings.csv")
-    _csv(cbr, d / "claims_by_reading.csv")
-    _csv(rob, d / "robust.csv")
-    _csv(sens, d / "sensitivity.csv")
+    from paper_repro.robot_task import label_frame  # --robot: name the robot, label the verdicts "other-robot:"
+
+    _csv(label_frame(cbr, robot), d / "claims_by_reading.csv")
+    _csv(label_frame(rob, robot), d / "robust.csv")
+    _csv(label_frame(sens, robot), d / "sensitivity.csv")
     _csv(pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"]), d / "not_run.csv")
     verdicts.heatmap(cbr, rob, readings, d / "heatmap.png")
     meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "plants": list(plants),
@@ -181,7 +190,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
             "tasks": stats["tasks"], "cached": stats["cached"], "computed": stats["computed"],
             "errors": stats["errors"], "worker_pids": stats["pids"], "seconds_warm": t_warm,
             "seconds_compute": t_compute, "seconds_prune": t_prune, "seconds_total": time.perf_counter() - t_start,
-            "declared_not_run_axes": [a.name for a in space.axes if not a.implemented]}
+            "declared_not_run_axes": [a.name for a in space.axes if not a.implemented],
+            "robot": None if robot is None else robot.as_dict(), "skipped_on_robot": [list(x) for x in skipped]}
     history = []  # every invocation on this folder (a resumed sweep keeps the first run's timings)
     if (d / "meta.json").exists():
         try:
@@ -194,6 +204,10 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     from paper_repro.sweep.report import sweep_section
 
     text = sweep_section(out)
+    if robot is not None:
+        from paper_repro.robot_task import sweep_note
+
+        text = sweep_note(meta) + text
     tmp = d / f".SWEEP.md.tmp{os.getpid()}"
     tmp.write_text(text)
     os.replace(tmp, d / "SWEEP.md")

@@ -202,3 +202,50 @@ def test_cli_misuse_is_one_line_exit_2(argv, words, capsys, tmp_path):
 def test_cli_refuses_the_project_results_folder_for_another_robot(capsys):
     rc = main(["run", "--robot", default_urdf(), "--tool-frame", "tool_tip"])
     assert "results/" in _one_line_error(capsys, rc)
+
+
+# ---------------------------------------------------------------------------- the sweep takes the same options
+def test_sweep_runs_only_the_arm_jobs_and_labels_its_verdicts():
+    import pandas as pd
+
+    from paper_repro.robot_task import label_frame, sweep_jobs
+    from paper_repro.sweep import engine
+
+    keep, skip = sweep_jobs(engine.jobs_for(("force1d", "reference")), engine.JOB_PARTS)
+    assert sorted(keep) == ["fig10/reference", "fig8_9/reference", "grinding/reference"]
+    assert {j for j, _ in skip} == {"fig3/model", "fig7/model", "fig5/force1d", "fig10/force1d"}
+    assert all("not on an arm" in why for _, why in skip)
+    spec = load_robot(default_urdf(), "tool_tip")
+    df = pd.DataFrame({"claim_id": ["a", "b", "c"], "literal_verdict": ["reproduced", "deviates", "calibration"],
+                       "verdict": ["deviates", "not-simulable", "reproduced"]})
+    lab = label_frame(df, spec)
+    assert list(lab.literal_verdict) == ["other-robot:reproduced", "other-robot:deviates", "calibration"]
+    assert list(lab.verdict) == ["other-robot:deviates", "not-simulable", "other-robot:reproduced"]
+    assert set(lab.robot_urdf) == {default_urdf()} and set(lab.tool_frame) == {"tool_tip"}
+    assert label_frame(df, None) is df  # the project arm's sweep is unchanged
+
+
+def test_sweep_task_on_the_robot_measures_what_the_run_measures(ur10_run):
+    """The sweep's fig8_9 job under the literal reading, on the UR10, gives the run's numbers exactly."""
+    from paper_repro import calibration
+    from paper_repro.sweep import engine
+    from paper_repro.sweep.space import load_space
+
+    rc, out = ur10_run
+    spec = preflight(load_robot(_robot(UR10), "tool0"), {"fig8_9"})
+    space = load_space()
+    res = engine.run_task("fig8_9/reference", space.projection(space.literal(), "fig8_9/reference").items,
+                          calibration.load(), spec)
+    assert res["error"] is None and res["rows"]
+    with open(out / "claims.csv", newline="") as f:
+        run = {(r["claim_id"], r["variant"]): r["measured"] for r in csv.DictReader(f) if r["backend"] == "reference"}
+    for row in res["rows"]:
+        assert repr(row["measured"]) == run[(row["claim_id"], row["variant"])]
+
+
+@pytest.mark.parametrize("argv", [["--robot", "X.urdf"], ["--tool-frame", "tool0"],
+                                  ["--robot", "/nonexistent/arm.urdf", "--tool-frame", "tool0"]])
+def test_sweep_cli_misuse_is_one_line_exit_2(argv, capsys, tmp_path):
+    rc = main(["sweep", *argv, "--out", str(tmp_path / "s"), "--serial", "--quiet"])
+    _one_line_error(capsys, rc)
+    assert not (tmp_path / "s").exists()
