@@ -37,7 +37,8 @@ def _run(a) -> int:
             raise chk.CliError(f"no job runs on the requested plant(s) {', '.join(empty)} for the selected figures "
                                f"({', '.join(a.figure or ['all'])})")
         if not todo:
-            raise chk.CliError("the selection plans no job")
+            raise chk.CliError("the selection plans no job" + (" that runs on another arm (the skipped jobs are "
+                                                               "listed above)" if robot else ""))
         chk.refuse_shrinking(out, todo, a.force)
         baseline = None
         if a.check:

@@ -249,3 +249,12 @@ def test_sweep_cli_misuse_is_one_line_exit_2(argv, capsys, tmp_path):
     rc = main(["sweep", *argv, "--out", str(tmp_path / "s"), "--serial", "--quiet"])
     _one_line_error(capsys, rc)
     assert not (tmp_path / "s").exists()
+
+
+def test_a_selection_with_nothing_for_an_arm_says_so(capsys, tmp_path):
+    rc = main(["run", "--robot", default_urdf(), "--tool-frame", "tool_tip", "--figure", "fig3", "fig5",
+               "--out", str(tmp_path / "o")])
+    captured = capsys.readouterr()
+    assert rc == 2 and "runs on another arm" in captured.err and "Traceback" not in captured.err
+    assert "skipped on this robot: fig3/model/fig3" in captured.out  # what was skipped, and why
+    assert not (tmp_path / "o").exists()
