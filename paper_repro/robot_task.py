@@ -159,7 +159,7 @@ def solve_ik(spec: RobotSpec, model, p_target, R_target, seeds=(), margin: float
     """Joint angles putting the tool frame at (``p_target``, ``R_target``), inside the limits less ``margin``.
 
     Pinocchio's CLIK (see the module doc) from each seed in turn: the given ``seeds`` (those of the
-    right length), the neutral configuration, the middle of the limits, then ``IK_RANDOM_SEEDS``
+    right length), zero, the middle of the limits, then ``IK_RANDOM_SEEDS``
     configurations drawn with seed 0.  The first converged solution is returned."""
     import pinocchio as pin
 
@@ -172,17 +172,22 @@ def solve_ik(spec: RobotSpec, model, p_target, R_target, seeds=(), margin: float
     md, data = model.model, model.model.createData()
     fid = model.tool_id
     oMdes = pin.SE3(np.asarray(R_target, dtype=float), p_target)
+    # clamp the one-coordinate joints with finite limits (a continuous joint's (cos, sin) is left to integrate)
     lo = np.asarray(md.lowerPositionLimit, dtype=float) + margin
     hi = np.asarray(md.upperPositionLimit, dtype=float) - margin
-    bounded = np.isfinite(lo) & np.isfinite(hi) & (np.abs(lo) < 1e6) & (np.abs(hi) < 1e6)
+    bounded = np.zeros(md.nq, dtype=bool)
+    for j in range(1, md.njoints):
+        i = md.joints[j].idx_q
+        bounded[i] = md.joints[j].nq == 1 and bool(np.isfinite(lo[i]) & np.isfinite(hi[i]))
     if np.any(lo[bounded] > hi[bounded]):
         raise InvalidParameter("margin", margin, "less than half of every joint's range")
-    mid = np.where(bounded, 0.5 * (lo + hi), 0.0)
+    # seeds in joint angles (dof): the given ones, zero, the middle of the limits, IK_RANDOM_SEEDS draws (seed 0)
+    alo = np.where(np.isfinite(model.lower), model.lower + margin, -np.pi)  # the whole range (Kinova: 0.8..5.5)
+    ahi = np.where(np.isfinite(model.upper), model.upper - margin, np.pi)
     rng = np.random.default_rng(0)
     cands = [np.asarray(s, dtype=float) for s in seeds if np.asarray(s).shape == (model.dof,)]
-    cands = [model.to_pinocchio(s) for s in cands] + [pin.neutral(md), mid]
-    cands += [np.where(bounded, rng.uniform(np.where(bounded, lo, -np.pi), np.where(bounded, hi, np.pi)), 0.0)
-              for _ in range(IK_RANDOM_SEEDS)]
+    cands += [np.zeros(model.dof), 0.5 * (alo + ahi)] + [rng.uniform(alo, ahi) for _ in range(IK_RANDOM_SEEDS)]
+    cands = [model.to_pinocchio(q) for q in cands]
     best = np.inf
     for q in cands:
         q = np.where(bounded, np.clip(q, lo, hi), q)

@@ -58,7 +58,7 @@ def jobs_for(backends, with_literal_only=True) -> list[str]:
 #: what the measured numbers depend on (the verdict side, claims.csv and the report code, is not cached)
 _CODE = ("core", "backends", "paper_repro/scenarios", "paper_repro/measure.py", "paper_repro/calibration.py",
          "paper_repro/data/calibration.json", "paper_repro/sweep/apply.py", "paper_repro/sweep/laws.py",
-         "paper_repro/sweep/engine.py")
+         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py")
 
 
 def code_version(root: Path = ROOT) -> str:
