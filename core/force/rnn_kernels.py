@@ -25,7 +25,8 @@ from core.force.params import RNNParams
 from core.layout import Layout
 
 __all__ = ["CFG", "THETA", "RNN_WORK", "theta_slices", "work_size", "rnn_config", "floor_zeta", "step_rates",
-           "rnn_forward", "rnn_grad", "rnn_update", "rnn_online_step", "OUT_KD", "OUT_BD", "OUT_KRAW", "OUT_BRAW"]
+           "rnn_forward", "rnn_grad", "rnn_update", "rnn_online_step", "gauss_hidden", "gauss_hidden_grad",
+           "layer2_forward", "layer2_grad", "damping_floor", "error_signals", "OUT_KD", "OUT_BD", "OUT_KRAW", "OUT_BRAW"]
 
 THETA = Layout("rnn_theta", [("c", ("n1", "n_in")), ("b", "n1"), ("W", ("n2", "n1")), ("U", "n2"), ("B", "n2"),
                              ("w1", "n2"), ("w2", "n2")])
@@ -116,10 +117,9 @@ def _wfield(work, cfg, i):
 
 
 @njit(cache=True)
-def rnn_forward(cfg, theta, x, zprev, h, y, o):
-    """Forward pass (61)-(62); fills h, y, o and returns the unclipped (K_raw, B_raw)."""
-    n_in, n1, n2, ob, ow, ou, obias, o1, o2 = _layout(cfg)
-    alpha = cfg[R_ALPHA]
+def gauss_hidden(cfg, theta, x, h):
+    """First hidden layer (61), Gaussian units of centre c_i, width b_i: ``h_i = exp(-|x - c_i|^2 / (2 b_i^2))``."""
+    n_in, n1, _, ob, _, _, _, _, _ = _layout(cfg)
     for i in range(n1):
         s = 0.0
         for d in range(n_in):
@@ -127,6 +127,13 @@ def rnn_forward(cfg, theta, x, zprev, h, y, o):
             s += u * u
         bw = theta[ob + i]
         h[i] = math.exp(-s / (2.0 * (bw * bw)))
+
+
+@njit(cache=True)
+def layer2_forward(cfg, theta, h, zprev, y, o):
+    """Second hidden layer (62) and the scaled linear outputs from ``h``: fills y, o; returns (K_raw, B_raw)."""
+    _, n1, n2, _, ow, ou, obias, o1, o2 = _layout(cfg)
+    alpha = cfg[R_ALPHA]
     kr = 0.0
     br = 0.0
     for j in range(n2):
@@ -146,8 +153,19 @@ def rnn_forward(cfg, theta, x, zprev, h, y, o):
 
 
 @njit(cache=True)
-def rnn_grad(cfg, theta, x, zprev, h, y, o, k_raw, b_raw, d_k, d_b, grad):
-    """Gradient of ``L = d_k clip(K_raw) + d_b clip(B_raw)`` w.r.t. theta (z held constant)."""
+def rnn_forward(cfg, theta, x, zprev, h, y, o):
+    """Forward pass (61)-(62); fills h, y, o and returns the unclipped (K_raw, B_raw)."""
+    gauss_hidden(cfg, theta, x, h)
+    return layer2_forward(cfg, theta, h, zprev, y, o)
+
+
+@njit(cache=True)
+def layer2_grad(cfg, theta, zprev, h, y, o, k_raw, b_raw, d_k, d_b, grad):
+    """Gradient of ``L = d_k clip(K_raw) + d_b clip(B_raw)`` w.r.t. the second layer and output weights.
+
+    Writes the W, U, B, w1, w2 slots of ``grad``, zeroes the first layer's c slots and leaves
+    dL/dh_i in the b slots (read by the first layer's backward piece, e.g. :func:`gauss_hidden_grad`).
+    """
     n_in, n1, n2, ob, ow, ou, obias, o1, o2 = _layout(cfg)
     alpha = cfg[R_ALPHA]
     mk = 1.0 if (k_raw >= cfg[R_KMIN] and k_raw <= cfg[R_KMAX]) else 0.0
@@ -172,6 +190,12 @@ def rnn_grad(cfg, theta, x, zprev, h, y, o, k_raw, b_raw, d_k, d_b, grad):
             grad[ow + j * n1 + i] = gy * h[i]
             # accumulate dL/dh_i in the b-slot temporarily
             grad[ob + i] += gy * theta[ow + j * n1 + i]
+
+
+@njit(cache=True)
+def gauss_hidden_grad(cfg, theta, x, h, grad):
+    """The c and b slots of ``grad`` for :func:`gauss_hidden`, from dL/dh_i left in the b slots."""
+    n_in, n1, _, ob, _, _, _, _, _ = _layout(cfg)
     for i in range(n1):
         gh = grad[ob + i]
         bw = theta[ob + i]
@@ -181,6 +205,13 @@ def rnn_grad(cfg, theta, x, zprev, h, y, o, k_raw, b_raw, d_k, d_b, grad):
             s += u * u
             grad[i * n_in + d] = gh * h[i] * u / (bw * bw)
         grad[ob + i] = gh * h[i] * s / (bw * bw * bw)
+
+
+@njit(cache=True)
+def rnn_grad(cfg, theta, x, zprev, h, y, o, k_raw, b_raw, d_k, d_b, grad):
+    """Gradient of ``L = d_k clip(K_raw) + d_b clip(B_raw)`` w.r.t. theta (z held constant)."""
+    layer2_grad(cfg, theta, zprev, h, y, o, k_raw, b_raw, d_k, d_b, grad)
+    gauss_hidden_grad(cfg, theta, x, h, grad)
 
 
 @njit(cache=True)
@@ -228,6 +259,29 @@ def rnn_update(cfg, theta, vel, grad):
 
 
 @njit(cache=True)
+def damping_floor(cfg, kd, bd, k_hat):
+    """B_d raised to the damping floor of ``cfg`` (none / 2 zeta sqrt(M_d K_d) / closed loop), capped at B_max."""
+    fl = cfg[R_FLOOR]
+    if fl != 0.0:
+        kk = kd + k_hat if fl == 2.0 else kd
+        if kk < 0.0:
+            kk = 0.0
+        floor = 2.0 * cfg[R_ZETA] * math.sqrt(cfg[R_MD] * kk)
+        if bd < floor:
+            bd = floor
+        if bd > cfg[R_BMAX]:
+            bd = cfg[R_BMAX]
+    return bd
+
+
+@njit(cache=True)
+def error_signals(cfg, df, e, ed):
+    """The one-step rule's error signals ``(delta_K, delta_B) = (sat(dF e), sat(dF ed))`` (saturated at delta_max)."""
+    dmax = cfg[R_DMAX]
+    return _clip(df * e, -dmax, dmax), _clip(df * ed, -dmax, dmax)
+
+
+@njit(cache=True)
 def rnn_online_step(cfg, theta, vel, z, work, df, df_prev, e, ed, k_hat, learn):
     """One network step: forward, damping floor, (if ``learn``) gradient + update, z <- o.
 
@@ -250,20 +304,9 @@ def rnn_online_step(cfg, theta, vel, z, work, df, df_prev, e, ed, k_hat, learn):
     k_raw, b_raw = rnn_forward(cfg, theta, x, z, h, y, o)
     kd = _clip(k_raw, cfg[R_KMIN], cfg[R_KMAX])
     bd = _clip(b_raw, cfg[R_BMIN], cfg[R_BMAX])
-    fl = cfg[R_FLOOR]
-    if fl != 0.0:
-        kk = kd + k_hat if fl == 2.0 else kd
-        if kk < 0.0:
-            kk = 0.0
-        floor = 2.0 * cfg[R_ZETA] * math.sqrt(cfg[R_MD] * kk)
-        if bd < floor:
-            bd = floor
-        if bd > cfg[R_BMAX]:
-            bd = cfg[R_BMAX]
+    bd = damping_floor(cfg, kd, bd, k_hat)
     if learn:
-        dmax = cfg[R_DMAX]
-        d_k = _clip(df * e, -dmax, dmax)
-        d_b = _clip(df * ed, -dmax, dmax)
+        d_k, d_b = error_signals(cfg, df, e, ed)
         rnn_grad(cfg, theta, x, z, h, y, o, k_raw, b_raw, d_k, d_b, grad)
         rnn_update(cfg, theta, vel, grad)
     for j in range(n2):
