@@ -15,34 +15,39 @@ from core.errors import InvalidParameter
 from core.force.params import RNNParams
 from core.force.rnn_kernels import theta_slices
 
-__all__ = ["init_theta", "initial_state_z", "RNNState"]
+__all__ = ["init_theta", "initial_state_z", "RNNState", "gauss_hidden_numpy"]
 
 
-def _forward_numpy(p: RNNParams, theta: np.ndarray, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """Hidden outputs o for a batch: x (..., >= n_in), z (..., n2) -> o (..., n2)."""
+def gauss_hidden_numpy(x: np.ndarray, c: np.ndarray, bw: np.ndarray) -> np.ndarray:
+    """First layer (61), Gaussian of centre c_i: x (..., n_in), c (n1, n_in), b (n1,) -> h (..., n1)."""
+    return np.exp(-np.sum((x[..., None, :] - c) ** 2, axis=-1) / (2.0 * bw * bw))
+
+
+def _forward_numpy(p: RNNParams, theta: np.ndarray, x: np.ndarray, z: np.ndarray, hidden=None) -> np.ndarray:
+    """Hidden outputs o for a batch: x (..., >= n_in), z (..., n2) -> o (..., n2); ``hidden``: the first layer."""
     sl = theta_slices(p.n_in, p.n1, p.n2)
     c = theta[sl["c"]].reshape(p.n1, p.n_in)
     bw = theta[sl["b"]]
     x = np.asarray(x, dtype=np.float64)
-    h = np.exp(-np.sum((x[..., None, :p.n_in] - c) ** 2, axis=-1) / (2.0 * bw * bw))
+    h = (gauss_hidden_numpy if hidden is None else hidden)(x[..., :p.n_in], c, bw)
     y = h @ theta[sl["W"]].reshape(p.n2, p.n1).T + theta[sl["U"]] * z + theta[sl["B"]]
     return np.where(y > 0, y, p.elu_alpha * np.expm1(np.minimum(y, 0.0)))
 
 
-def _fixed_point(p: RNNParams, theta: np.ndarray, x: np.ndarray, iters: int = 2000) -> np.ndarray:
+def _fixed_point(p: RNNParams, theta: np.ndarray, x: np.ndarray, iters: int = 2000, hidden=None) -> np.ndarray:
     """Stationary hidden output o* = ELU(W h(x) + U o* + B) (a contraction since |U| < 1, alpha <= 1)."""
     x = np.asarray(x, dtype=np.float64)
     o = np.zeros(x.shape[:-1] + (p.n2,))
     for _ in range(iters):
-        o_new = _forward_numpy(p, theta, x, o)
+        o_new = _forward_numpy(p, theta, x, o, hidden)
         if np.max(np.abs(o_new - o)) <= 1e-15:
             break
         o = o_new
     return o
 
 
-def init_theta(p: RNNParams) -> np.ndarray:
-    """Deterministic initial weights (seed ``p.seed``).
+def init_theta(p: RNNParams, hidden=None) -> np.ndarray:
+    """Deterministic initial weights (seed ``p.seed``); ``hidden``: the first layer (default Gaussian (61)).
 
     Hidden weights/biases/self-feedback uniform in [-init_scale, init_scale] (U also
     clipped to u_max).  The output weights are the least-squares fit that makes the
@@ -62,8 +67,8 @@ def init_theta(p: RNNParams) -> np.ndarray:
     cen = np.asarray(p.centers)[:, 0]
     wid = float(np.max(p.widths))
     xs = np.linspace(cen.min() - 2.0 * wid, cen.max() + 2.0 * wid, 41)
-    omat = _fixed_point(p, th, np.stack([xs, np.zeros_like(xs)], axis=1))
-    o0 = _fixed_point(p, th, np.zeros(2))
+    omat = _fixed_point(p, th, np.stack([xs, np.zeros_like(xs)], axis=1), hidden=hidden)
+    o0 = _fixed_point(p, th, np.zeros(2), hidden=hidden)
     nrm = float(o0 @ o0)
     if not nrm > 1e-12:
         raise InvalidParameter("seed", p.seed, "a seed whose initial hidden activations are not all zero")
@@ -76,9 +81,9 @@ def init_theta(p: RNNParams) -> np.ndarray:
     return th
 
 
-def initial_state_z(p: RNNParams, theta: np.ndarray) -> np.ndarray:
+def initial_state_z(p: RNNParams, theta: np.ndarray, hidden=None) -> np.ndarray:
     """Recurrent state z at the stationary point for dF = 0 (used as the initial z)."""
-    return _fixed_point(p, theta, np.zeros(2))
+    return _fixed_point(p, theta, np.zeros(2), hidden=hidden)
 
 
 

@@ -26,7 +26,8 @@ from core.layout import Layout
 
 __all__ = ["CFG", "THETA", "RNN_WORK", "theta_slices", "work_size", "rnn_config", "floor_zeta", "step_rates",
            "rnn_forward", "rnn_grad", "rnn_update", "rnn_online_step", "gauss_hidden", "gauss_hidden_grad",
-           "layer2_forward", "layer2_grad", "damping_floor", "error_signals", "OUT_KD", "OUT_BD", "OUT_KRAW", "OUT_BRAW"]
+           "layer2_forward", "layer2_grad", "damping_floor", "error_signals",
+           "OUT_KD", "OUT_BD", "OUT_KRAW", "OUT_BRAW"]
 
 THETA = Layout("rnn_theta", [("c", ("n1", "n_in")), ("b", "n1"), ("W", ("n2", "n1")), ("U", "n2"), ("B", "n2"),
                              ("w1", "n2"), ("w2", "n2")])
