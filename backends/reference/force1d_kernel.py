@@ -21,6 +21,7 @@ from numba import njit
 
 from core.force.contact import contact_force_scalar
 from core.force.controllers import aic_step, avic_step, basic_step
+from core.force.avic_net import STEPS as NET_STEPS
 from core.force.law import H_BD, H_BH, H_CONTACT, H_E, H_EF, H_KD, H_KH, H_MD, H_TH, H_XD
 from core.layout import Layout
 
@@ -45,6 +46,12 @@ SV_SIZE = SERVO.bind().size
 
 #: law codes of the built-in force laws (core.force.controllers), one compiled step each
 LAW_CODES = {basic_step: 0, aic_step: 1, avic_step: 2}
+#: the AVIC network variants of the one-axis-at-a-time readings (core/force/avic_net.py); other
+#: combinations of (activation, net_input, outputs) run through the readable loop (bitwise the same)
+_GA, _CA, _RI = (NET_STEPS[f"{a}/dF/absolute"] for a in ("gauss_amplitude", "cauchy", "rising"))
+_EED, _KB = (NET_STEPS[f"gauss_centre/{i}/absolute"] for i in ("e_edot", "Kd_Bd"))
+_INC, _DMP = (NET_STEPS[f"gauss_centre/dF/{o}"] for o in ("increments", "damping_only"))
+LAW_CODES.update({_GA: 3, _CA: 4, _RI: 5, _EED: 6, _KB: 7, _INC: 8, _DMP: 9})
 
 
 def _compiled_step(controller):
@@ -71,6 +78,20 @@ def _law_step(law, buf, f_meas, x_m, xd_m, f_d):
         return basic_step(buf, f_meas, x_m, xd_m, f_d)
     if law == 1:
         return aic_step(buf, f_meas, x_m, xd_m, f_d)
+    if law == 3:
+        return _GA(buf, f_meas, x_m, xd_m, f_d)
+    if law == 4:
+        return _CA(buf, f_meas, x_m, xd_m, f_d)
+    if law == 5:
+        return _RI(buf, f_meas, x_m, xd_m, f_d)
+    if law == 6:
+        return _EED(buf, f_meas, x_m, xd_m, f_d)
+    if law == 7:
+        return _KB(buf, f_meas, x_m, xd_m, f_d)
+    if law == 8:
+        return _INC(buf, f_meas, x_m, xd_m, f_d)
+    if law == 9:
+        return _DMP(buf, f_meas, x_m, xd_m, f_d)
     return avic_step(buf, f_meas, x_m, xd_m, f_d)
 
 

@@ -42,6 +42,7 @@ from numba import njit
 
 from core._validate import as_float, check_positive
 from core.errors import InvalidParameter
+from core.force.avic_net import AVICNetController
 from core.force.impedance import semi_implicit_step
 from core.force.law import (
     H_BH,
@@ -276,7 +277,8 @@ class AVICController(_KernelForceController):
         return self.views().theta.copy()
 
 
-LAWS = {"basic": BasicImpedanceController, "aic": AICController, "avic": AVICController}
+LAWS = {"basic": BasicImpedanceController, "aic": AICController, "avic": AVICController,
+        "avic_net": AVICNetController}  # AVIC network variants (core/force/avic_net.py)
 
 
 def make_force_controller(kind: str, dt: float, **kwargs):

@@ -16,7 +16,7 @@ from core.force.params import RNNParams
 from core.force.rnn_init import init_theta
 from core.force.rnn_kernels import step_rates, theta_slices
 
-__all__ = ["ImpedanceRNN", "rnn_reference_step"]
+__all__ = ["ImpedanceRNN", "rnn_reference_step", "reference_update"]
 
 
 class ImpedanceRNN(torch.nn.Module):
@@ -59,11 +59,15 @@ class ImpedanceRNN(torch.nn.Module):
                                 else torch.zeros_like(getattr(self, "p_" + k))).detach().numpy().ravel()
                                for k in self._KEYS])
 
+    def hidden(self, x: torch.Tensor) -> torch.Tensor:
+        """First hidden layer (61): Gaussian units of centre c_i, width b_i."""
+        s = torch.sum((x[None, :] - self.p_c) ** 2, dim=1)
+        return torch.exp(-s / (2.0 * (self.p_b * self.p_b)))
+
     def forward(self, x: torch.Tensor, z_prev: torch.Tensor):
         p = self.params
         x = x.reshape(-1)[: p.n_in]
-        s = torch.sum((x[None, :] - self.p_c) ** 2, dim=1)
-        h = torch.exp(-s / (2.0 * (self.p_b * self.p_b)))
+        h = self.hidden(x)
         y = self.p_W @ h + self.p_U * z_prev.detach() + self.p_B
         o = torch.where(y > 0, y, p.elu_alpha * torch.expm1(torch.clamp(y, max=0.0)))
         k_raw = p.K_d0 * torch.dot(self.p_w1, o)
@@ -98,20 +102,27 @@ def rnn_reference_step(net: ImpedanceRNN, vel: np.ndarray, z: np.ndarray, df: fl
         d_k = min(max(df * e, -p.delta_max), p.delta_max)
         d_b = min(max(df * ed, -p.delta_max), p.delta_max)
         (d_k * kd_t + d_b * bd_t).backward()
-        g = net.flat_grad()
-        th = net.theta()
-        sl = theta_slices(p.n_in, p.n1, p.n2)
-        start = 0 if p.learn_rbf else sl["W"].start
-        eta, mom = step_rates(p, dt)
-        vel[start:] = mom * vel[start:] - eta * g[start:]
-        th[start:] = th[start:] + vel[start:]
-        th[sl["c"]] = np.clip(th[sl["c"]], -p.df_clip, p.df_clip)
-        th[sl["b"]] = np.maximum(th[sl["b"]], p.width_min)
-        th[sl["W"]] = np.clip(th[sl["W"]], -p.w_max, p.w_max)
-        th[sl["U"]] = np.clip(th[sl["U"]], -p.u_max, p.u_max)
-        th[sl["B"]] = np.clip(th[sl["B"]], -p.w_max, p.w_max)
-        th[sl["w1"]] = np.clip(th[sl["w1"]], -p.wo_max, p.wo_max)
-        th[sl["w2"]] = np.clip(th[sl["w2"]], -p.wo_max, p.wo_max)
-        net.load_theta(th)
+        reference_update(net, vel, dt)
     z[:] = o
     return kd, bd
+
+
+def reference_update(net: ImpedanceRNN, vel: np.ndarray, dt: float | None) -> None:
+    """The momentum step and box projections of :func:`core.force.rnn_kernels.rnn_update` on ``net``'s
+    accumulated gradient (readable version); updates net and vel in place."""
+    p = net.params
+    g = net.flat_grad()
+    th = net.theta()
+    sl = theta_slices(p.n_in, p.n1, p.n2)
+    start = 0 if p.learn_rbf else sl["W"].start
+    eta, mom = step_rates(p, dt)
+    vel[start:] = mom * vel[start:] - eta * g[start:]
+    th[start:] = th[start:] + vel[start:]
+    th[sl["c"]] = np.clip(th[sl["c"]], -p.df_clip, p.df_clip)
+    th[sl["b"]] = np.maximum(th[sl["b"]], p.width_min)
+    th[sl["W"]] = np.clip(th[sl["W"]], -p.w_max, p.w_max)
+    th[sl["U"]] = np.clip(th[sl["U"]], -p.u_max, p.u_max)
+    th[sl["B"]] = np.clip(th[sl["B"]], -p.w_max, p.w_max)
+    th[sl["w1"]] = np.clip(th[sl["w1"]], -p.wo_max, p.wo_max)
+    th[sl["w2"]] = np.clip(th[sl["w2"]], -p.wo_max, p.wo_max)
+    net.load_theta(th)
