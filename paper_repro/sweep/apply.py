@@ -18,7 +18,11 @@ rate_unit      ``per_second``: eta_step = eta dt / 0.2 ms, momentum_step =
 avic_start     ``equal_to_aic``: ``damping_floor="impedance"`` (2 zeta sqrt(M_d K_d) = 8 at
                the start, inactive: AVIC starts at AIC's b); ``zeta_floor``:
                ``"closed_loop"`` (B_d = 51 > b = 45 at the start)
-avic_input     ``RNNParams.n_in`` 1 (dF) or 2 (dF, dF change)
+avic_input     ``RNNParams.n_in`` 1 (dF) or 2 (dF, dF change; e, ed; K_d, B_d); the last two through
+               the AVIC network variant laws (``core.force.avic_net``)
+activation     the variant law of that first layer (61); ``gauss_centre`` is today's AVIC
+avic_outputs   ``increments`` / ``damping_only``: the variant laws of ``core.force.avic_net``
+               (today's AVIC for gauss_centre + dF | dF_dFdot + absolute)
 event_shape    ideal step (ramp 0) or a linear ramp of the stated duration, 1-DOF and press
 fig10_sensor   ``quantised``: 0.05 N resolution and a one-cycle delay (1-DOF only)
 fig10_servo    ``servo_50hz``: the 50 Hz, zeta 0.7 position servo of force1d (1-DOF only)
@@ -35,6 +39,7 @@ import math
 from dataclasses import dataclass
 
 from backends.reference.force1d import SensorModel, ServoModel
+from core.force.avic_net import N_IN, AVICNetParams
 from core.force.controllers import make_force_controller
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
 from paper_repro.sweep.space import Reading
@@ -66,6 +71,10 @@ class ForceSetup:
     n_in: int
     stiffness_entry: bool
     momentum: float = 0.05
+    # AVIC network readings (axes activation, avic_input, avic_outputs): core.force.avic_net
+    activation: str = "gauss_centre"
+    net_input: str = "dF"
+    outputs: str = "absolute"
 
     def __call__(self, kind: str, dt: float, conv: str):
         if conv != self.conv:
@@ -80,7 +89,12 @@ class ForceSetup:
             rnn = RNNParams(K_d0=self.k, B_d0=self.b, M_d=self.m, eta=eta, momentum=mom,
                             damping_floor=self.damping_floor, n_in=self.n_in, rate_basis="per_step",
                             floor_reference="absolute")
-            ctrl = make_force_controller("avic", dt, estimator=est, rnn=rnn)
+            if self.activation == "gauss_centre" and self.net_input in ("dF", "dF_dFdot") \
+                    and self.outputs == "absolute":
+                ctrl = make_force_controller("avic", dt, estimator=est, rnn=rnn)  # today's law, bit for bit
+            else:
+                net = AVICNetParams(activation=self.activation, net_input=self.net_input, outputs=self.outputs)
+                ctrl = make_force_controller("avic_net", dt, estimator=est, rnn=rnn, net=net)
         else:
             ctrl = make_force_controller(kind, dt, impedance=ImpedanceParams(m=self.m, b=self.b, k=self.k),
                                          estimator=est)
@@ -108,7 +122,8 @@ def force_setup(reading: Reading, cal: dict) -> ForceSetup:
                       k_e0=float(c.get("k_e0", 3000.0)), lambdas=_lambdas(conv, r["regressor_units"]),
                       eta=float(r["avic_eta"]), per_second=r["rate_unit"] == "per_second",
                       damping_floor={"equal_to_aic": "impedance", "zeta_floor": "closed_loop"}[r["avic_start"]],
-                      n_in={"dF": 1, "dF_dFdot": 2}[r["avic_input"]], stiffness_entry=r["xd_entry"] == "stiffness")
+                      n_in=N_IN[r["avic_input"]], stiffness_entry=r["xd_entry"] == "stiffness",
+                      activation=r["activation"], net_input=r["avic_input"], outputs=r["avic_outputs"])
 
 
 def _ramp(shape: str) -> float:

@@ -1,0 +1,45 @@
+"""The sweep's AVIC network readings (axes activation, avic_input, avic_outputs) map to the variant laws."""
+from __future__ import annotations
+
+import pytest
+
+from core.errors import InvalidParameter
+from core.force.avic_net import AVICNetController
+from core.force.controllers import AVICController
+from paper_repro import calibration
+from paper_repro.sweep.apply import TS_PAPER, force_setup
+from paper_repro.sweep.space import load_space
+
+SPACE = load_space()
+MINE = {"activation": ("gauss_amplitude", "cauchy", "rising"), "avic_input": ("e_edot", "Kd_Bd"),
+        "avic_outputs": ("increments", "damping_only")}
+
+
+@pytest.mark.parametrize("axis, option", [(a, o) for a, opts in MINE.items() for o in opts])
+def test_reading_runs_the_variant_law(axis, option):
+    cal = calibration.load()
+    r = SPACE.literal().replace(**{axis: option})
+    for job in SPACE.axis(axis).jobs:
+        assert SPACE.not_run(r, job) == []  # runnable on the 1-DOF plant and the press
+    s = force_setup(r, cal)
+    fc = s("avic", TS_PAPER, "inverse")
+    assert isinstance(fc, AVICNetController)
+    act, inp, out = fc.kind.split("/")[1:]
+    assert {"activation": act, "avic_input": inp, "avic_outputs": out}[axis] == option
+    assert fc.rnn.n_in == (2 if inp != "dF" else 1) and fc.rnn.K_d0 == s.k and fc.rnn.B_d0 == s.b
+    assert s("aic", TS_PAPER, "inverse").kind == "aic"  # AIC is unchanged by these axes
+
+
+@pytest.mark.parametrize("avic_input", ["dF", "dF_dFdot"])
+def test_literal_network_is_todays_avic(avic_input):
+    s = force_setup(SPACE.literal().replace(avic_input=avic_input), calibration.load())
+    fc = s("avic", TS_PAPER, "inverse")
+    assert type(fc) is AVICController and fc.rnn.n_in == {"dF": 1, "dF_dFdot": 2}[avic_input]
+
+
+def test_damping_map_stays_declared_not_run_here():
+    r = SPACE.literal().replace(avic_outputs="damping_map")
+    (blk,) = SPACE.not_run(r, "fig10/force1d")
+    assert blk[:2] == ("avic_outputs", "damping_map") and "avic-loss" in blk[2]
+    with pytest.raises(InvalidParameter, match="outputs"):
+        force_setup(r, calibration.load())("avic", TS_PAPER, "inverse")
