@@ -45,5 +45,5 @@ def test_damping_map_option_selects_its_law_and_refuses_other_losses():
     assert ctrl.views().map_b0[0] == ctrl.rnn.B_d0 == setup.b
     with pytest.raises(InvalidParameter, match="loss"):
         force_setup(r.replace(avic_loss="full_gradient"), cal)
-    for opt in ("increments", "damping_only"):  # avic-net's options: still declared, not run here
-        assert SPACE.not_run(SPACE.literal().replace(avic_outputs=opt), "fig10/force1d")
+    for opt in ("increments", "damping_only"):  # avic-net's options: runnable, another law
+        assert SPACE.not_run(SPACE.literal().replace(avic_outputs=opt), "fig10/force1d") == []

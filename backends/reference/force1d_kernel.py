@@ -23,6 +23,7 @@ from core.force.avic_dampmap import avic_dampmap_step
 from core.force.avic_lookahead import avic_lookahead_step
 from core.force.avic_refmodel import avic_refmodel_step
 from core.force.avic_rtrl import avic_rtrl_step
+from core.force.avic_net import STEPS as NET_STEPS
 from core.force.contact import contact_force_scalar
 from core.force.controllers import aic_step, avic_step, basic_step
 from core.force.law import H_BD, H_BH, H_CONTACT, H_E, H_EF, H_KD, H_KH, H_MD, H_TH, H_XD
@@ -50,6 +51,12 @@ SV_SIZE = SERVO.bind().size
 #: law codes of the built-in force laws (core.force.controllers), one compiled step each
 LAW_CODES = {basic_step: 0, aic_step: 1, avic_step: 2,
              avic_lookahead_step: 3, avic_rtrl_step: 4, avic_refmodel_step: 5, avic_dampmap_step: 6}
+#: the AVIC network variants of the one-axis-at-a-time readings (core/force/avic_net.py); other
+#: combinations of (activation, net_input, outputs) run through the readable loop (bitwise the same)
+_GA, _CA, _RI = (NET_STEPS[f"{a}/dF/absolute"] for a in ("gauss_amplitude", "cauchy", "rising"))
+_EED, _KB = (NET_STEPS[f"gauss_centre/{i}/absolute"] for i in ("e_edot", "Kd_Bd"))
+_INC, _DMP = (NET_STEPS[f"gauss_centre/dF/{o}"] for o in ("increments", "damping_only"))
+LAW_CODES.update({_GA: 7, _CA: 8, _RI: 9, _EED: 10, _KB: 11, _INC: 12, _DMP: 13})
 
 
 def _compiled_step(controller):
@@ -84,6 +91,20 @@ def _law_step(law, buf, f_meas, x_m, xd_m, f_d):
         return avic_refmodel_step(buf, f_meas, x_m, xd_m, f_d)
     if law == 6:
         return avic_dampmap_step(buf, f_meas, x_m, xd_m, f_d)
+    if law == 7:
+        return _GA(buf, f_meas, x_m, xd_m, f_d)
+    if law == 8:
+        return _CA(buf, f_meas, x_m, xd_m, f_d)
+    if law == 9:
+        return _RI(buf, f_meas, x_m, xd_m, f_d)
+    if law == 10:
+        return _EED(buf, f_meas, x_m, xd_m, f_d)
+    if law == 11:
+        return _KB(buf, f_meas, x_m, xd_m, f_d)
+    if law == 12:
+        return _INC(buf, f_meas, x_m, xd_m, f_d)
+    if law == 13:
+        return _DMP(buf, f_meas, x_m, xd_m, f_d)
     return avic_step(buf, f_meas, x_m, xd_m, f_d)
 
 

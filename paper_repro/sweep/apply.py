@@ -18,12 +18,19 @@ rate_unit      ``per_second``: eta_step = eta dt / 0.2 ms, momentum_step =
 avic_start     ``equal_to_aic``: ``damping_floor="impedance"`` (2 zeta sqrt(M_d K_d) = 8 at
                the start, inactive: AVIC starts at AIC's b); ``zeta_floor``:
                ``"closed_loop"`` (B_d = 51 > b = 45 at the start)
-avic_input     ``RNNParams.n_in`` 1 (dF) or 2 (dF, dF change)
+avic_input     ``RNNParams.n_in`` 1 (dF) or 2 (dF, dF change; e, ed; K_d, B_d); the last two through
+               the AVIC network variant laws (``core.force.avic_net``)
 avic_loss      the AVIC force law (:data:`AVIC_LOSS_LAWS`): ``one_step`` AVIC itself, ``lookahead_*``
                ``avic_lookahead`` (tau 10 / 20 ms), ``full_gradient`` ``avic_rtrl``,
                ``reference_model`` ``avic_refmodel`` (zeta_m 1, omega_m 30 rad/s)
-avic_outputs   ``damping_map``: the ``avic_dampmap`` law (B_d = B_0 (1 + (1 - exp(-|dF| / 5 N))),
-               K_d by the one-step rule at the reading's avic_eta; only with avic_loss = one_step)
+activation     the variant law of that first layer (61); ``gauss_centre`` is today's AVIC
+avic_outputs   ``increments`` / ``damping_only``: the variant laws of ``core.force.avic_net``
+               (today's AVIC for gauss_centre + dF | dF_dFdot + absolute); ``damping_map``: the
+               ``avic_dampmap`` law (B_d = B_0 (1 + (1 - exp(-|dF| / 5 N))), K_d by the one-step
+               rule at the reading's avic_eta)
+               A loss law (avic_loss != one_step, or damping_map) has the literal network only:
+               combined with a non-literal network option it raises ``InvalidParameter`` (no
+               declared law has both; the sweep records the reading as not runnable)
 event_shape    ideal step (ramp 0) or a linear ramp of the stated duration, 1-DOF and press
 fig10_sensor   ``quantised``: 0.05 N resolution and a one-cycle delay (1-DOF only)
 fig10_servo    ``servo_50hz``: the 50 Hz, zeta 0.7 position servo of force1d (1-DOF only)
@@ -44,6 +51,7 @@ from core.errors import InvalidParameter
 from core.force.avic_dampmap import DampingMapParams
 from core.force.avic_lookahead import LookaheadParams
 from core.force.avic_refmodel import RefModelParams
+from core.force.avic_net import N_IN, AVICNetParams
 from core.force.controllers import make_force_controller
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
 from paper_repro.sweep.space import Reading
@@ -80,21 +88,40 @@ class ForceSetup:
     stiffness_entry: bool
     momentum: float = 0.05
     loss: str = "one_step"      # avic_loss: the AVIC force law (AVIC_LOSS_LAWS)
-    damping_map: bool = False   # avic_outputs = damping_map: the avic_dampmap law
+    # AVIC network readings (axes activation, avic_input, avic_outputs): core.force.avic_net;
+    # outputs = damping_map selects the avic_dampmap law instead
+    activation: str = "gauss_centre"
+    net_input: str = "dF"
+    outputs: str = "absolute"
 
     def __post_init__(self) -> None:
         if self.loss not in AVIC_LOSS_LAWS:
             raise InvalidParameter("loss", self.loss, "one of " + ", ".join(AVIC_LOSS_LAWS))
-        if self.damping_map and self.loss != "one_step":
+        if self.outputs == "damping_map" and self.loss != "one_step":
             raise InvalidParameter("loss", self.loss, "'one_step' with avic_outputs = damping_map (the map law "
                                    "learns K_d by the one-step rule)")
+        if self._loss_law() and not self._literal_net():
+            raise InvalidParameter(
+                "avic readings", f"loss={self.loss}, outputs={self.outputs}, activation={self.activation}, "
+                f"net_input={self.net_input}", "a loss law (avic_loss != one_step or outputs = damping_map) with "
+                "the literal network (gauss_centre, dF | dF_dFdot, absolute outputs): no declared law has both")
+
+    def _loss_law(self) -> bool:
+        return self.loss != "one_step" or self.outputs == "damping_map"
+
+    def _literal_net(self) -> bool:
+        return self.activation == "gauss_centre" and self.net_input in ("dF", "dF_dFdot") \
+            and self.outputs in ("absolute", "damping_map")
 
     def _avic_law(self) -> tuple:
         """(law kind, law keywords) of this reading's AVIC."""
-        if self.damping_map:
+        if self.outputs == "damping_map":
             return "avic_dampmap", {"law": DampingMapParams(B_0=None, rise=1.0, F_s=5.0)}
-        kind, law = AVIC_LOSS_LAWS[self.loss]
-        return kind, ({} if law is None else {"law": law})
+        if self._literal_net():
+            kind, law = AVIC_LOSS_LAWS[self.loss]
+            return kind, ({} if law is None else {"law": law})
+        return "avic_net", {"net": AVICNetParams(activation=self.activation, net_input=self.net_input,
+                                                 outputs=self.outputs)}
 
     def __call__(self, kind: str, dt: float, conv: str):
         if conv != self.conv:
@@ -138,8 +165,9 @@ def force_setup(reading: Reading, cal: dict) -> ForceSetup:
                       k_e0=float(c.get("k_e0", 3000.0)), lambdas=_lambdas(conv, r["regressor_units"]),
                       eta=float(r["avic_eta"]), per_second=r["rate_unit"] == "per_second",
                       damping_floor={"equal_to_aic": "impedance", "zeta_floor": "closed_loop"}[r["avic_start"]],
-                      n_in={"dF": 1, "dF_dFdot": 2}[r["avic_input"]], stiffness_entry=r["xd_entry"] == "stiffness",
-                      loss=r["avic_loss"], damping_map=r["avic_outputs"] == "damping_map")
+                      n_in=N_IN[r["avic_input"]], stiffness_entry=r["xd_entry"] == "stiffness",
+                      loss=r["avic_loss"], activation=r["activation"], net_input=r["avic_input"],
+                      outputs=r["avic_outputs"])
 
 
 def _ramp(shape: str) -> float:

@@ -28,7 +28,7 @@ import numpy as np
 from core.errors import InvalidParameter
 
 __all__ = ["SPACE_FILE", "Axis", "Space", "Reading", "load_space", "oat", "factorial", "random_design",
-           "blob_hash", "dirty", "CALSET_FILE", "AVIC_AXES", "JOBS"]
+           "blob_hash", "dirty", "CALSET_FILE", "AVIC_AXES", "JOBS", "Incompatible"]
 
 SPACE_FILE = Path(__file__).resolve().parents[1] / "space.toml"
 CALSET_FILE = Path(__file__).resolve().with_name("calibration_set.toml")
@@ -96,10 +96,26 @@ def digest(text: str, n: int = 12) -> str:
 
 
 @dataclass(frozen=True)
+class Incompatible:
+    """Options of several axes that no declared law combines (``[[incompatible]]`` in space.toml):
+    a reading holding one listed option of *every* axis of ``options`` does not run, with ``reason``."""
+
+    options: tuple  # ((axis, (option, ...)), ...)
+    reason: str
+
+    def blocks(self, reading: Reading) -> bool:
+        return all(reading[a] in opts for a, opts in self.options)
+
+    def entry(self, reading: Reading) -> tuple[str, str, str]:
+        return ("+".join(a for a, _ in self.options), "+".join(reading[a] for a, _ in self.options), self.reason)
+
+
+@dataclass(frozen=True)
 class Space:
     axes: tuple
     calibration: tuple
     calibration_reason: str
+    incompatible: tuple = ()
 
     def axis(self, name: str) -> Axis:
         for a in self.axes:
@@ -135,6 +151,9 @@ class Space:
             a = self.axis(k)
             if job in a.jobs and not a.runnable(v, job):
                 out.append((k, v, a.why_not(v, job)))
+        for inc in self.incompatible:
+            if inc.blocks(reading) and any(job in self.axis(a).jobs for a, _ in inc.options):
+                out.append(inc.entry(reading))
         return out
 
     def projection(self, reading: Reading, job: str) -> Reading:
@@ -181,7 +200,23 @@ def load_space(path: Path | str = SPACE_FILE, calset: Path | str = CALSET_FILE) 
     names = [a.name for a in axes]
     if len(set(names)) != len(names):
         raise InvalidParameter("space.toml", names, "unique axis names")
-    return Space(axes, tuple(cal["claims"]), cal.get("reason", ""))
+    return Space(axes, tuple(cal["claims"]), cal.get("reason", ""),
+                 tuple(_incompatible(raw_i, axes) for raw_i in raw.get("incompatible", [])))
+
+
+def _incompatible(raw: dict, axes: tuple) -> Incompatible:
+    by_name = {a.name: a for a in axes}
+    opts = raw.get("options")
+    if not isinstance(opts, dict) or len(opts) < 2 or not raw.get("reason"):
+        raise InvalidParameter("space.toml incompatible", raw, "options = {axis = [option, ...], ...} over >= 2 axes "
+                               "and a reason")
+    for a, os_ in opts.items():
+        if a not in by_name:
+            raise InvalidParameter("space.toml incompatible.options", a, "a declared axis")
+        for o in os_:
+            if o not in by_name[a].options:
+                raise InvalidParameter(f"space.toml incompatible.options.{a}", o, "one of its options")
+    return Incompatible(tuple((a, tuple(os_)) for a, os_ in sorted(opts.items())), str(raw["reason"]))
 
 
 # ------------------------------------------------------------------ designs

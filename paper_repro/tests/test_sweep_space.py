@@ -83,10 +83,16 @@ def test_designs():
 
 
 def test_unimplemented_options_are_declared_not_run():
-    # any option still declared not runnable (found, not named: helpers make options runnable one by one)
-    ax, opt, why = next((a, o, w) for a in SPACE.axes for o, w in a.not_implemented if "@" not in o)
-    (blk,) = SPACE.not_run(SPACE.literal().replace(**{ax.name: opt}), ax.jobs[0])
-    assert blk == (ax.name, opt, why) and why
+    # one option declared not runnable (on a copy of the space: the committed one may have none left)
+    import dataclasses
+
+    ax = SPACE.axis("avic_loss")
+    opt, why = ax.options[1], "declared, not run (test)"
+    space = dataclasses.replace(SPACE, axes=tuple(
+        dataclasses.replace(a, not_implemented=((opt, why),)) if a.name == ax.name else a for a in SPACE.axes))
+    (blk,) = space.not_run(space.literal().replace(**{ax.name: opt}), ax.jobs[0])
+    assert blk == (ax.name, opt, why)
+    assert SPACE.not_run(SPACE.literal().replace(**{ax.name: opt}), ax.jobs[0]) == []
     assert SPACE.not_run(SPACE.literal().replace(xd_entry="stiffness"), "fig10/force1d") == []
     assert SPACE.not_run(SPACE.literal().replace(xd_entry="stiffness"), "fig10/reference")
 
@@ -161,3 +167,26 @@ def test_position_loop_readings_reach_fig8_and_the_press(monkeypatch):
                                                                                                       "h": 6.0}
     _, ctx = fig10_ctx(r, calibration.load(), "reference")
     assert ctx["nftsmc"] == {"convention": "reciprocal", "m": 1.0, "n": 1.0, "h": 0.1}
+
+
+def test_incompatible_combinations_are_declared_not_run_and_match_force_setup():
+    """Every [[incompatible]] pair of space.toml is listed as not run, and exactly those AVIC
+    readings of the default factorial are the ones ForceSetup refuses (so the declaration and
+    the laws cannot drift apart)."""
+    from core.errors import InvalidParameter
+    from paper_repro.sweep.space import AVIC_AXES, factorial
+
+    cal = calibration.load()
+    assert SPACE.incompatible
+    axes = tuple(dict.fromkeys(AVIC_AXES + ("activation", "avic_outputs")))
+    n_blocked = 0
+    for r in factorial(SPACE, axes):
+        blocked = [b for b in SPACE.not_run(r, "fig10/force1d") if "+" in b[0]]
+        try:
+            force_setup(r, cal)
+            refused = False
+        except InvalidParameter:
+            refused = True
+        assert refused == bool(blocked), (r.as_dict(), blocked)
+        n_blocked += refused
+    assert n_blocked > 0
