@@ -12,6 +12,10 @@ with the tool starting on the surface, 1 kHz (the 6-DOF plants' rate; 0.2 ms wou
 5x slower), ideal sensor, friction ur5_like; inverse convention; events as 0.2 s ramps
 (k_e and x_e changed by moving/stiffening the plant's contact each step; f_d ramp as
 1 ms steps).  Calibrated impedance/estimates from data/calibration.json.
+Readings of the sweep (absent keys: the defaults above): ``ctx["press_dt"]`` the control and
+plant step (``control_rate_6dof``: 1e-3 or 2e-4 s; the f_d ramp then moves once per step),
+``ctx["dob_beta"]`` the observer gain from bounds (``dob_gain``, as in Figs. 8-9: sigma =
+lambda_max(M(q0)), zeta_M = 0 for the static press reference).
 
 Native-contact variant (``variant=native``, MuJoCo, PyBullet, DART): case (a) again with
 the engine's own soft contact, k_e mapped as in docs/BACKENDS.md, instead of the shared
@@ -87,7 +91,9 @@ def _press_run(backend, case, kind, ctx, native=False):
     from core.plant_models import FrictionParams, SensorParams
     from core.runner import run_closed_loop
 
-    dt = 1e-3
+    from paper_repro.scenarios.fig8_9 import dob_params
+
+    dt = float(ctx.get("press_dt", 1e-3))
     centre = np.array([0.50, 0.11, 0.20])
     surf = InclinedPlane(centre, 0.0, "y")
     n = surf.normal()
@@ -101,7 +107,10 @@ def _press_run(backend, case, kind, ctx, native=False):
     model = RobotModel()
     q0 = task.initial_configuration(model)
     fc = _controller(ctx, kind, dt, ctx.get("press_convention", "inverse"))
-    ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(**ctx.get("nftsmc", {})), DOBParams(), dt=dt)
+    beta = ctx.get("dob_beta")
+    z6 = np.zeros(6)
+    dob = DOBParams() if beta is None else dob_params(model, lambda t: (q0, z6, z6), 0.0, beta)
+    ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(**ctx.get("nftsmc", {})), dob, dt=dt)
     contact = backends.Contact(surf, KE, 0.0, mode="native" if native else "analytic")
     plant = backends.make(backend, dt=dt, contact=contact, sensor=SensorParams.ideal(),
                           friction=FrictionParams.ur5_like())

@@ -9,6 +9,24 @@ a-priori defaults, not calibrated).  Controllers: NFTSMC with fal (25) (primary)
 sgn (the "sign" variant of Fig. 9), PID, SMC; NFTSMC gain convention literal (primary)
 and reciprocal (variant).  Convergence time: time after which max_j |e_j| < 0.4 deg (the abstract's bound),
 within [0, 4) s.
+
+Readings of the reconstruction sweep (``ctx``, see ``paper_repro/space.toml``; absent keys give
+the defaults above, so a run without them is unchanged):
+
+* ``ctx["fig8_metric"]`` (what "40 % faster" measures; the three Fig. 8 convergence claims):
+  ``initial_convergence`` (default: the time above, from t = 0 within [0, 4) s), ``recovery``
+  (the time from the disturbance onset at 4 s after which max_j |e_j| stays below 0.4 deg until
+  the end of the run, measured on the trace ``fig8_9_<plant>_recovery``, the run from 4 s on with
+  t counted from the onset; 0 if the bound is never left), ``rms`` (the RMS over time of the
+  joint-RMS error, whole run, like the two RMS claims);
+* ``ctx["fig8_trajectory"]``: ``sinusoid`` (default, above), ``regulation`` (q_d = q_home,
+  constant), ``grinding_path`` (the spoke tool path of ``GrindingTask.spoke`` at the experiment's
+  timing, started at t = 0: the tool 2 mm above the path, its axis along the face normal, through
+  warm-started DLS IK every 10 ms and a cubic spline in time per joint, tabulated at 1 kHz);
+  the 0.05 rad initial offset applies to every trajectory;
+* ``ctx["dob_beta"]``: the observer gain ``DOBParams.from_bounds(sigma, zeta_M, beta)``
+  (Mohammadi et al.), sigma = max lambda_max(M(q_d)) and zeta_M = max ||Mdot(q_d, qd_d)||_2 along
+  the run's reference sampled every 10 ms; absent or ``None``: Y = 20 I.
 """
 from __future__ import annotations
 
@@ -27,6 +45,9 @@ T_DIST, D_DIST = 4.0, 1.0
 TAU_DIST = (10.0, 10.0, 5.0, 2.0, 2.0, 1.0)
 THR_DEG = 0.4
 CTRLS = ("nftsmc", "nftsmc_sgn", "nftsmc_rec", "pid", "smc")
+METRICS = ("initial_convergence", "recovery", "rms")
+TRAJECTORIES = ("sinusoid", "regulation", "grinding_path")
+BOUNDS_STEP = 0.01  # s: grid of the DOB bounds and of the grinding-path IK samples
 
 
 def jobs(backends6):
@@ -38,7 +59,64 @@ def reference(t):
     return Q_HOME + A * np.sin(w * t), np.full(6, A * w * np.cos(w * t)), np.full(6, -A * w * w * np.sin(w * t))
 
 
-def _controller(name, model, ctx=None):
+def regulation(t):
+    z = np.zeros(6)
+    return Q_HOME.copy(), z, z.copy()
+
+
+def grinding_reference(model, T_end=T, dt=DT):
+    """Joint reference of the spoke tool path (see the module docstring), a TabulatedReference."""
+    from scipy.interpolate import CubicSpline
+
+    from core.errors import InvalidParameter
+    from core.position.fast import TabulatedReference
+    from core.task import GrindingTask
+
+    task = GrindingTask.spoke(t_approach=0.0)
+    ts = np.arange(0.0, T_end + BOUNDS_STEP / 2, BOUNDS_STEP)
+    q = task.initial_configuration(model)
+    qs = []
+    for t in ts:
+        p = task.path(t)[0] - task.standoff * task.normal
+        q, ok = model.ik_dls(p, q, R_target=task.orientation, max_iter=200)
+        if not ok:
+            raise InvalidParameter("fig8_trajectory", "grinding_path", f"a path the arm reaches (IK failed at t={t:g})")
+        qs.append(q)
+    sp = CubicSpline(ts, np.array(qs), axis=0)
+    tt = np.arange(int(round(T_end / dt)) + 1) * dt
+    return TabulatedReference(0.0, dt, sp(tt), sp(tt, 1), sp(tt, 2))
+
+
+def reference_of(ctx, model):
+    """The joint reference ``t -> (q_d, qd_d, qdd_d)`` of ``ctx["fig8_trajectory"]`` (default sinusoid)."""
+    from core.errors import InvalidParameter
+
+    name = (ctx or {}).get("fig8_trajectory", "sinusoid")
+    if name == "sinusoid":
+        return reference
+    if name == "regulation":
+        return regulation
+    if name == "grinding_path":
+        return grinding_reference(model)
+    raise InvalidParameter("fig8_trajectory", name, "one of " + ", ".join(TRAJECTORIES))
+
+
+def dob_params(model, ref, T_end, beta):
+    """``DOBParams()`` (Y = 20 I) if ``beta`` is None, else ``DOBParams.from_bounds`` with the bounds of
+    M(q) and Mdot along ``ref`` over [0, T_end] (sampled every BOUNDS_STEP)."""
+    from core.params import DOBParams
+
+    if beta is None:
+        return DOBParams()
+    sigma = zeta = 0.0
+    for t in np.arange(0.0, T_end + BOUNDS_STEP / 2, BOUNDS_STEP):
+        q, qd, _ = ref(t)
+        sigma = max(sigma, float(np.linalg.eigvalsh(model.mass(q))[-1]))
+        zeta = max(zeta, float(np.linalg.norm(model.mass_dot(q, qd), 2)))
+    return DOBParams.from_bounds(sigma, zeta, float(beta))
+
+
+def _controller(name, model, ctx=None, ref=reference, dob=None):
     from core.params import DOBParams, NFTSMCParams, PIDParams, SMCParams
     from core.position.controller import DOBTrackingController
 
@@ -53,7 +131,7 @@ def _controller(name, model, ctx=None):
         law, p = "pid", PIDParams.paper_fig8()
     else:
         law, p = "smc", SMCParams(**(ctx or {}).get("smc", {"c": 5.0, "h": 6.0}))
-    return DOBTrackingController(model, law, p, DOBParams(), reference)
+    return DOBTrackingController(model, law, p, DOBParams() if dob is None else dob, ref)
 
 
 @SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=8.0)
@@ -63,30 +141,45 @@ def run(backend, part, ctx) -> Result:
     from core.plant_models import FrictionParams
     from core.runner import Disturbance, run_closed_loop
 
+    from core.errors import InvalidParameter
+
     r = Result()
     model = RobotModel()
-    q0 = reference(0.0)[0] + OFFSET
+    ctx = ctx or {}
+    metric = ctx.get("fig8_metric", "initial_convergence")
+    if metric not in METRICS:
+        raise InvalidParameter("fig8_metric", metric, "one of " + ", ".join(METRICS))
+    ref = reference_of(ctx, model)
+    dob = dob_params(model, ref, T, ctx.get("dob_beta"))
+    q0 = ref(0.0)[0] + OFFSET
     cols = {}
     for name in CTRLS:
         with backends.make(backend, dt=DT, friction=FrictionParams.ur5_like()) as plant:  # closed on error too
-            df = run_closed_loop(plant, _controller(name, model, ctx), T, q0,
+            df = run_closed_loop(plant, _controller(name, model, ctx, ref, dob), T, q0,
                                  disturbances=[Disturbance(T_DIST, D_DIST, tau=TAU_DIST)])
         t = df["t"].to_numpy()
-        qd = np.array([reference(x)[0] for x in t])
+        qd = np.array([ref(x)[0] for x in t])
         e = np.degrees(df[[f"q{i + 1}" for i in range(6)]].to_numpy() - qd)
         cols["t"] = t
         for j in range(6):
             cols[f"tau{j + 1}_{name}"] = df[f"tau{j + 1}"].to_numpy()
         cols[f"emax_{name}"] = np.max(np.abs(e), axis=1)
         cols[f"erms_{name}"] = np.sqrt(np.mean(e * e, axis=1))
-    tr = r.add_trace(f"fig8_9_{backend}", pd.DataFrame(cols))
+    frame = pd.DataFrame(cols)
+    tr = r.add_trace(f"fig8_9_{backend}", frame)
     sc = "fig8_9"
+    ctr, sig, conv = tr, "emax", dict(metric="time_to_reach_window", threshold=THR_DEG, t0=0.0, t1=T_DIST - DT)
+    if metric == "recovery":  # the run from the disturbance onset on, t counted from the onset
+        seg = frame[frame["t"] >= T_DIST - 1e-9].reset_index(drop=True)
+        ctr = r.add_trace(f"fig8_9_{backend}_recovery", seg.assign(t=seg["t"] - T_DIST))
+        conv = dict(metric="time_to_reach_window", threshold=THR_DEG, t0=0.0)
+    elif metric == "rms":
+        sig, conv = "erms", dict(metric="rms_error")
     for prim, variant in (("nftsmc", "primary"), ("nftsmc_rec", "reciprocal")):
-        conv = dict(metric="time_to_reach_window", threshold=THR_DEG, t0=0.0, t1=T_DIST - DT)
-        r.measure("fig8.nftsmc.fastest", backend, tr, (f"emax_{prim}", "emax_pid", "emax_smc"), combine="margin",
-                  scenario=sc, variant=variant, **conv)
+        r.measure("fig8.nftsmc.fastest", backend, ctr, (f"{sig}_{prim}", f"{sig}_pid", f"{sig}_smc"),
+                  combine="margin", scenario=sc, variant=variant, **conv)
         for cid in ("fig8.nftsmc_vs_smc.faster_pct", "abstract.convergence_vs_smc"):
-            r.measure(cid, backend, tr, (f"emax_{prim}", "emax_smc"), combine="improve_pct", scenario=sc,
+            r.measure(cid, backend, ctr, (f"{sig}_{prim}", f"{sig}_smc"), combine="improve_pct", scenario=sc,
                       variant=variant, **conv)
         r.measure("abstract.pid_improvement", backend, tr, (f"erms_{prim}", "erms_pid"), "rms_error",
                   combine="improve_pct", scenario=sc, variant=variant)

@@ -27,6 +27,11 @@ xd_entry       ``stiffness``: :class:`paper_repro.sweep.laws.StiffnessEntry` (1-
 conv13         ``NFTSMCParams.convention`` of the NFTSMC (Figs. 8-9 and the 6-DOF press)
 nftsmc_fig8    ``NFTSMCParams`` m, n, h (Figs. 8-9 and the press)
 smc_baseline   ``SMCParams``: ``switching_gain`` c = 5, h = 6; ``slope`` c = 6, h = 0.5
+fig8_metric    ``ctx["fig8_metric"]`` of Figs. 8-9 (what the three convergence claims measure)
+fig8_trajectory ``ctx["fig8_trajectory"]`` of Figs. 8-9 (sinusoid, regulation, grinding path)
+dob_gain       ``Y20``: ``DOBParams()``; ``betaB``: ``ctx["dob_beta"] = B``, the scenario takes
+               ``DOBParams.from_bounds`` along its own reference (Figs. 8-9 and the press)
+control_rate_6dof ``ctx["press_dt"]`` of the press: 1e-3 s (1kHz) or 2e-4 s (5kHz)
 ============== ========================================================================
 """
 from __future__ import annotations
@@ -39,7 +44,7 @@ from core.force.controllers import make_force_controller
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
 from paper_repro.sweep.space import Reading
 
-__all__ = ["ForceSetup", "force_setup", "fig10_ctx", "fig8_ctx", "nftsmc_overrides", "TS_PAPER"]
+__all__ = ["ForceSetup", "force_setup", "fig10_ctx", "fig8_ctx", "nftsmc_overrides", "dob_beta", "TS_PAPER"]
 
 TS_PAPER = 2e-4  # the paper's simulation step (Fig. 10 set-up)
 LAMBDAS = (0.74, 4.26, 7.79)
@@ -138,6 +143,7 @@ def fig10_ctx(reading: Reading, cal: dict, backend: str) -> tuple[str, dict]:
     if setup.stiffness_entry:
         raise ValueError("xd_entry=stiffness cannot run on the 6-DOF press (declared in space.toml)")
     ctx.update(press_ramp=ramp, press_convention=setup.conv, nftsmc=nftsmc_overrides(reading))
+    ctx.update(press_dt={"1kHz": 1e-3, "5kHz": 2e-4}[r["control_rate_6dof"]], dob_beta=dob_beta(reading))  # axes-6dof
     return "press", ctx
 
 
@@ -152,7 +158,15 @@ def nftsmc_overrides(reading: Reading) -> dict:
     return out
 
 
+def dob_beta(reading: Reading):
+    """The decay rate beta of ``DOBParams.from_bounds`` under ``reading`` (None: the literal Y = 20 I)."""
+    opt = reading["dob_gain"]
+    return None if opt == "Y20" else float(opt[len("beta"):])
+
+
 def fig8_ctx(reading: Reading, cal: dict) -> dict:
-    """ctx of the Figs. 8-9 scenario: NFTSMC overrides and the SMC baseline's (c, h)."""
+    """ctx of the Figs. 8-9 scenario: NFTSMC overrides, the SMC baseline's (c, h), the Fig. 8 metric and
+    trajectory, and the DOB gain's beta."""
     smc = {"switching_gain": {"c": 5.0, "h": 6.0}, "slope": {"c": 6.0, "h": 0.5}}[reading["smc_baseline"]]
-    return {"cal": cal, "nftsmc": nftsmc_overrides(reading), "smc": smc}
+    return {"cal": cal, "nftsmc": nftsmc_overrides(reading), "smc": smc, "fig8_metric": reading["fig8_metric"],
+            "fig8_trajectory": reading["fig8_trajectory"], "dob_beta": dob_beta(reading)}
