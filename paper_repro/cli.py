@@ -22,6 +22,8 @@ def _err(msg) -> int:
 
 
 def _run(a) -> int:
+    if a.reading:  # issue 8 item 10: the whole run under one sweep reading
+        return _run_reading(a)
     from core.errors import HfpcError
     from paper_repro import _cli_checks as chk
     from paper_repro import calibration
@@ -70,6 +72,41 @@ def _run(a) -> int:
     if a.check:
         return _check(a, out, s, requested, todo, baseline, stale)
     return 0
+
+
+def _run_reading(a) -> int:
+    """``run --reading ID|best|literal [--sweep DIR]``: --out defaults to results/best; results/ itself is refused."""
+    from core.errors import HfpcError
+    from paper_repro import _cli_checks as chk
+    from paper_repro.sweep.best_run import run_reading
+
+    try:
+        out = chk.check_out_dir("results/best" if a.out == "results" else a.out)
+        if out.resolve() == chk.REPO_RESULTS.resolve():
+            raise chk.CliError("--reading writes a run under one sweep reading; it never replaces the literal "
+                               "results/ (give another --out; the default is results/best)")
+        if a.check:
+            raise chk.CliError("--check compares with the literal run's verdicts; it does not apply to --reading")
+        if out.is_dir() and any(out.iterdir()) and not (out / "reading.json").is_file() and not a.force:
+            raise chk.CliError(f"--out {str(out)!r} is a non-empty folder that is not a --reading run (no "
+                               "reading.json); it would be replaced whole: give another --out, or --force")
+        requested = chk.check_backends(a.backend)
+        chk.sigterm_as_interrupt()
+        s = run_reading(out, a.reading, a.sweep, a.figure, requested, a.jobs, progress=not a.quiet)
+    except KeyboardInterrupt:
+        print("interrupted: nothing written (the temporary folder was removed)", file=sys.stderr)
+        return 130
+    except HfpcError as exc:
+        return _err(exc)
+    chk.make_world_readable(out)
+    info = s["reading"]
+    print(f"wrote {out}/ under reading {info['reading_id']} ({info['deviations'] or 'literal'}): {s['counts']}")
+    for r in info["applicability"]:
+        if not r["applied"]:
+            print(f"NOT APPLIED: {r['axis']}={r['option']} on {r['job']}: {r['reason']}", file=sys.stderr)
+    for e in s["errors"]:
+        print("ERROR in", e[0], "\n", e[1], file=sys.stderr)
+    return 2 if s["errors"] else 0
 
 
 def _check(a, out, s, requested, todo, baseline, stale) -> int:
@@ -182,6 +219,12 @@ def main(argv=None) -> int:
     r.add_argument("--baseline", default=None,
                    help="claims.csv to compare with under --check (default: the repository's results/claims.csv)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--reading", help="run every scenario under one sweep reading: a reading id of the sweep's "
+                                     "readings.csv, 'best' (the calibrated best reading) or 'literal'; --out "
+                                     "defaults to results/best")  # issue 8 item 10
+    r.add_argument("--sweep", default=str(Path(__file__).resolve().parents[1] / "results"),
+                   help="folder holding the sweep output (SWEEP/sweep/meta.json, readings.csv) for --reading "
+                        "(default: the repository's results)")
     sub.add_parser("list", help="list the claims and the jobs")
     rp = sub.add_parser("report", help="rewrite REPORT.md from an existing results folder")
     rp.add_argument("--out", default="results", help="existing results folder (default: results)")

@@ -60,10 +60,10 @@ def plan(figures=None, backend_names=None) -> list[tuple[str, str, str]]:
 
 
 def _worker(args):
-    mod, be, part, tracedir, cal = args
+    mod, be, part, tracedir, cal, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
     t0 = time.perf_counter()
     try:
-        res = scenarios.registry()[mod].run(be, part, {"cal": cal})
+        res = scenarios.registry()[mod].run(be, part, extra[0] if extra else {"cal": cal})
         stored = {name: write_trace(df, Path(tracedir) / trace_file(name)) for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
@@ -153,7 +153,7 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
-            executor: str | Executor = "process", address: str | None = None) -> dict:
+            executor: str | Executor = "process", address: str | None = None, planned=None) -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -161,18 +161,20 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     workers, or the scheduler at ``address``; the workers write the traces, so a
     remote cluster needs ``out``'s folder on a shared file system), or an
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
+    ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
+    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
     """
     out = Path(out)
     t_start = time.perf_counter()
     cal = calibration.load()
-    todo = plan(figures, backend_names)
+    todo = plan(figures, backend_names) if planned is None else list(planned)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, jobs, address) if own else executor
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal) for mod, be, part in todo]
+    args = [(mod, be, part, str(tmp / "traces"), cal, *ctx) for mod, be, part, *ctx in todo]
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)

@@ -188,6 +188,10 @@ def rewrite(out: Path) -> None:
 
 def _with_sweep(text: str, out: Path) -> str:
     """REPORT.md with the sweep's headline section placed right after the run's headline."""
+    from paper_repro.sweep.best_run import reading_section  # run --reading: say which reading, under the title
+
+    note = reading_section(out)
+    text = text.replace("\n", "\n\n" + note, 1) if note else text
     sec = _sweep_section(out)
     key = "\n## Verdicts per plant"
     if not sec:

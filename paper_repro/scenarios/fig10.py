@@ -90,7 +90,6 @@ def _press_run(backend, case, kind, ctx, native=False):
     from core.params import DOBParams, NFTSMCParams
     from core.plant_models import FrictionParams, SensorParams
     from core.runner import run_closed_loop
-
     from paper_repro.scenarios.fig8_9 import dob_params
 
     dt = float(ctx.get("press_dt", 1e-3))

@@ -137,11 +137,10 @@ def _controller(name, model, ctx=None, ref=reference, dob=None):
 @SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=8.0)
 def run(backend, part, ctx) -> Result:
     import backends
+    from core.errors import InvalidParameter
     from core.model import RobotModel
     from core.plant_models import FrictionParams
     from core.runner import Disturbance, run_closed_loop
-
-    from core.errors import InvalidParameter
 
     r = Result()
     model = RobotModel()

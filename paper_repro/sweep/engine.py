@@ -34,7 +34,8 @@ from core.errors import SimulationDiverged
 from paper_repro.sweep.executor import ROOT
 from paper_repro.sweep.space import Reading, Space, digest
 
-__all__ = ["JOB_PARTS", "jobs_for", "code_version", "run_task", "Task", "plan_tasks", "compute", "warm"]
+__all__ = ["JOB_PARTS", "jobs_for", "code_version", "run_task", "job_ctx", "READING_MODULES", "Task", "plan_tasks",
+           "compute", "warm"]
 
 #: job -> (scenario module, plant, part of the full run)
 JOB_PARTS = {"fig3/model": ("fig3", "model", "fig3"), "fig7/model": ("fig7", "model", "fig7"),
@@ -83,21 +84,30 @@ class Task:
         return digest(self.job + "|" + self.reading.rid)
 
 
+#: scenario modules that take a reading through ctx (job_ctx); the others run with {"cal": cal} only
+READING_MODULES = ("fig10", "fig8_9")
+
+
+def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict) -> tuple:
+    """(part, ctx) of scenario ``mod`` on plant ``be`` under ``reading`` (the sweep and ``run --reading``)."""
+    from paper_repro.sweep.apply import fig8_ctx, fig10_ctx
+
+    if mod == "fig10":
+        return fig10_ctx(reading, cal, be)
+    if mod == "fig8_9":
+        return part, fig8_ctx(reading, cal)
+    return part, {"cal": cal}
+
+
 def run_task(job: str, items: tuple, cal: dict) -> dict:
     """Compute one job under one (projected) reading; returns metric rows (no traces)."""
     from paper_repro import scenarios
     from paper_repro.measure import evaluate
-    from paper_repro.sweep.apply import fig8_ctx, fig10_ctx
 
     t0 = time.perf_counter()
     mod, be, part = JOB_PARTS[job]
     try:
-        if mod == "fig10":
-            part, ctx = fig10_ctx(Reading(items), cal, be)
-        elif mod == "fig8_9":
-            ctx = fig8_ctx(Reading(items), cal)
-        else:
-            ctx = {"cal": cal}
+        part, ctx = job_ctx(mod, be, part, Reading(items), cal)
         res = scenarios.module(mod).run(be, part, ctx)
         rows = []
         for m in res.measurements:

@@ -97,6 +97,24 @@ def _findings(rob, sens, meta, nr) -> list[str]:
     return out[:5]
 
 
+def best_run_note(out: Path, meta: dict) -> str:
+    """Where the best reading's full run is (``run --reading best``, issue 8 item 10), or how to make it."""
+    if not meta.get("best"):
+        return "No best reading, so no best-reading run."
+    p = out / "best" / "reading.json"
+    if p.is_file():
+        info = json.loads(p.read_text())
+        same = info.get("reading_id") == meta["best"] or info.get("source", {}).get("sweep_reading_id") == meta["best"]
+        if same:
+            return (f"The best reading's full run on every plant: [`best/REPORT.md`](best/REPORT.md) "
+                    f"(in the results folder; its `claims.csv` has the reading id `{info['reading_id']}` in every "
+                    "row).")
+        return (f"`best/` holds a run under reading `{info.get('reading_id')}`, not this sweep's best reading "
+                f"`{meta['best']}`: rerun `python -m paper_repro run --reading best --sweep {out} --out {out}/best`.")
+    return (f"The best reading's full run is not in this folder yet: `python -m paper_repro run --reading best "
+            f"--sweep {out} --out {out}/best` writes it (every figure on every installed plant).")
+
+
 def sweep_section(out) -> str:
     rob, sens, meta, nr = _load(Path(out))
     pre = meta["preregistration"]
@@ -122,6 +140,7 @@ def sweep_section(out) -> str:
         dn = nr.groupby(["axis", "option", "reason"], sort=True).job.agg(lambda j: ", ".join(sorted(set(j))))
         lines += ["", "### Declared, not run (never dropped: these readings could not run yet)", "",
                   _md(dn.reset_index()[["axis", "option", "job", "reason"]])]
+    lines += ["", best_run_note(Path(out), meta)]
     lines += ["", "### Sensitivity (validation verdicts changed when only one axis moves)", "",
               _md(sens[["axis", "options_run", "options_not_run", "n_changed"]]),
               "Files: `sweep/readings.csv`, `sweep/claims_by_reading.csv`, `sweep/robust.csv`, "
