@@ -144,8 +144,8 @@ def test_position_loop_readings_reach_fig8_and_the_press(monkeypatch):
     seen = []
     real = fig8_9._controller
 
-    def spy(name, model, ctx=None):
-        c = real(name, model, ctx)
+    def spy(name, model, ctx=None, *ref_dob):
+        c = real(name, model, ctx, *ref_dob)
         seen.append((name, c))
         return c
 
