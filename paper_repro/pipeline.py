@@ -78,10 +78,10 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 
 def _worker(args):
-    mod, be, part, tracedir, cal, robot = args
+    mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
     t0 = time.perf_counter()
     try:
-        ctx = {"cal": cal} if robot is None else {"cal": cal, "robot": robot}
+        ctx = extra[0] if extra else ({"cal": cal} if robot is None else {"cal": cal, "robot": robot})
         res = scenarios.registry()[mod].run(be, part, ctx)
         meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
         stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
@@ -181,7 +181,7 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
-            executor: str | Executor = "process", address: str | None = None, robot=None) -> dict:
+            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None) -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -189,11 +189,15 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     workers, or the scheduler at ``address``; the workers write the traces, so a
     remote cluster needs ``out``'s folder on a shared file system), or an
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
+    ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
+    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
     """
     out = Path(out)
     t_start = time.perf_counter()
     cal = calibration.load()
-    todo = plan(figures, backend_names, robot)
+    if robot is not None and planned is not None:
+        raise ValueError("run_all: robot= and planned= (a sweep reading's jobs) do not combine")
+    todo = plan(figures, backend_names, robot) if planned is None else list(planned)
     skipped = []
     if robot is not None:  # every home pose solved (and every target checked for reach) before any job
         from paper_repro.robot_task import preflight
@@ -206,7 +210,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal, robot) for mod, be, part in todo]
+    args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
