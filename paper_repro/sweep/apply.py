@@ -13,11 +13,14 @@ target_inertia ``ImpedanceParams.m = RNNParams.M_d = M_d``; ``b = b_cal sqrt(M_d
 regressor_units ``mm``: gamma_b, gamma_k x 1e6 (A = [xd, x, -1] in mm, b_e, k_e in N/mm),
                gamma_theta unchanged; through ``EstimatorParams.lambdas``
 avic_eta       ``RNNParams.eta`` per control step at the paper's 0.2 ms
-rate_unit      ``per_second``: eta_step = eta dt / 0.2 ms, momentum_step =
-               momentum^(dt / 0.2 ms) (the same decay per second); ``per_step``: as given
-avic_start     ``equal_to_aic``: ``damping_floor="impedance"`` (2 zeta sqrt(M_d K_d) = 8 at
-               the start, inactive: AVIC starts at AIC's b); ``zeta_floor``:
-               ``"closed_loop"`` (B_d = 51 > b = 45 at the start)
+rate_unit      ``per_second``: ``RNNParams(rate_basis="per_second")`` with eta = eta_option / 0.2 ms
+               and momentum time constant 0.2 ms / ln(1 / momentum) (the same rate per second at
+               every dt; at 0.2 ms exactly the option's per-step values); ``per_step``: as given
+avic_start     (``RNNParams.damping_floor``, ``floor_reference``): ``equal_to_aic`` ("closed_loop",
+               "initial"): the floor of (60) capped at its start ratio, AVIC starts at AIC's b
+               (the main run's default); ``impedance_floor`` ("impedance", "absolute"):
+               2 zeta sqrt(M_d K_d) = 8 at the start, inactive; ``zeta_floor`` ("closed_loop",
+               "absolute"): B_d = 51 > b = 45 at the start
 avic_input     ``RNNParams.n_in`` 1 (dF) or 2 (dF, dF change; e, ed; K_d, B_d); the last two through
                the AVIC network variant laws (``core.force.avic_net``)
 avic_loss      the AVIC force law (:data:`AVIC_LOSS_LAWS`): ``one_step`` AVIC itself, ``lookahead_*``
@@ -50,6 +53,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from decimal import Decimal
 
 from backends.reference.force1d import SensorModel, ServoModel
 from core.errors import InvalidParameter
@@ -65,6 +69,9 @@ __all__ = ["ForceSetup", "force_setup", "fig10_ctx", "fig8_ctx", "nftsmc_overrid
            "AVIC_LOSS_LAWS"]
 
 TS_PAPER = 2e-4  # the paper's simulation step (Fig. 10 set-up)
+#: avic_start option -> (RNNParams.damping_floor, RNNParams.floor_reference)
+AVIC_START = {"equal_to_aic": ("closed_loop", "initial"), "impedance_floor": ("impedance", "absolute"),
+              "zeta_floor": ("closed_loop", "absolute")}
 #: avic_loss option -> (force law of core.force.controllers.LAWS, its parameters) (issue 8, declared a priori)
 AVIC_LOSS_LAWS = {"one_step": ("avic", None), "lookahead_10ms": ("avic_lookahead", LookaheadParams(tau=0.01)),
                   "lookahead_20ms": ("avic_lookahead", LookaheadParams(tau=0.02)), "full_gradient": ("avic_rtrl", None),
@@ -93,6 +100,7 @@ class ForceSetup:
     n_in: int
     stiffness_entry: bool
     momentum: float = 0.05
+    floor_reference: str = "absolute"
     loss: str = "one_step"      # avic_loss: the AVIC force law (AVIC_LOSS_LAWS)
     # AVIC network readings (axes activation, avic_input, avic_outputs): core.force.avic_net;
     # outputs = damping_map selects the avic_dampmap law instead
@@ -134,14 +142,15 @@ class ForceSetup:
             raise ValueError(f"scenario asked for convention {conv!r} under a reading with {self.conv!r}")
         est = EstimatorParams(lambdas=self.lambdas, gain_convention=self.conv, x_e0=self.x_e0, k_e0=self.k_e0)
         if kind == "avic":
-            eta, mom = self.eta, self.momentum
-            if self.per_second:
-                eta, mom = eta * dt / TS_PAPER, mom ** (dt / TS_PAPER)
-            # eta/momentum are computed per step here (rate_unit axis), and the floor is taken as the
-            # axis says (avic_start): both explicitly, whatever RNNParams' defaults are.
+            eta, mom, basis = self.eta, self.momentum, "per_step"
+            if self.per_second:  # the same rates in time (decimal division: 1e-5 / 2e-4 is exactly 0.05)
+                eta = float(Decimal(repr(self.eta)) / Decimal(repr(TS_PAPER)))
+                mom = TS_PAPER / math.log(1.0 / self.momentum) if self.momentum > 0.0 else 0.0
+                basis = "per_second"
+            # rates (rate_unit) and floor (avic_start) set explicitly, whatever RNNParams' defaults are
             rnn = RNNParams(K_d0=self.k, B_d0=self.b, M_d=self.m, eta=eta, momentum=mom,
-                            damping_floor=self.damping_floor, n_in=self.n_in, rate_basis="per_step",
-                            floor_reference="absolute")
+                            damping_floor=self.damping_floor, n_in=self.n_in, rate_basis=basis,
+                            floor_reference=self.floor_reference)
             law_kind, law_kw = self._avic_law()
             ctrl = make_force_controller(law_kind, dt, estimator=est, rnn=rnn, **law_kw)
         else:
@@ -170,7 +179,7 @@ def force_setup(reading: Reading, cal: dict) -> ForceSetup:
     return ForceSetup(conv=conv, m=m, b=float(c["b"]) * math.sqrt(m), k=float(c["k"]), x_e0=float(c["x_e0"]),
                       k_e0=float(c.get("k_e0", 3000.0)), lambdas=_lambdas(conv, r["regressor_units"]),
                       eta=float(r["avic_eta"]), per_second=r["rate_unit"] == "per_second",
-                      damping_floor={"equal_to_aic": "impedance", "zeta_floor": "closed_loop"}[r["avic_start"]],
+                      damping_floor=AVIC_START[r["avic_start"]][0], floor_reference=AVIC_START[r["avic_start"]][1],
                       n_in=N_IN[r["avic_input"]], stiffness_entry=r["xd_entry"] == "stiffness",
                       loss=r["avic_loss"], activation=r["activation"], net_input=r["avic_input"],
                       outputs=r["avic_outputs"])

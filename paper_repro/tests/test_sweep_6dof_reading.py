@@ -94,8 +94,8 @@ def test_literal_reading_traces_are_bit_identical_to_the_plain_run(tmp_path, spa
     plain, via = tmp_path / "plain", tmp_path / "via"
     plain.mkdir()
     via.mkdir()
-    r0 = _worker(("fig8_9", "reference", "fig8_9", str(plain), cal))
-    r1 = _worker((*job[:3], str(via), cal, job[3]))
+    r0 = _worker(("fig8_9", "reference", "fig8_9", str(plain), cal, None))  # None: no --robot
+    r1 = _worker((*job[:3], str(via), cal, None, job[3]))
     assert r0["error"] is None and r1["error"] is None
     names = sorted(p.name for p in via.iterdir())
     assert names == sorted(p.name for p in plain.iterdir()) and names

@@ -104,12 +104,21 @@ def test_mapping_of_parameters():
                                             rate_unit="per_second", avic_start="zeta_floor"), cal)
     assert s.m == 4.0 and s.b == pytest.approx(2.0 * c["b"]) and s.k == c["k"]
     assert s.lambdas == pytest.approx((0.74e-6, 4.26e-6, 7.79))
+    from core.force.rnn_kernels import step_rates
+
     avic = s("avic", 1e-3, "inverse")
-    assert avic.rnn.eta == pytest.approx(1e-3 * 1e-3 / TS_PAPER) and avic.rnn.damping_floor == "closed_loop"
-    assert avic.rnn.momentum == pytest.approx(0.05 ** 5)
-    assert s("avic", TS_PAPER, "inverse").rnn.eta == pytest.approx(1e-3)  # per second = per step at 0.2 ms
+    assert avic.rnn.rate_basis == "per_second" and avic.rnn.damping_floor == "closed_loop"
+    assert avic.rnn.floor_reference == "absolute"  # zeta_floor
+    eta_step, mom_step = step_rates(avic.rnn, 1e-3)
+    assert eta_step == pytest.approx(1e-3 * 1e-3 / TS_PAPER) and mom_step == pytest.approx(0.05 ** 5)
+    eta_step, mom_step = step_rates(s("avic", TS_PAPER, "inverse").rnn, TS_PAPER)
+    assert eta_step == pytest.approx(1e-3) and mom_step == pytest.approx(0.05)  # = per step at 0.2 ms
     lit = force_setup(SPACE.literal(), cal)
-    assert lit("avic", TS_PAPER, "inverse").rnn.damping_floor == "impedance"  # identical initial impedance
+    r = lit("avic", TS_PAPER, "inverse").rnn  # the main run's RNNParams defaults (identical initial impedance)
+    assert (r.damping_floor, r.floor_reference, r.rate_basis) == ("closed_loop", "initial", "per_second")
+    old = force_setup(SPACE.literal().replace(avic_start="impedance_floor", rate_unit="per_step"), cal)
+    r = old("avic", TS_PAPER, "inverse").rnn
+    assert (r.damping_floor, r.floor_reference, r.rate_basis, r.eta) == ("impedance", "absolute", "per_step", 1e-5)
     with pytest.raises(ValueError, match="convention"):
         lit("aic", TS_PAPER, "direct")
     part, ctx = fig10_ctx(SPACE.literal().replace(event_shape="ramp_0.05", gain57="direct"), cal, "force1d")
