@@ -24,7 +24,20 @@ noise, resolution and delay): µs per step as the same T/2T slope (target <= 2 u
 
 ``--free-space`` adds the older free-space figure (plant step vs the compiled
 DOB-NFTSMC joint controller with no contact, sensor or logging; ratio target <= 2).
-The column ``adapter`` is left for the adapter-vs-raw ratio of the robot backends.
+The adapter cost (always printed; free motion, no contact, sensor or friction):
+
+* ``raw``: the adapter's ``raw_step(tau)``: only the engine's own calls (MuJoCo
+  ``qfrc_applied`` + ``mj_step``; PyBullet ``setJointMotorControlArray`` +
+  ``stepSimulation``; DART ``setForces`` + ``World.step``; the reference plant one ABA
+  + Euler update);
+* ``adapter``: ``Plant.step(tau)`` + ``Plant.state()`` (checks, the compiled pre/post
+  step, the state read and its copies);
+* ``loop``: the closed loop with the compiled DOB-NFTSMC joint controller
+  (``state()``, controller, ``step()``);
+* ``adapter / raw`` (target <= 1.5) and ``loop / raw`` (target <= 2).
+
+Each figure is the median of ``--n`` calls after a warm-up, the three interleaved in
+rounds so that a change of machine load hits them alike.
 """
 from __future__ import annotations
 
@@ -39,7 +52,8 @@ from core._io import write_json
 
 Q0 = np.array([0.0, -1.2, 1.4, -1.8, -1.5708, 0.0])
 DT = 1e-3
-TARGETS = {"overhead_us": 5.0, "overhead_moonshot_us": 3.0, "force1d_us": 2.0, "free_space_ratio": 2.0}
+TARGETS = {"overhead_us": 5.0, "overhead_moonshot_us": 3.0, "force1d_us": 2.0, "free_space_ratio": 2.0,
+           "adapter_vs_raw": 1.5, "loop_vs_raw": 2.0}
 
 
 def _reference(t: float):
@@ -197,6 +211,50 @@ def bench_free_space(name: str, n: int) -> dict:
     return {"plant_step_us": alone, "closed_loop_step_us": loop, "ratio": loop / alone}
 
 
+def bench_adapter(name: str, n: int, rounds: int = 5) -> dict:
+    """Raw engine step, adapter step + state read and closed loop, in µs (medians), and their ratios."""
+    from core.model import RobotModel
+    from core.params import DOBParams, NFTSMCParams
+    from core.position.fast import CompiledJointController, TabulatedReference
+
+    plant = backends.make(name, dt=DT)
+    try:
+        model = RobotModel()
+        tau = model.gravity(Q0)
+        per = max(1, n // rounds)
+        ref = TabulatedReference.from_function(_reference, (rounds * (per + 300) + 600) * DT, DT)
+        ctrl = CompiledJointController(model, NFTSMCParams(gamma1=6, gamma2=1.3, K1=5, K2=5), DOBParams(Y=20.0),
+                                       ref)
+        out = np.zeros(plant.dof)
+        w = np.zeros(6)
+
+        def raw():
+            plant.raw_step(tau)
+
+        def adapter():
+            plant.step(tau)
+            plant.state()
+
+        def loop():
+            st = plant.state()
+            ctrl(st.t, st.q, st.qd, w, out)
+            plant.step(out)
+
+        acc: dict = {"raw": [], "adapter": [], "loop": []}
+        for _ in range(rounds):  # interleaved, each from the same start, so load drifts hit all three
+            for key, fn in (("raw", raw), ("adapter", adapter), ("loop", loop)):
+                plant.reset(Q0)
+                if key == "loop":
+                    st = plant.state()
+                    ctrl.reset(st.t, st.q, st.qd)
+                acc[key].append(_median_per_call(fn, per, 300))
+        r = {k: float(np.median(v)) for k, v in acc.items()}
+    finally:
+        plant.close()
+    return {"raw_us": r["raw"], "adapter_us": r["adapter"], "loop_us": r["loop"],
+            "adapter_vs_raw": r["adapter"] / r["raw"], "loop_vs_raw": r["loop"] / r["raw"], "n": per * rounds}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m backends.bench")
     ap.add_argument("--json", metavar="FILE")
@@ -205,25 +263,38 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--T", type=float, default=2.0, help="simulated seconds of the shorter logged-loop run")
     ap.add_argument("--repeat", type=int, default=3, help="logged-loop runs (median)")
     ap.add_argument("--free-space", action="store_true", help="also the free-space plant/controller ratio")
+    ap.add_argument("--adapter-only", action="store_true",
+                    help="only the adapter-cost table (raw engine step, adapter, closed loop)")
     args = ap.parse_args(argv)
     names = args.backend or backends.available()
     for nm in names:
         backends.spec(nm)  # UnknownBackend with a hint
     res: dict = {"targets": TARGETS, "hybrid": {}, "note": "medians on a shared, loaded machine unless stated"}
-    print("logged hybrid loop (grinding, AVIC + DOB-NFTSMC, analytic contact, F/T sensor, logging), us/step")
-    print(f"{'backend':10s} {'engine':>8s} {'plant':>8s} {'ctrl':>8s} {'loop':>8s} {'overhead':>9s} {'adapter':>8s}"
-          f" {'setup ms':>9s}  target overhead <= {TARGETS['overhead_us']:g}"
-          f" (moonshot {TARGETS['overhead_moonshot_us']:g})")
+    res["adapter"] = {}
+    print("adapter cost (free motion), us/step: raw engine step, Plant.step + state(), closed loop (DOB-NFTSMC)")
+    print(f"{'backend':10s} {'raw':>8s} {'adapter':>8s} {'loop':>8s} {'adapter/raw':>12s} {'loop/raw':>9s}"
+          f"  targets <= {TARGETS['adapter_vs_raw']:g} and <= {TARGETS['loop_vs_raw']:g}")
     for nm in names:
-        r = bench_hybrid(nm, args.n, args.T, args.repeat)
-        res["hybrid"][nm] = r
-        ok = "ok" if r["overhead_us"] <= TARGETS["overhead_us"] else "MISSED"
-        print(f"{nm:10s} {r['engine_us']:8.2f} {r['plant_us']:8.2f} {r['controller_us']:8.2f} {r['loop_us']:8.2f} "
-              f"{r['overhead_us']:9.2f} {'':>8s} {r['setup_ms']:9.1f}  {ok}")
-    f1 = bench_force1d()
-    res["force1d"] = f1
-    print(f"1-DOF Fig. 10 loop (run_force_1d, AVIC, 0.2 ms): {f1['step_us']:.2f} us/step  "
-          f"target <= {TARGETS['force1d_us']:g}  {'ok' if f1['step_us'] <= TARGETS['force1d_us'] else 'MISSED'}")
+        r = bench_adapter(nm, args.n)
+        res["adapter"][nm] = r
+        ok = ["ok" if r[k] <= TARGETS[k] else "MISSED" for k in ("adapter_vs_raw", "loop_vs_raw")]
+        print(f"{nm:10s} {r['raw_us']:8.2f} {r['adapter_us']:8.2f} {r['loop_us']:8.2f} "
+              f"{r['adapter_vs_raw']:8.2f} {ok[0]:>3s} {r['loop_vs_raw']:5.2f} {ok[1]:>3s}")
+    if not args.adapter_only:
+        print("logged hybrid loop (grinding, AVIC + DOB-NFTSMC, analytic contact, F/T sensor, logging), us/step")
+        print(f"{'backend':10s} {'engine':>8s} {'plant':>8s} {'ctrl':>8s} {'loop':>8s} {'overhead':>9s}"
+              f" {'setup ms':>9s}  target overhead <= {TARGETS['overhead_us']:g}"
+              f" (moonshot {TARGETS['overhead_moonshot_us']:g})")
+        for nm in names:
+            r = bench_hybrid(nm, args.n, args.T, args.repeat)
+            res["hybrid"][nm] = r
+            ok = "ok" if r["overhead_us"] <= TARGETS["overhead_us"] else "MISSED"
+            print(f"{nm:10s} {r['engine_us']:8.2f} {r['plant_us']:8.2f} {r['controller_us']:8.2f} {r['loop_us']:8.2f} "
+                  f"{r['overhead_us']:9.2f} {r['setup_ms']:9.1f}  {ok}")
+        f1 = bench_force1d()
+        res["force1d"] = f1
+        print(f"1-DOF Fig. 10 loop (run_force_1d, AVIC, 0.2 ms): {f1['step_us']:.2f} us/step  "
+              f"target <= {TARGETS['force1d_us']:g}  {'ok' if f1['step_us'] <= TARGETS['force1d_us'] else 'MISSED'}")
     if args.free_space:
         res["free_space"] = {}
         print(f"free space: {'backend':10s} {'plant us':>9s} {'loop us':>9s} {'ratio':>6s}  target <= 2")
