@@ -36,6 +36,7 @@ from core.plant_step import (
 _T = PLANT.index("t")
 _NOISE_BLOCK = 2048  # sensor samples of noise drawn per refill
 _NO_LOG = np.zeros((1, 1))
+_new = object.__new__
 
 __all__ = [
     "Plant",
@@ -299,7 +300,14 @@ class Plant(ABC):
 
     def state(self) -> PlantState:
         q, qd = self._engine_q_qd()
-        return PlantState(self._t, q.copy(), qd.copy())
+        # the frozen dataclass's __init__ (three object.__setattr__ calls) cost ~0.3 us of a ~5 us step:
+        # fill the new instance's __dict__ directly (same object, same fields, still frozen)
+        s = _new(PlantState)
+        d = s.__dict__
+        d["t"] = float(self._fb[self._off[_T]])
+        d["q"] = q.copy()
+        d["qd"] = qd.copy()
+        return s
 
     @property
     def t(self) -> float:

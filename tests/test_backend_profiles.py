@@ -110,3 +110,21 @@ def test_reference_plant_has_only_the_normalised_profile():
     for prof in ("native", "defaults"):
         with pytest.raises(InvalidParameter, match="profile"):
             backends.make("reference", profile=prof)
+
+
+def test_state_fast_path_is_a_plain_frozen_plant_state():
+    """``Plant.state()`` fills a ``PlantState`` without its __init__ (a bench win): same fields, copies, frozen."""
+    import dataclasses
+
+    from backends.base import PlantState
+
+    with backends.make("reference", dt=1e-3) as p:
+        p.reset(np.full(6, 0.1))
+        p.step(np.zeros(6))
+        s = p.state()
+        q, qd = p._engine_q_qd()
+    assert type(s) is PlantState and s.t == 1e-3
+    assert np.array_equal(s.q, q) and np.array_equal(s.qd, qd) and s.q is not q and s.qd is not qd
+    assert [f.name for f in dataclasses.fields(s)] == ["t", "q", "qd"]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.t = 0.0
