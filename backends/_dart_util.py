@@ -149,6 +149,20 @@ class NativeWorkpiece:
         self._f = np.zeros(3)
         self._xd_prev = 0.0
 
+    def change(self, contact) -> None:
+        """A moved (same normal) or stiffened workpiece: the joint's parent transform and the spring (same mass)."""
+        import dartpy as dart
+
+        from backends._contact_change import same_plane_point
+
+        T = dart.math.Isometry3()
+        T.set_translation(same_plane_point(self.plant.contact, contact))
+        self.joint.setTransformFromParentBodyNode(T)
+        _, k, b = spring_mapping(contact.k_e, contact.b_e, self.plant.dt, self.mass, self.plant.contact_compensation)
+        self.k_e, self.b_e, self.k_joint, self.b_joint = contact.k_e, contact.b_e, k, b
+        self.dof.setSpringStiffness(k)
+        self.dof.setDampingCoefficient(b)
+
     def reset(self) -> None:
         s = self.skel
         s.resetPositions()

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from backends._contact_change import change as _contact_change
 from core._fastchecks import all_finite, state_status
 from core._rbd import SerialChainKernel
 from core._validate import as_float, state_vector
@@ -36,16 +37,9 @@ from core.plant_step import (
 _T = PLANT.index("t")
 _NOISE_BLOCK = 2048  # sensor samples of noise drawn per refill
 _NO_LOG = np.zeros((1, 1))
-_new = object.__new__
+_new, _UNSET = object.__new__, object()
 
-__all__ = [
-    "Plant",
-    "PlantState",
-    "Contact",
-    "PlantDivergence",
-    "BackendNotInstalled",
-    "UnknownBackend",
-]
+__all__ = ["Plant", "PlantState", "Contact", "PlantDivergence", "BackendNotInstalled", "UnknownBackend"]
 
 
 def _plant_model(robot, gravity, tool_frame=None) -> RobotModel:
@@ -203,6 +197,9 @@ class Plant(ABC):
             raise InvalidParameter("contact", c, "None or a backends.base.Contact")
         if c is not None and c.mode == "native" and not self.native_contact_supported:
             raise InvalidParameter("contact", c.mode, f"'analytic' (backend {self.name!r} has no native contact)")
+        built = getattr(self, "_contact", _UNSET)
+        if built is not _UNSET:  # a change after construction: native contact goes to _engine_set_contact
+            c = _contact_change(self, built, c)
         self._contact = c
         v = self._fv
         analytic = c is not None and c.mode == "analytic"
@@ -300,9 +297,7 @@ class Plant(ABC):
 
     def state(self) -> PlantState:
         q, qd = self._engine_q_qd()
-        # the frozen dataclass's __init__ (three object.__setattr__ calls) cost ~0.3 us of a ~5 us step:
-        # fill the new instance's __dict__ directly (same object, same fields, still frozen)
-        s = _new(PlantState)
+        s = _new(PlantState)  # filling __dict__ skips the frozen __init__ (~0.3 us of a ~5 us step)
         d = s.__dict__
         d["t"] = float(self._fb[self._off[_T]])
         d["q"] = q.copy()

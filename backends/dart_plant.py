@@ -229,6 +229,9 @@ class DartPlant(Plant):
         if self._workpiece is not None:
             self._workpiece.after_step()
 
+    def _engine_set_contact(self, contact) -> None:
+        self._workpiece.change(contact)
+
     def _engine_q_qd(self):
         return self._q, self._qd
 

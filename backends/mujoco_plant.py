@@ -312,6 +312,19 @@ class MujocoPlant(Plant):
         m.geom_solref[gp] = solref
         self.contact_solref = solref
 
+    def _engine_set_contact(self, contact) -> None:
+        """A moved (same normal) or stiffened native workpiece: plane position and solref, then ``mj_forward``."""
+        from backends._contact_change import same_plane_point
+
+        p = same_plane_point(self.contact, contact)
+        m, imp, W = self._m, self.contact_impedance, self.contact_diag_approx
+        m.geom_pos[self._geom_plane] = p
+        solref = np.array([-contact.k_e * W * (1.0 - imp), -contact.b_e * W * (1.0 - imp)])
+        m.geom_solref[self._geom_tool] = solref
+        m.geom_solref[self._geom_plane] = solref
+        self.contact_solref = solref
+        mujoco.mj_forward(m, self._d)  # the next step skips the position stage: collide at the new plane now
+
     # ----------------------------------------------------------- engine hooks
     def _engine_reset(self, q, qd) -> None:
         m, d = self._m, self._d

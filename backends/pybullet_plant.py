@@ -247,6 +247,18 @@ class PyBulletPlant(Plant):
             if link != tl:
                 pb.setCollisionFilterPair(rid, pl, link, -1, 0, physicsClientId=cid)
 
+    def _engine_set_contact(self, contact) -> None:
+        """A moved (same normal) or stiffened native workpiece: plane position, contact stiffness and damping."""
+        from backends._contact_change import same_plane_point
+
+        p = same_plane_point(self.contact, contact)
+        cid = self._cid
+        pb.resetBasePositionAndOrientation(self._plane, [float(x) for x in p], [0.0, 0.0, 0.0, 1.0],
+                                           physicsClientId=cid)
+        for body, link in ((self._plane, -1), (self._rid, self._tool_link)):
+            pb.changeDynamics(body, link, contactStiffness=2.0 * contact.k_e, contactDamping=0.5 * contact.b_e,
+                              physicsClientId=cid)
+
     # ------------------------------------------------------------ engine hooks
     def _read_state(self) -> None:
         q, qd = self._q, self._qd
