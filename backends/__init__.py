@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from backends import _profiles
 from backends.base import (
     BackendNotInstalled,
     Contact,
@@ -199,8 +200,14 @@ def make(name: str, robot=None, dt: float = 1e-3, contact: Contact | None = None
     """Build the plant ``name`` for the URDF ``robot`` (default: the project's arm).
 
     ``options`` are the backend's own keyword arguments (``friction=``,
-    ``sensor=``, ...); an unknown one raises ``TypeError``.
+    ``sensor=``, ...); an unknown one raises ``TypeError``.  ``"mujoco@native"`` is
+    ``make("mujoco", ..., profile="native")`` (the plant names of ``paper_repro run --profile``).
     """
+    if isinstance(name, str) and _profiles.SEP in name:
+        name, profile = _profiles.split(name)
+        if "profile" in options and options["profile"] != profile:
+            raise InvalidParameter("profile", options["profile"], f"{profile!r}, the profile named in the plant name")
+        options["profile"] = profile
     return spec(name).make(robot, dt, contact, **options)
 
 

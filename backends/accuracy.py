@@ -159,6 +159,33 @@ def write(rows: list[dict], out: str) -> tuple[str, str]:
     return csv, png
 
 
+def report_section(csv_path) -> str:
+    """A REPORT.md section from ``accuracy.csv``: per engine, profile and case, the error at each dt,
+    the observed order (least-squares slope of log error on log dt) and the wall time at 1 ms."""
+    import pandas as pd
+
+    df = pd.read_csv(csv_path)
+    dts = sorted(df.dt.unique())
+    L = ["## Speed-accuracy study (`python -m backends.accuracy --out results`)", "",
+         "Error against the reference plant at a fine step, per engine and profile (docs/BACKENDS.md defines every "
+         "metric); `accuracy.png` plots error against dt and against wall time per simulated second. Wall times "
+         "are from a shared, loaded machine: compare them within one run.", "",
+         "| engine | profile | case | " + " | ".join(f"dt={d * 1e3:g} ms" for d in dts)
+         + " | order | wall s per sim s (largest dt) | drift / penetration |", "|" + "---|" * (len(dts) + 6)]
+    for (eng, prof, case), g in df.groupby(["engine", "profile", "case"], sort=False):
+        g = g.set_index("dt")
+        ok = g[(g.status == "ok") & (g.error > 0)]
+        order = ""
+        if len(ok) >= 2:
+            order = f"{np.polyfit(np.log(ok.index.to_numpy()), np.log(ok.error.to_numpy()), 1)[0]:.2f}"
+        cells = [(f"{g.error[d]:.2g}" if g.status[d] == "ok" else g.status[d]) if d in g.index else "" for d in dts]
+        extra = g.energy_drift if case == "free" else g.penetration_max
+        L.append(f"| {eng} | {prof} | {case} | " + " | ".join(cells) + f" | {order} | "
+                 f"{g.wall_us_per_sim_s[dts[-1]] / 1e6:.3g} | {np.nanmax(extra.to_numpy()):.2g} |"
+                 if dts[-1] in g.index else "")
+    return "\n".join(L) + "\n"
+
+
 def _floats(text: str) -> list[float]:
     try:
         vals = [float(x) for x in text.split(",") if x.strip()]

@@ -30,6 +30,11 @@ def _run(a) -> int:
     try:
         out = chk.check_out_dir(a.out)
         requested = chk.check_backends(a.backend)
+        from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
+
+        requested, notes = expand(requested, parse_profiles(a.profile) if a.profile else None)
+        for n in notes:
+            print(f"note: {n}")
         todo = plan(a.figure, requested)
         empty = chk.zero_job_plants(requested, todo)
         if empty:
@@ -182,6 +187,19 @@ def main(argv=None) -> int:
     r.add_argument("--baseline", default=None,
                    help="claims.csv to compare with under --check (default: the repository's results/claims.csv)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--profile", nargs="+", action="extend", metavar="NAME[,NAME]",
+                   help="engine profiles to run the 6-DOF plants under: normalised (default), native, defaults "
+                        "(docs/BACKENDS.md); each engine runs once per profile as ENGINE@PROFILE; the reference "
+                        "plant has only normalised")
+    pp = sub.add_parser("profiles", help="the claims across engines x profiles into OUT/profiles.csv (+ OUT/profiles/)",
+                        description="Run the 6-DOF scenarios on every installed engine under every engine profile "
+                                    "into OUT/profiles/ and write the profile table OUT/profiles.csv and .md; "
+                                    "rewrites OUT/REPORT.md if OUT is a results folder. Run it after `run`.")
+    pp.add_argument("--out", default="results", help="folder to write into (default: results)")
+    pp.add_argument("--profile", default=None, metavar="NAME[,NAME]", help="profiles (default: all three)")
+    pp.add_argument("--backend", nargs="+", action="extend", help="engines (default: every installed one)")
+    pp.add_argument("--jobs", type=_jobs, default=1, help="worker processes (default: 1)")
+    pp.add_argument("--quiet", action="store_true", help="no progress bar")
     sub.add_parser("list", help="list the claims and the jobs")
     rp = sub.add_parser("report", help="rewrite REPORT.md from an existing results folder")
     rp.add_argument("--out", default="results", help="existing results folder (default: results)")
@@ -193,6 +211,10 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     if a.cmd == "sweep":
         return a.func(a)
+    if a.cmd == "profiles":
+        from paper_repro.profiles import main_profiles
+
+        return main_profiles(a)
     return {"run": _run, "list": _list, "report": _report, "calibrate": _calibrate}[a.cmd](a)
 
 

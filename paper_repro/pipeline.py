@@ -26,7 +26,8 @@ def backends6(requested=None) -> list[str]:
     import backends
 
     av = backends.available()
-    return [b for b in av if requested is None or b in requested]
+    return [b for b in av if requested is None or b in requested] + [  # ENGINE@PROFILE plants (--profile)
+        b for b in requested or () if "@" in b and b.partition("@")[0] in av]
 
 
 def figure_ids() -> list[str]:

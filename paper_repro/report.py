@@ -101,34 +101,88 @@ def headline_counts(rows) -> dict:
     return counts
 
 
-def cross_sim(results) -> list[dict]:
-    import backends as _b
+CROSS_COLUMNS = ("scenario", "controller", "metric", "variant", "profile", "dt", "reference",
+                 "max_abs_delta_vs_reference", "min", "max", "spread", "rel_spread", "verdicts", "engine_sensitive")
 
-    six = set(_b.available())
+
+def _trace_dt(out, trace, cache) -> str:
+    """The step of a trace's ``t`` column (every 6-DOF scenario logs every plant step), as text."""
+    if out is None or trace in cache:
+        return cache.get(trace, "")
+    import pandas as pd
+
+    from paper_repro.measure import trace_file
+
+    p = Path(out) / "traces" / trace_file(trace)
+    dt = ""
+    try:
+        t = (pd.read_parquet(p, columns=["t"]) if p.suffix == ".parquet" else pd.read_csv(p, usecols=["t"]))["t"]
+        if len(t) > 1:
+            dt = f"{float(np.median(np.diff(t.to_numpy()))):.6g}"
+    except (OSError, ValueError, KeyError):
+        dt = ""
+    cache[trace] = dt
+    return dt
+
+
+def cross_sim(results, out=None, claims=None) -> list[dict]:
+    """One row per scenario x controller x metric x variant x engine profile over the 6-DOF plants.
+
+    ``profile`` is the engine profile (``ENGINE@PROFILE`` plants; bare names are ``normalised``) and
+    ``dt`` the trace's step.  ``min``/``max`` is the band across the engines.  Under ``normalised``
+    with a reference-plant value, the engines' values are one column, ``max_abs_delta_vs_reference``
+    (the per-engine columns stay empty: they equal the reference by construction up to that number);
+    otherwise (native contact variant, native/defaults profiles) every engine has its column.
+    ``engine_sensitive`` is True when a claim's verdict differs between the engines of the row."""
+    import backends as _b
+    from paper_repro.registry import load_claims
+    from paper_repro.verdict import judge
+
+    six = set(_b.registered())
+    by_id = {c.claim_id: c for c in (load_claims() if claims is None else claims)}
     groups: dict = {}
+    dts: dict = {}
+    cache: dict = {}
     for res in results:
         for r in res["rows"]:
             m = r["m"]
-            if m.backend not in six:
+            eng, _, prof = m.backend.partition("@")
+            if eng not in six:
                 continue
-            key = (m.scenario, m.controller, m.claim_id or m.label, m.variant)
-            groups.setdefault(key, {})[m.backend] = r["value"]
-    out = []
-    order = [b for b in _b.available()]
-    for (sc, ctl, metric, var), vals in sorted(groups.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+            key = (m.scenario, m.controller, m.claim_id or m.label, m.variant, prof or "normalised")
+            groups.setdefault(key, {})[eng] = r["value"]
+            d = _trace_dt(out, m.trace, cache)
+            if d:
+                dts.setdefault(key, set()).add(d)
+    out_rows = []
+    for key, vals in sorted(groups.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+        sc, ctl, metric, var, prof = key
         fin = [v for v in vals.values() if math.isfinite(v)]
-        row = {"scenario": sc, "controller": ctl, "metric": metric, "variant": var}
-        for b in order:
-            row[b] = repr(vals[b]) if b in vals else ""
+        row = {"scenario": sc, "controller": ctl, "metric": metric, "variant": var, "profile": prof,
+               "dt": ";".join(sorted(dts.get(key, ())))}
+        ref = vals.get("reference")
+        collapsed = prof == "normalised" and ref is not None
+        if collapsed:
+            row["reference"] = repr(ref)
+            d = [abs(v - ref) for b, v in vals.items() if b != "reference"]
+            row["max_abs_delta_vs_reference"] = repr(max(d)) if d else ""
+        else:
+            for b, v in vals.items():
+                row[b] = repr(v)
         if len(fin) == len(vals) and fin:
-            sp = max(fin) - min(fin)
-            row["spread"] = repr(sp)
+            lo, hi = min(fin), max(fin)
+            row["min"], row["max"], row["spread"] = repr(lo), repr(hi), repr(hi - lo)
             mean = float(np.mean(np.abs(fin)))
-            row["rel_spread"] = repr(sp / mean) if mean > 0 else "0.0"
+            row["rel_spread"] = repr((hi - lo) / mean) if mean > 0 else "0.0"
         else:
             row["spread"] = row["rel_spread"] = "inf/nan"
-        out.append(row)
-    return out
+        c = by_id.get(metric)
+        if c is not None:
+            verdicts = {b: judge(c, v) for b, v in vals.items()}
+            row["verdicts"] = ";".join(f"{b}={verdicts[b]}" for b in vals)
+            row["engine_sensitive"] = len(set(verdicts.values())) > 1
+        out_rows.append(row)
+    return out_rows
 
 
 def _versions() -> dict:
@@ -148,17 +202,23 @@ def _versions() -> dict:
 def write_all(out: Path, rows, results, cal, wall, jobs) -> dict:
     out = Path(out)
     _write(out / "claims.csv", _csv(rows, CLAIM_COLUMNS))
-    cs = cross_sim(results)
+    cs = cross_sim(results, out)
     import backends as _b
 
-    cols = ["scenario", "controller", "metric", "variant", *_b.available(), "spread", "rel_spread"]
+    engines = [b for b in _b.registered() if b != "reference" and any(b in r for r in cs)]
+    cols = [*CROSS_COLUMNS[:7], *engines, *CROSS_COLUMNS[7:]]
     _write(out / "cross_sim.csv", _csv(cs, cols))
-    md = ["# Cross-simulator table", "", "Each scenario x controller x metric on every 6-DOF plant; spread = max - min "
-          "across plants, rel_spread = spread / mean |value|.", "",
-          "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    mdcols = [c for c in cols if c != "verdicts"]
+    md = ["# Cross-simulator table", "", "Each scenario x controller x metric x engine profile on the 6-DOF plants. "
+          "Under the normalised profile every engine reproduces the reference plant up to "
+          "`max_abs_delta_vs_reference` (one column instead of four equal ones); the native-contact variant and the "
+          "native/defaults profiles (`python -m paper_repro profiles`) list each engine. min/max/spread: across the "
+          "engines of the row; rel_spread = spread / mean |value|; engine_sensitive: the claim's verdict differs "
+          "between them; dt: the trace's step (s).", "",
+          "| " + " | ".join(mdcols) + " |", "|" + "---|" * len(mdcols)]
     for r in cs:
-        md.append("| " + " | ".join(_num(r.get(c, "")) if c not in cols[:4] else str(r.get(c, "")) for c in cols)
-                  + " |")
+        md.append("| " + " | ".join(_num(r.get(c, "")) if c not in mdcols[:5] else str(r.get(c, ""))
+                                    for c in mdcols) + " |")
     _write(out / "cross_sim.md", "\n".join(md) + "\n")
     choices, errors, secs = {}, [], {}
     for res in results:
@@ -186,8 +246,27 @@ def rewrite(out: Path) -> None:
     _write(out / "REPORT.md", _with_sweep(render(rows, run, calibration.load()), out))
 
 
+def _engine_sections(out: Path) -> str:
+    """The engine-profile table (``profiles.csv``) and speed-accuracy study (``accuracy.csv``) sections, when
+    ``out`` holds them (``python -m paper_repro profiles --out OUT``, ``python -m backends.accuracy --out OUT``)."""
+    out = Path(out)
+    L = []
+    if (out / "profiles.md").is_file():
+        L.append("\n" + (out / "profiles.md").read_text())
+    if (out / "accuracy.csv").is_file():
+        from backends.accuracy import report_section
+
+        L.append("\n" + report_section(out / "accuracy.csv"))
+    return "".join(L)
+
+
 def _with_sweep(text: str, out: Path) -> str:
-    """REPORT.md with the sweep's headline section placed right after the run's headline."""
+    """REPORT.md with the sweep's headline section placed right after the run's headline (and the engine
+    sections before the per-claim table)."""
+    eng = _engine_sections(out)
+    key = "\n## Every claim row"
+    if eng:
+        text = text[:text.index(key)] + eng + text[text.index(key):] if key in text else text + eng
     sec = _sweep_section(out)
     key = "\n## Verdicts per plant"
     if not sec:
