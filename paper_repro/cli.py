@@ -200,6 +200,7 @@ def main(argv=None) -> int:
     pp.add_argument("--backend", nargs="+", action="extend", help="engines (default: every installed one)")
     pp.add_argument("--jobs", type=_jobs, default=1, help="worker processes (default: 1)")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
+    pp.add_argument("--rerun", action="store_true", help="run the normalised profile again even if OUT holds a run")
     sub.add_parser("list", help="list the claims and the jobs")
     rp = sub.add_parser("report", help="rewrite REPORT.md from an existing results folder")
     rp.add_argument("--out", default="results", help="existing results folder (default: results)")

@@ -9,7 +9,9 @@ is left out, and the command says so.
 grinding run, plus the Fig. 10 1-DOF jobs the Fig. 10 scenario always plans) on every installed
 engine under every profile into ``DIR/profiles/`` (a complete results folder of its own: claims,
 traces, cross_sim.csv with ``profile`` and ``dt`` columns, REPORT.md), then writes the profile table
-``DIR/profiles.csv`` / ``DIR/profiles.md``: per claim and variant the min-max band across engines x
+``DIR/profiles.csv`` / ``DIR/profiles.md``.  When ``DIR`` is a results folder (``run`` wrote it), its
+rows are the ``normalised`` profile and are not run again (``--rerun`` runs them in ``DIR/profiles/`` too).
+The table has per claim and variant the min-max band across engines x
 profiles (the model-form uncertainty), the verdict counts and ``engine_sensitive`` (the verdict
 differs between engines or profiles).  ``python -m paper_repro report --out DIR`` adds its section
 to REPORT.md.  ``run`` replaces its folder whole, so run ``profiles`` after it.
@@ -194,11 +196,25 @@ def main_profiles(a) -> int:
     except HfpcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    main_rows = out / "claims.csv"
+    reuse = "normalised" in profiles and main_rows.is_file() and (out / "run.json").is_file() and not a.rerun
+    if reuse:  # the main run's rows are the normalised profile: do not run them again
+        run_names = [n for n in names if SEP in n]
+        notes.append(f"normalised rows: from {main_rows} (the main run; --rerun runs them again here)")
+    else:
+        run_names = names
     for n in notes:
         print(f"note: {n}")
-    s = run_all(out / "profiles", list(PROFILE_FIGURES), names, a.jobs, progress=not a.quiet)
-    rows = chk.read_claims_csv(out / "profiles" / "claims.csv")
-    cross = chk.read_claims_csv(out / "profiles" / "cross_sim.csv")
+    rows, cross, s = [], [], {"errors": []}
+    if run_names:
+        s = run_all(out / "profiles", list(PROFILE_FIGURES), run_names, a.jobs, progress=not a.quiet)
+        rows = chk.read_claims_csv(out / "profiles" / "claims.csv")
+        cross = chk.read_claims_csv(out / "profiles" / "cross_sim.csv")
+    if reuse:
+        six = {n.partition(SEP)[0] for n in names}
+        rows += [r for r in chk.read_claims_csv(main_rows) if r["backend"] in six]
+        if (out / "cross_sim.csv").is_file():
+            cross += chk.read_claims_csv(out / "cross_sim.csv")
     errors = ["/".join(e[0].split("/")[:2]) if isinstance(e[0], str) else str(e[0]) for e in s["errors"]]
     wall = time.perf_counter() - t0
     write_table(out, profile_table(rows, cross, errors), wall, notes)
