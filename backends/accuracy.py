@@ -5,6 +5,9 @@ Erez, Tassa & Todorov (ICRA 2015) and SimBenchmark.  Each engine and profile run
 each timestep, and the error is measured against the reference plant (Pinocchio ABA)
 at a fine step ``--fine-ms`` (default 0.05 ms):
 
+Profiles are those of docs/BACKENDS.md; ``normalised+implicitfast`` and ``normalised+RK4`` are MuJoCo's
+other integrators (``integrator=``) on the normalised model.
+
 * ``free``: a passive swing under gravity from ``Q0`` (zero torque, no friction).
   The error is the max |q - q_fine| over the samples every 2 ms.  ``energy_drift``
   is max |E(t) - E(0)| / max KE(t), with E = KE + PE of the shared Pinocchio model
@@ -37,8 +40,18 @@ from core.errors import InvalidParameter
 Q0 = np.array([0.0, -1.2, 1.4, -1.8, -1.5708, 0.0])
 SAMPLE = 2e-3  # s: every dt of the study divides it
 K_E, B_E, F_PRESS, GAP = 3500.0, 20.0, 20.0, 2e-3
-PROFILES = {"reference": ("normalised",), "mujoco": ("normalised", "native", "defaults"),
+PROFILES = {"reference": ("normalised",),
+            "mujoco": ("normalised", "normalised+implicitfast", "normalised+RK4", "native", "defaults"),
             "pybullet": ("normalised", "native", "defaults"), "dart": ("normalised", "native", "defaults")}
+#: "PROFILE+INTEGRATOR" rows: the engine's other integrators (MuJoCo's; DART 6 has one, PyBullet's multibody one)
+
+
+def _options(engine: str, label: str) -> dict:
+    prof, _, integ = label.partition("+")
+    kw = {"profile": prof} if engine != "reference" else {}
+    if integ:
+        kw["integrator"] = integ
+    return kw
 COLUMNS = ["engine", "profile", "case", "dt", "status", "error", "error_unit", "wall_us_per_sim_s",
            "energy_drift", "penetration_max"]
 
@@ -52,7 +65,7 @@ def _plane(model):
 
 def run_case(engine: str, profile: str, case: str, dt: float, T: float, substeps: int = 1) -> dict:
     """One run; returns the sampled signal (q rows or contact force), energies and wall time."""
-    kw = {"profile": profile} if engine != "reference" else {}
+    kw = _options(engine, profile)
     if substeps > 1:
         kw["substeps"] = substeps
     contact = None
