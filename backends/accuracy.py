@@ -142,6 +142,11 @@ def study(engines, dts, T: float, fine: float) -> list[dict]:
     return rows
 
 
+_COLOR = {"reference": "k", "mujoco": "C0", "pybullet": "C1", "dart": "C2"}
+_MARK = {"normalised": "o", "native": "s", "defaults": "^", "normalised+implicitfast": "v", "normalised+RK4": "D"}
+_LS = {"normalised": "-", "native": "--", "defaults": ":", "normalised+implicitfast": "-.", "normalised+RK4": "-"}
+
+
 def write(rows: list[dict], out: str) -> tuple[str, str]:
     import matplotlib
 
@@ -152,20 +157,22 @@ def write(rows: list[dict], out: str) -> tuple[str, str]:
     df = pd.DataFrame(rows, columns=COLUMNS)
     csv = os.path.join(out, "accuracy.csv")
     df.to_csv(csv, index=False)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8), constrained_layout=True)
     for i, case in enumerate(("free", "press")):
         sub = df[(df.case == case) & (df.status == "ok")]
         unit = "rad" if case == "free" else "N"
         for (eng, prof), g in sub.groupby(["engine", "profile"], sort=True):
             g = g.sort_values("dt")
             lab = f"{eng} / {prof}"
-            axes[i, 0].loglog(g.dt * 1e3, g.error.clip(lower=1e-16), "o-", label=lab)
-            axes[i, 1].loglog(g.wall_us_per_sim_s / 1e6, g.error.clip(lower=1e-16), "o-", label=lab)
+            st = dict(color=_COLOR.get(eng, "0.5"), marker=_MARK.get(prof, "x"), ls=_LS.get(prof, "-"), ms=4, lw=1)
+            axes[i, 0].loglog(g.dt * 1e3, g.error.clip(lower=1e-16), label=lab, **st)
+            axes[i, 1].loglog(g.wall_us_per_sim_s / 1e6, g.error.clip(lower=1e-16), label=lab, **st)
         axes[i, 0].set(xlabel="timestep (ms)", ylabel=f"max error vs fine reference ({unit})",
                        title=f"{case}: error vs timestep")
         axes[i, 1].set(xlabel="wall time per simulated second (s)", ylabel=f"max error ({unit})",
                        title=f"{case}: error vs wall time")
-    axes[0, 1].legend(fontsize=7, ncol=2)
+    axes[0, 1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False,
+                      title="colour: engine; marker, line: profile", title_fontsize=7)
     png = os.path.join(out, "accuracy.png")
     fig.savefig(png, dpi=120)
     plt.close(fig)
