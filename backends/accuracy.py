@@ -188,8 +188,10 @@ def report_section(csv_path) -> str:
     dts = sorted(df.dt.unique())
     L = ["## Speed-accuracy study (`python -m backends.accuracy --out results`)", "",
          "Error against the reference plant at a fine step, per engine and profile (docs/BACKENDS.md defines every "
-         "metric); `accuracy.png` plots error against dt and against wall time per simulated second. Wall times "
-         "are from a shared, loaded machine: compare them within one run.", "",
+         "metric); [accuracy.png](accuracy.png) plots error against dt and against wall time per simulated second. "
+         "Wall times "
+         "are from a shared, loaded machine: compare them within one run. The fine reference is itself semi-implicit "
+         "Euler, so its own error (about the 0.1 ms row) is the floor: MuJoCo's RK4 reaches it at every dt.", "",
          "| engine | profile | case | " + " | ".join(f"dt={d * 1e3:g} ms" for d in dts)
          + " | order | wall s per sim s (largest dt) | drift / penetration |", "|" + "---|" * (len(dts) + 6)]
     for (eng, prof, case), g in df.groupby(["engine", "profile", "case"], sort=False):

@@ -200,7 +200,7 @@ def main_profiles(a) -> int:
     reuse = "normalised" in profiles and main_rows.is_file() and (out / "run.json").is_file() and not a.rerun
     if reuse:  # the main run's rows are the normalised profile: do not run them again
         run_names = [n for n in names if SEP in n]
-        notes.append(f"normalised rows: from {main_rows} (the main run; --rerun runs them again here)")
+        notes.append("normalised rows: from this folder's claims.csv (the main run; --rerun runs them again here)")
     else:
         run_names = names
     for n in notes:
