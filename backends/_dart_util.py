@@ -138,6 +138,7 @@ class NativeWorkpiece:
         dof.setSpringStiffness(self.k_joint)
         dof.setDampingCoefficient(self.b_joint)
         dof.setRestPosition(0.0)
+        self.point0, self.rest = np.asarray(surf.point, dtype=np.float64).copy(), 0.0
         dof.setCoulombFriction(0.0)
         self.skel, self.joint, self.body, self.dof = ws, joint, body, dof
         w = plant.world
@@ -151,13 +152,13 @@ class NativeWorkpiece:
 
     def change(self, contact) -> None:
         """A moved (same normal) or stiffened workpiece: the joint's parent transform and the spring (same mass)."""
-        import dartpy as dart
-
         from backends._contact_change import same_plane_point
 
-        T = dart.math.Isometry3()
-        T.set_translation(same_plane_point(self.plant.contact, contact))
-        self.joint.setTransformFromParentBodyNode(T)
+        # the plane's offset along its normal becomes the spring's rest position: the plate is carried by the
+        # spring, so the contact force is k (x_plate - rest), as (38) against the moved plane.  (Teleporting the
+        # joint's parent frame instead made DART's rigid contact open and close every step of a ramp.)
+        self.rest = float((same_plane_point(self.plant.contact, contact) - self.point0) @ self.n)
+        self.dof.setRestPosition(self.rest)
         _, k, b = spring_mapping(contact.k_e, contact.b_e, self.plant.dt, self.mass, self.plant.contact_compensation)
         self.k_e, self.b_e, self.k_joint, self.b_joint = contact.k_e, contact.b_e, k, b
         self.dof.setSpringStiffness(k)
@@ -166,6 +167,7 @@ class NativeWorkpiece:
     def reset(self) -> None:
         s = self.skel
         s.resetPositions()
+        s.setPositions(np.array([self.rest]))  # at rest at the plane of the current contact
         s.resetVelocities()
         s.resetAccelerations()
         s.resetGeneralizedForces()

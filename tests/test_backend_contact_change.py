@@ -66,3 +66,24 @@ def test_native_contact_cannot_be_switched_or_turned_mid_run(engine):
             p.contact = Contact(Plane(top, DOWN), 3500.0, 0.0, mode="native")
         p.contact = None  # analytic contact changes freely
         p.contact = Contact(Plane(top, DOWN), 5000.0, 0.0)
+
+
+def test_a_receding_workpiece_ramp_keeps_contact(engine):
+    """Fig. 10c's event on native contact: the plane recedes 10 mm over 0.2 s under a 15 N press.  The force
+    dips (the tool must catch up) but contact never opens: measured minima 6.6-6.7 N on every engine (DART gave
+    0 N, contact opening and closing every step, when the workpiece frame was teleported instead)."""
+    model = RobotModel()
+    top = model.fk(Q0)[0] + 1e-3 * DOWN
+    with backends.make(engine, contact=Contact(Plane(top, DOWN), 3500.0, 0.0), profile="native") as p:
+        p.reset(Q0)
+        f = []
+        for k in range(900):
+            st = p.state()
+            J = model.jacobian(st.q)[:3]
+            p.step(model.gravity(st.q) + J.T @ (15.0 * DOWN - 100.0 * (J @ st.qd)) - st.qd)
+            if 300 <= k < 500:
+                p.contact = Contact(Plane(top + 0.01 * (k - 299) / 200 * DOWN, DOWN), 3500.0, 0.0)
+            f.append(p.contact_force_true() @ DOWN)
+    f = np.array(f)
+    assert f[300:].min() > 5.0
+    assert f[-1] == pytest.approx(15.0, rel=2e-2)
