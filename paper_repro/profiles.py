@@ -32,7 +32,7 @@ __all__ = ["parse_profiles", "expand", "profile_table", "write_table", "section"
 PROFILE_FIGURES = ("fig8", "fig10", "fig15")  # the scenarios that run on the 6-DOF plants
 TABLE_COLUMNS = ("claim_id", "variant", "paper_value", "unit", "dt", "n_runs", "min", "max", "band", "rel_band",
                  "engine_sensitive", "verdicts", *[f"{p}_{k}" for p in PROFILES for k in ("min", "max", "verdicts")],
-                 "normalised_max_abs_delta_vs_reference", "values", "failed_jobs")
+                 "normalised_max_abs_delta_vs_reference", "deviates_on", "values", "failed_jobs")
 
 
 def parse_profiles(text) -> list[str]:
@@ -113,7 +113,8 @@ def profile_table(rows, cross=None, errors=()) -> list[dict]:
                "dt": ";".join(sorted(dts.get((cid, var), ()))), "n_runs": len(rs), "min": repr(lo), "max": repr(hi),
                "band": repr(hi - lo), "rel_band": repr((hi - lo) / mean) if mean and math.isfinite(mean) else "",
                "engine_sensitive": len(verdicts) > 1, "verdicts": _counts(r["verdict"] for _, _, r in rs),
-               "values": ";".join(f"{e}/{p}={r['measured']}" for e, p, r in rs), "failed_jobs": failed}
+               "values": ";".join(f"{e}/{p}={r['measured']}" for e, p, r in rs), "failed_jobs": failed,
+               "deviates_on": ";".join(f"{e}/{p}" for e, p, r in rs if r["verdict"] == "deviates")}
         for p in PROFILES:
             sub = [(e, r) for e, pp, r in rs if pp == p]
             pv = [_f(r["measured"]) for _, r in sub if math.isfinite(_f(r["measured"]))]
@@ -163,13 +164,20 @@ def section(table: list[dict], seconds: float | None = None, notes=()) -> str:
     if fails:
         L += [f"- jobs that failed (no rows; see profiles/REPORT.md): {', '.join(sorted(fails))}"]
     L += ["", "| claim | variant | paper | band min | band max | normalised max abs(delta) vs reference | "
-          "native min-max | defaults min-max | verdicts | engine sensitive |", "|" + "---|" * 10]
+          "native min-max | defaults min-max | verdicts | engine sensitive (deviates on) |", "|" + "---|" * 10]
     for r in sorted(table, key=lambda r: (str(r["engine_sensitive"]) != "True", r["claim_id"], r["variant"])):
         L.append(f"| {r['claim_id']} | {r['variant']} | {_g(r['paper_value'])} {r['unit']} | {_g(r['min'])} | "
                  f"{_g(r['max'])} | {_g(r['normalised_max_abs_delta_vs_reference'], 2)} | "
                  f"{_g(r['native_min'])}-{_g(r['native_max'])} | {_g(r['defaults_min'])}-{_g(r['defaults_max'])} | "
-                 f"{r['verdicts']} | {'**yes**' if str(r['engine_sensitive']) == 'True' else 'no'} |")
+                 f"{r['verdicts']} | {_sens(r)} |")
     return "\n".join(L) + "\n"
+
+
+def _sens(r) -> str:
+    if str(r["engine_sensitive"]) != "True":
+        return "no"
+    dev = r["deviates_on"].split(";")
+    return "**yes**" + (f" ({', '.join(dev)})" if len(dev) <= 5 else f" ({len(dev)} runs)")
 
 
 def main_profiles(a) -> int:
