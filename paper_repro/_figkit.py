@@ -15,8 +15,17 @@ STYLE = {"reference": "-", "mujoco": "--", "pybullet": "-.", "dart": ":"}
 VERDICT_COLOR = {"reproduced": "tab:green", "deviates": "tab:red", "mixed": "tab:orange"}
 
 
-def _style(plant: str) -> str:
-    return STYLE.get(plant.partition("@")[0], (0, (1, 2)))
+#: ENGINE@PROFILE plants (``python -m paper_repro profiles``): one dash pattern per engine and profile
+_PROFILE_STYLE = {("mujoco", "native"): (0, (6, 1)), ("pybullet", "native"): (0, (3, 1, 1, 1)),
+                  ("dart", "native"): (0, (1, 1)), ("mujoco", "defaults"): (0, (8, 2, 1, 2)),
+                  ("pybullet", "defaults"): (0, (3, 3)), ("dart", "defaults"): (0, (2, 1, 2, 4))}
+
+
+def _style(plant: str):
+    eng, _, prof = plant.partition("@")
+    if prof:
+        return _PROFILE_STYLE.get((eng, prof), (0, (1, 3)))
+    return STYLE.get(eng, (0, (1, 2)))
 
 
 def plant_handles(plants, suffix: str = "") -> list:
@@ -65,7 +74,9 @@ def verdict_summary(rows, cid, variant="primary") -> tuple[str, str]:
         rng = "" if not vals else (f" {min(vals):.3g}" if max(vals) - min(vals) <= 1e-9 * max(1.0, abs(max(vals)))
                                    else f" {min(vals):.3g}–{max(vals):.3g}")
         plants = sorted({r["backend"] for r in group})
-        parts.append(f"{v} on {', '.join(plants)}{rng}")
+        where = (f"all {len(plants)} plants" if len(seen) == 1 and len(plants) > 3 else
+                 ", ".join(plants) if len(plants) <= 4 else f"{len(plants)} plants")
+        parts.append(f"{v} on {where}{rng}")
     kind = next(iter(seen)) if len(seen) == 1 else "mixed"
     return kind, "; ".join(parts)
 

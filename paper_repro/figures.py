@@ -45,13 +45,22 @@ class _Ctx:
 
     def trace(self, name):
         p = self.out / "traces" / trace_file(name)
+        if not p.exists() and self.out.name == "profiles" and (self.out.parent / "run.json").is_file():
+            p = self.out.parent / "traces" / trace_file(name)  # the main run's normalised plants and reference
         return read_trace(p) if p.exists() else None
 
     def plants(self, prefix):
-        """[(plant, trace)] of every 6-DOF plant with a ``{prefix}_{plant}`` trace, the reference first."""
+        """[(plant, trace)] of every 6-DOF plant with a ``{prefix}_{plant}`` trace, the reference first, then the
+        engines, then ENGINE@PROFILE plants (``--profile`` runs)."""
         import backends
 
-        out = [(b, self.trace(f"{prefix}_{b}")) for b in backends.available()]
+        names = list(backends.available())
+        td = self.out / "traces"
+        if td.is_dir():
+            reg = set(backends.registered())
+            extra = sorted({p.name[len(prefix) + 1:].split(".")[0] for p in td.glob(f"{prefix}_*@*")})
+            names += [n for n in extra if n.partition("@")[0] in reg]
+        out = [(b, self.trace(f"{prefix}_{b}")) for b in names]
         return [(b, df) for b, df in out if df is not None]
 
     def band(self, ax, cid, what, unit="", variant="primary"):
@@ -163,12 +172,11 @@ def _fig9(c):
 def _fig10(c):
     if all(c.trace(f"fig10{case}_inverse_step") is None for case in "abcd"):
         return None  # Fig. 10 did not run (a subset run): no blank figure
-    import backends
     from paper_repro.scenarios.fig10 import T_EV, T
 
     fig = plt.figure(figsize=(15, 15), constrained_layout=True)
     gs = fig.add_gridspec(4, 2, height_ratios=(3, 1, 3, 1))
-    six = [b for b in backends.available() if c.trace(f"fig10a_{b}") is not None]
+    six = [b for b, _ in c.plants("fig10a")]
     for i, case in enumerate("abcd"):
         ax = fig.add_subplot(gs[2 * (i // 2), i % 2])
         axr = fig.add_subplot(gs[2 * (i // 2) + 1, i % 2], sharex=ax)

@@ -43,6 +43,7 @@ def folder(tmp_path_factory):
         g.update({f"q{j}": 0.1 * j + 0 * T for j in range(1, 7)})
         g.update({f"e{j}_deg": -0.75 * np.exp(-T) * (j % 2 * 2 - 1) for j in range(1, 7)})
         put(f"grinding_avic_{b}", g)
+    put("grinding_avic_dart@native", {**g, "emax_deg": e + 0.02})  # a --profile plant
     return out
 
 
@@ -105,5 +106,15 @@ def test_fig16_17_draws_the_bound_at_both_signs(folder):
     try:
         ys = sorted(line.get_ydata()[0] for line in fig.axes[2].get_lines() if str(line.get_gid()).startswith("bound"))
         assert ys == [-0.4, 0.4]
+    finally:
+        plt.close(fig)
+
+
+def test_profile_plants_are_overlaid_too(folder):
+    fig = figures.build("grinding_joint_error", folder, ROWS)
+    try:
+        labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        assert "dart@native" in labels
+        assert len(fig.axes[1].get_lines()) == len(_plants()) + 1  # zero line + every plant but the reference
     finally:
         plt.close(fig)
