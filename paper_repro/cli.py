@@ -191,16 +191,6 @@ def main(argv=None) -> int:
                    help="engine profiles to run the 6-DOF plants under: normalised (default), native, defaults "
                         "(docs/BACKENDS.md); each engine runs once per profile as ENGINE@PROFILE; the reference "
                         "plant has only normalised")
-    pp = sub.add_parser("profiles", help="the claims across engines x profiles into OUT/profiles.csv (+ OUT/profiles/)",
-                        description="Run the 6-DOF scenarios on every installed engine under every engine profile "
-                                    "into OUT/profiles/ and write the profile table OUT/profiles.csv and .md; "
-                                    "rewrites OUT/REPORT.md if OUT is a results folder. Run it after `run`.")
-    pp.add_argument("--out", default="results", help="folder to write into (default: results)")
-    pp.add_argument("--profile", default=None, metavar="NAME[,NAME]", help="profiles (default: all three)")
-    pp.add_argument("--backend", nargs="+", action="extend", help="engines (default: every installed one)")
-    pp.add_argument("--jobs", type=_jobs, default=1, help="worker processes (default: 1)")
-    pp.add_argument("--quiet", action="store_true", help="no progress bar")
-    pp.add_argument("--rerun", action="store_true", help="run the normalised profile again even if OUT holds a run")
     sub.add_parser("list", help="list the claims and the jobs")
     rp = sub.add_parser("report", help="rewrite REPORT.md from an existing results folder")
     rp.add_argument("--out", default="results", help="existing results folder (default: results)")
@@ -209,13 +199,11 @@ def main(argv=None) -> int:
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     from paper_repro.sweep.cli import add_parser as _add_sweep  # issue 8: the reconstruction sweep
     _add_sweep(sub)
+    from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
+    _add_profiles(sub)
     a = p.parse_args(argv)
-    if a.cmd == "sweep":
+    if a.cmd in ("sweep", "profiles"):
         return a.func(a)
-    if a.cmd == "profiles":
-        from paper_repro.profiles import main_profiles
-
-        return main_profiles(a)
     return {"run": _run, "list": _list, "report": _report, "calibrate": _calibrate}[a.cmd](a)
 
 

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from backends._profiles import PROFILES, SEP, check, plant_name
 
-__all__ = ["parse_profiles", "expand", "profile_table", "write_table", "section", "main_profiles",
+__all__ = ["add_parser", "parse_profiles", "expand", "profile_table", "write_table", "section", "main_profiles",
            "PROFILE_FIGURES", "TABLE_COLUMNS"]
 
 PROFILE_FIGURES = ("fig8", "fig10", "fig15")  # the scenarios that run on the 6-DOF plants
@@ -178,6 +178,23 @@ def _sens(r) -> str:
         return "no"
     dev = r["deviates_on"].split(";")
     return "**yes**" + (f" ({', '.join(dev)})" if len(dev) <= 5 else f" ({len(dev)} runs)")
+
+
+def add_parser(sub) -> None:
+    """The ``profiles`` subcommand of ``python -m paper_repro``."""
+    from paper_repro._cli_checks import positive_jobs
+
+    pp = sub.add_parser("profiles", help="the claims across engines x profiles into OUT/profiles.csv (+ OUT/profiles/)",
+                        description="Run the 6-DOF scenarios on every installed engine under every engine profile "
+                                    "into OUT/profiles/ and write the profile table OUT/profiles.csv and .md; "
+                                    "rewrites OUT/REPORT.md if OUT is a results folder. Run it after `run`.")
+    pp.add_argument("--out", default="results", help="folder to write into (default: results)")
+    pp.add_argument("--profile", default=None, metavar="NAME[,NAME]", help="profiles (default: all three)")
+    pp.add_argument("--backend", nargs="+", action="extend", help="engines (default: every installed one)")
+    pp.add_argument("--jobs", type=positive_jobs, default=1, help="worker processes (default: 1)")
+    pp.add_argument("--quiet", action="store_true", help="no progress bar")
+    pp.add_argument("--rerun", action="store_true", help="run the normalised profile again even if OUT holds a run")
+    pp.set_defaults(func=main_profiles)
 
 
 def main_profiles(a) -> int:

@@ -97,3 +97,8 @@ def test_cross_sim_profile_dt_columns_and_one_delta_column(tmp_path):
     assert norm["engine_sensitive"] is False
     assert float(nat["mujoco"]) == 21.0 and float(nat["pybullet"]) == 17.5 and "reference" not in nat
     assert nat["engine_sensitive"] is True and (float(nat["min"]), float(nat["max"])) == (17.5, 21.0)
+
+
+def test_profiles_command_rejects_an_unknown_profile_before_running(tmp_path, capsys):
+    assert cli.main(["profiles", "--out", str(tmp_path / "o"), "--profile", "nativ"]) == 2
+    assert "did you mean 'native'" in capsys.readouterr().err and not (tmp_path / "o").exists()
