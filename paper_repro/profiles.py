@@ -136,13 +136,13 @@ def _counts(verdicts) -> str:
     return ";".join(f"{k}:{n}" for k, n in sorted(c.items()))
 
 
-def write_table(out: Path, table: list[dict], seconds: float | None, notes=()) -> None:
+def write_table(out: Path, table: list[dict], seconds: float | None, notes=(), profiles=PROFILES) -> None:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(TABLE_COLUMNS), extrasaction="ignore")
     w.writeheader()
     w.writerows(table)
     (Path(out) / "profiles.csv").write_text(buf.getvalue())
-    (Path(out) / "profiles.md").write_text(section(table, seconds, notes))
+    (Path(out) / "profiles.md").write_text(section(table, seconds, notes, profiles))
 
 
 def _g(s, nd=4) -> str:
@@ -150,12 +150,12 @@ def _g(s, nd=4) -> str:
     return "" if not math.isfinite(v) else f"{v:.{nd}g}"
 
 
-def section(table: list[dict], seconds: float | None = None, notes=()) -> str:
+def section(table: list[dict], seconds: float | None = None, notes=(), profiles=PROFILES) -> str:
     """The REPORT.md section of the profile table."""
     sens = [r for r in table if str(r["engine_sensitive"]) == "True"]
     L = ["## Engine profiles: the claims across engines x profiles", "",
          "Made by `python -m paper_repro profiles --out results` (the 6-DOF scenarios on every engine under the "
-         "`normalised`, `native` and `defaults` profiles of docs/BACKENDS.md; full run in `profiles/`, table in "
+         f"{', '.join(f'`{p}`' for p in profiles)} profiles of docs/BACKENDS.md; full run in `profiles/`, table in "
          "`profiles.csv`)" + (f", {seconds:.0f} s wall on this machine." if seconds else "."),
          f"**{len(sens)} of {len(table)}** claim/variant rows are `engine_sensitive`: their verdict differs between "
          "engines or profiles. The band is min-max of the measured value over every engine x profile run.", ""]
@@ -242,7 +242,7 @@ def main_profiles(a) -> int:
             cross += chk.read_claims_csv(out / "cross_sim.csv")
     errors = ["/".join(e[0].split("/")[:2]) if isinstance(e[0], str) else str(e[0]) for e in s["errors"]]
     wall = time.perf_counter() - t0
-    write_table(out, profile_table(rows, cross, errors), wall, notes)
+    write_table(out, profile_table(rows, cross, errors), wall, notes, profiles)
     if (out / "REPORT.md").is_file() and (out / "run.json").is_file():
         from paper_repro import report
 
