@@ -151,7 +151,7 @@ class NativeWorkpiece:
         self._xd_prev = 0.0
 
     def change(self, contact) -> None:
-        """A moved (same normal) or stiffened workpiece: the spring.s rest position and stiffness (same mass)."""
+        """A moved (same normal) or stiffened workpiece: the spring's rest position and stiffness (same mass)."""
         from backends._contact_change import same_plane_point
 
         # the plane's offset along its normal becomes the spring's rest position: the plate is carried by the
