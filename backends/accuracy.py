@@ -5,6 +5,9 @@ Erez, Tassa & Todorov (ICRA 2015) and SimBenchmark.  Each engine and profile run
 each timestep, and the error is measured against the reference plant (Pinocchio ABA)
 at a fine step ``--fine-ms`` (default 0.05 ms):
 
+Profiles are those of docs/BACKENDS.md; ``normalised+implicitfast`` and ``normalised+RK4`` are MuJoCo's
+other integrators (``integrator=``) on the normalised model.
+
 * ``free``: a passive swing under gravity from ``Q0`` (zero torque, no friction).
   The error is the max |q - q_fine| over the samples every 2 ms.  ``energy_drift``
   is max |E(t) - E(0)| / max KE(t), with E = KE + PE of the shared Pinocchio model
@@ -37,8 +40,18 @@ from core.errors import InvalidParameter
 Q0 = np.array([0.0, -1.2, 1.4, -1.8, -1.5708, 0.0])
 SAMPLE = 2e-3  # s: every dt of the study divides it
 K_E, B_E, F_PRESS, GAP = 3500.0, 20.0, 20.0, 2e-3
-PROFILES = {"reference": ("normalised",), "mujoco": ("normalised", "native", "defaults"),
+PROFILES = {"reference": ("normalised",),
+            "mujoco": ("normalised", "normalised+implicitfast", "normalised+RK4", "native", "defaults"),
             "pybullet": ("normalised", "native", "defaults"), "dart": ("normalised", "native", "defaults")}
+#: "PROFILE+INTEGRATOR" rows: the engine's other integrators (MuJoCo's; DART 6 has one, PyBullet's multibody one)
+
+
+def _options(engine: str, label: str) -> dict:
+    prof, _, integ = label.partition("+")
+    kw = {"profile": prof} if engine != "reference" else {}
+    if integ:
+        kw["integrator"] = integ
+    return kw
 COLUMNS = ["engine", "profile", "case", "dt", "status", "error", "error_unit", "wall_us_per_sim_s",
            "energy_drift", "penetration_max"]
 
@@ -52,7 +65,7 @@ def _plane(model):
 
 def run_case(engine: str, profile: str, case: str, dt: float, T: float, substeps: int = 1) -> dict:
     """One run; returns the sampled signal (q rows or contact force), energies and wall time."""
-    kw = {"profile": profile} if engine != "reference" else {}
+    kw = _options(engine, profile)
     if substeps > 1:
         kw["substeps"] = substeps
     contact = None
@@ -129,6 +142,11 @@ def study(engines, dts, T: float, fine: float) -> list[dict]:
     return rows
 
 
+_COLOR = {"reference": "k", "mujoco": "C0", "pybullet": "C1", "dart": "C2"}
+_MARK = {"normalised": "o", "native": "s", "defaults": "^", "normalised+implicitfast": "v", "normalised+RK4": "D"}
+_LS = {"normalised": "-", "native": "--", "defaults": ":", "normalised+implicitfast": "-.", "normalised+RK4": "-"}
+
+
 def write(rows: list[dict], out: str) -> tuple[str, str]:
     import matplotlib
 
@@ -139,24 +157,55 @@ def write(rows: list[dict], out: str) -> tuple[str, str]:
     df = pd.DataFrame(rows, columns=COLUMNS)
     csv = os.path.join(out, "accuracy.csv")
     df.to_csv(csv, index=False)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8), constrained_layout=True)
     for i, case in enumerate(("free", "press")):
         sub = df[(df.case == case) & (df.status == "ok")]
         unit = "rad" if case == "free" else "N"
         for (eng, prof), g in sub.groupby(["engine", "profile"], sort=True):
             g = g.sort_values("dt")
             lab = f"{eng} / {prof}"
-            axes[i, 0].loglog(g.dt * 1e3, g.error.clip(lower=1e-16), "o-", label=lab)
-            axes[i, 1].loglog(g.wall_us_per_sim_s / 1e6, g.error.clip(lower=1e-16), "o-", label=lab)
+            st = dict(color=_COLOR.get(eng, "0.5"), marker=_MARK.get(prof, "x"), ls=_LS.get(prof, "-"), ms=4, lw=1)
+            axes[i, 0].loglog(g.dt * 1e3, g.error.clip(lower=1e-16), label=lab, **st)
+            axes[i, 1].loglog(g.wall_us_per_sim_s / 1e6, g.error.clip(lower=1e-16), label=lab, **st)
         axes[i, 0].set(xlabel="timestep (ms)", ylabel=f"max error vs fine reference ({unit})",
                        title=f"{case}: error vs timestep")
         axes[i, 1].set(xlabel="wall time per simulated second (s)", ylabel=f"max error ({unit})",
                        title=f"{case}: error vs wall time")
-    axes[0, 1].legend(fontsize=7, ncol=2)
+    axes[0, 1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False,
+                      title="colour: engine; marker, line: profile", title_fontsize=7)
     png = os.path.join(out, "accuracy.png")
     fig.savefig(png, dpi=120)
     plt.close(fig)
     return csv, png
+
+
+def report_section(csv_path) -> str:
+    """A REPORT.md section from ``accuracy.csv``: per engine, profile and case, the error at each dt,
+    the observed order (least-squares slope of log error on log dt) and the wall time at 1 ms."""
+    import pandas as pd
+
+    df = pd.read_csv(csv_path)
+    dts = sorted(df.dt.unique())
+    L = ["## Speed-accuracy study (`python -m backends.accuracy --out results`)", "",
+         "Error against the reference plant at a fine step, per engine and profile (docs/BACKENDS.md defines every "
+         "metric); [accuracy.png](accuracy.png) plots error against dt and against wall time per simulated second. "
+         "Wall times "
+         "are from a shared, loaded machine: compare them within one run. The fine reference is itself semi-implicit "
+         "Euler, so its own error (about the 0.1 ms row) is the floor: MuJoCo's RK4 reaches it at every dt.", "",
+         "| engine | profile | case | " + " | ".join(f"dt={d * 1e3:g} ms" for d in dts)
+         + " | order | wall s per sim s (largest dt) | drift / penetration |", "|" + "---|" * (len(dts) + 6)]
+    for (eng, prof, case), g in df.groupby(["engine", "profile", "case"], sort=False):
+        g = g.set_index("dt")
+        ok = g[(g.status == "ok") & (g.error > 0)]
+        order = ""
+        if len(ok) >= 2:
+            order = f"{np.polyfit(np.log(ok.index.to_numpy()), np.log(ok.error.to_numpy()), 1)[0]:.2f}"
+        cells = [(f"{g.error[d]:.2g}" if g.status[d] == "ok" else g.status[d]) if d in g.index else "" for d in dts]
+        extra = g.energy_drift if case == "free" else g.penetration_max
+        L.append(f"| {eng} | {prof} | {case} | " + " | ".join(cells) + f" | {order} | "
+                 f"{g.wall_us_per_sim_s[dts[-1]] / 1e6:.3g} | {np.nanmax(extra.to_numpy()):.2g} |"
+                 if dts[-1] in g.index else "")
+    return "\n".join(L) + "\n"
 
 
 def _floats(text: str) -> list[float]:

@@ -33,6 +33,11 @@ def _run(a) -> int:
         out = chk.check_out_dir(a.out)
         requested = chk.check_backends(a.backend)
         robot = _robot(a)  # --robot/--tool-frame: your own arm (paper_repro/robot_task.py); None otherwise
+        from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
+
+        requested, notes = expand(requested, parse_profiles(a.profile) if a.profile else None)
+        for n in notes:
+            print(f"note: {n}")
         todo = plan(a.figure, requested, robot)
         empty = chk.zero_job_plants(requested, todo)
         if empty:
@@ -257,6 +262,10 @@ def main(argv=None) -> int:
     r.add_argument("--sweep", default=str(Path(__file__).resolve().parents[1] / "results"),
                    help="folder holding the sweep output (SWEEP/sweep/meta.json, readings.csv) for --reading "
                         "(default: the repository's results)")
+    r.add_argument("--profile", nargs="+", action="extend", metavar="NAME[,NAME]",
+                   help="engine profiles to run the 6-DOF plants under: normalised (default), native, defaults "
+                        "(docs/BACKENDS.md); each engine runs once per profile as ENGINE@PROFILE; the reference "
+                        "plant has only normalised")
     sub.add_parser("list", help="list the claims and the jobs")
     rp = sub.add_parser("report", help="rewrite REPORT.md from an existing results folder")
     rp.add_argument("--out", default="results", help="existing results folder (default: results)")
@@ -265,8 +274,10 @@ def main(argv=None) -> int:
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     from paper_repro.sweep.cli import add_parser as _add_sweep  # issue 8: the reconstruction sweep
     _add_sweep(sub)
+    from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
+    _add_profiles(sub)
     a = p.parse_args(argv)
-    if a.cmd == "sweep":
+    if a.cmd in ("sweep", "profiles"):
         return a.func(a)
     return {"run": _run, "list": _list, "report": _report, "calibrate": _calibrate}[a.cmd](a)
 
