@@ -60,7 +60,7 @@ N_SEG = int(round(ISO4288_SAMPLING_LENGTH / DS))  # bins per ISO 4288 sampling l
 CONTROLLERS = ("basic", "aic", "avic")
 PAPER_RA = {"experiment.roughness": 0.4, "abstract.roughness": 0.7, "conclusion.roughness": 0.8}
 HOOK_ENV = "HFPC_ROUGHNESS_HOOK"
-T_NOTE = "4 s long (first contact only), so their maps cover only the start of the path"
+T_NOTE = "30 s long like AVIC (issue 10), so every map covers the whole path"
 
 
 def roughness_hook():

@@ -14,6 +14,7 @@ import numpy as np
 
 from core.errors import InvalidParameter, InvalidShape
 from core.process.preston import RemovalGrid
+from core.process.signals import SIGNAL_METRICS
 
 __all__ = ["centre_profile", "band_lengths", "segment_std", "apply_roughness_hook", "PROFILE_METRICS",
            "ISO4288_SAMPLING_LENGTH"]
@@ -156,3 +157,4 @@ PROFILE_METRICS = {
     "max_abs_dev_finite": _max_abs_dev_finite,
     "segment_std": _segment_std_metric,
 }
+PROFILE_METRICS.update(SIGNAL_METRICS)  # the grinding claims' domain / vibration metrics (core.process.signals)

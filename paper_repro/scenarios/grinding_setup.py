@@ -1,0 +1,177 @@
+"""Set-up of the grinding runs (Figs. 15-18): tasks per path variant, the sweep's readings through ctx, one run.
+
+Path variants (``grinding_path`` axis of paper_repro/space.toml, plus the curved face):
+
+* ``straight`` (primary, the literal reading): Fig. 15's "the robot executed spatial linear
+  motion" on the inclined spoke face: ``GrindingTask.spoke(lateral=0)``, seven collinear
+  surface points, so the cubic spline is a straight line;
+* ``spline_bulge``: the earlier primary, a spline through seven surface points with a
+  10 mm lateral bulge (the "cubic-spline interpolation of surface points ... along the
+  curved surface" of the set-up text);
+* ``curved``: a curved spoke face (ours, for "nearly constant normal grinding force even on
+  inclined and curved spoke surfaces"): the same 15 deg inclination plus a convex curvature
+  of radius ``R_CURVED`` = 0.5 m along the path (10 mm sag over the 0.2 m path), as a
+  ``core.force.contact.SplineSurface`` height field; the path runs through seven points ON
+  that surface (the compiled step follows the local normal through ``task.frame_table``).
+
+ctx keys read by :func:`run_one` (every key optional; a bad value is ``InvalidParameter``):
+``cal`` (calibration), ``grinding_disturbance`` (``normal`` | ``tangential`` | ``tool_moment``
+| ``joint_torque``), ``grinding_path`` (``straight`` | ``spline_bulge``), ``process`` (a
+``core.process.ProcessDisturbance`` or None), ``nftsmc`` (overrides of
+``NFTSMCParams.paper_fig8``: the ``conv13`` and ``nftsmc_fig8`` readings).
+
+Disturbance directions (``grinding_disturbance``; magnitudes ours, the paper prints only the
+times): ``normal`` a 20 N pull at the tool along the outward normal; ``tangential`` a 20 N push
+off the path in the surface plane (along n x path tangent); ``tool_moment`` a 2 N m moment
+(20 N on a 0.1 m lever, ours) about that same in-plane axis; ``joint_torque`` the Figs. 8-9
+joint torques (10, 10, 5, 2, 2, 1) N m.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from core.errors import InvalidParameter
+
+__all__ = ["PATHS", "DISTURBANCES", "task", "reading", "disturbances", "run_one", "R_CURVED"]
+
+DT, FD, KE = 1e-3, 25.0, 3500.0
+T_LONG = 30.0
+T_APPROACH = 1.0
+D1, D1_LEN, D2, D2_LEN = 7.0, 2.0, 26.5, 1.5
+F_DIST, LEVER = 20.0, 0.1
+TAU_DIST = (10.0, 10.0, 5.0, 2.0, 2.0, 1.0)  # the Figs. 8-9 joint-torque disturbance (fig8_9.TAU_DIST)
+PATHS = ("straight", "spline_bulge", "curved")
+DISTURBANCES = ("normal", "tangential", "tool_moment", "joint_torque")
+R_CURVED = 0.5  # m, radius of the curved face along the path (ours)
+ANGLE_DEG, LENGTH, CENTRE = 15.0, 0.20, (0.50, 0.11, 0.20)
+
+
+def _curved_task(**kw):
+    from core.force.contact import SplineSurface
+    from core.task import CubicPath, GrindingTask
+
+    a = math.radians(ANGLE_DEG)
+    cx, cy, cz = CENTRE
+
+    def h(x):
+        u = x - cx
+        return cz - math.tan(a) * u - u * u / (2 * R_CURVED)
+
+    xs = cx + np.linspace(-0.16, 0.16, 33)
+    ys = cy + np.linspace(-0.05, 0.05, 6)
+    surface = SplineSurface(xs, ys, np.array([[h(x)] * ys.size for x in xs]))
+    # seven points on the face, equally spaced in x over the inclined path's 0.2 m x-extent
+    px = cx + np.linspace(-0.5, 0.5, 7) * LENGTH * math.cos(a)
+    pts = np.column_stack([px, np.full(px.size, cy), [h(x) for x in px]])
+    return GrindingTask(surface, CubicPath(pts, kw["t_approach"], kw["path_time"]), f_d=kw["f_d"],
+                        duration=kw["duration"])
+
+
+_TASKS: dict = {}
+
+
+def task(path: str = "straight"):
+    """The grinding task of ``path`` (cached: tasks are immutable)."""
+    from core.task import GrindingTask
+
+    if path not in PATHS:
+        raise InvalidParameter("grinding_path", path, f"one of {PATHS}")
+    if path not in _TASKS:
+        kw = dict(duration=T_LONG, t_approach=T_APPROACH, path_time=T_LONG - 1.5, f_d=FD)
+        if path == "curved":
+            _TASKS[path] = _curved_task(**kw)
+        else:
+            _TASKS[path] = GrindingTask.spoke(angle_deg=ANGLE_DEG, length=LENGTH, centre=CENTRE,
+                                              lateral=0.0 if path == "straight" else 0.01, **kw)
+    return _TASKS[path]
+
+
+_KEYS = ("cal", "grinding_disturbance", "grinding_path", "process", "nftsmc")
+
+
+def reading(ctx) -> dict:
+    """The validated grinding reading of ``ctx`` (defaults: the literal reading)."""
+    ctx = dict(ctx or {})
+    unknown = sorted(k for k in ctx if k not in _KEYS)
+    if unknown:
+        raise InvalidParameter("ctx", unknown, f"keys among {_KEYS}")
+    out = {"cal": ctx.get("cal"), "disturbance": ctx.get("grinding_disturbance", "normal"),
+           "path": ctx.get("grinding_path", "straight"), "process": ctx.get("process"),
+           "nftsmc": dict(ctx.get("nftsmc") or {})}
+    if out["disturbance"] not in DISTURBANCES:
+        raise InvalidParameter("grinding_disturbance", out["disturbance"], f"one of {DISTURBANCES}")
+    if out["path"] not in PATHS[:2]:
+        raise InvalidParameter("grinding_path", out["path"], f"one of {PATHS[:2]} (the primary path)")
+    return out
+
+
+def disturbances(tk, direction: str):
+    """The two disturbance windows of the paper (7 s for 2 s, 26.5 s for 1.5 s) in ``direction``."""
+    from core.runner import Disturbance
+
+    n = np.asarray(tk.normal, dtype=float)
+    lat = np.cross(n, tk.tangent)
+    lat /= np.linalg.norm(lat)
+    kw = {}
+    if direction == "normal":
+        kw["wrench"] = np.concatenate([-F_DIST * n, np.zeros(3)])
+    elif direction == "tangential":
+        kw["wrench"] = np.concatenate([F_DIST * lat, np.zeros(3)])
+    elif direction == "tool_moment":
+        kw["wrench"] = np.concatenate([np.zeros(3), F_DIST * LEVER * lat])
+    elif direction == "joint_torque":
+        kw["tau"] = TAU_DIST
+    else:
+        raise InvalidParameter("grinding_disturbance", direction, f"one of {DISTURBANCES}")
+    return [Disturbance(D1, D1_LEN, **kw), Disturbance(D2, D2_LEN, **kw)]
+
+
+def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, disturbed=True, latency=False):
+    """One grinding run: (closed-loop DataFrame at 1 kHz, controller step times [ms] or None).
+
+    ``kind``: force law (basic / aic / avic); ``joint``: ``nftsmc`` (DOB-NFTSMC, the paper's)
+    or ``pid`` (DOB-PID with the Fig. 8 gains, the 42 % claim's baseline); ``path``: a
+    :data:`PATHS` entry (default: the reading's primary path).
+    """
+    import backends
+    from core.hybrid import HybridController
+    from core.model import RobotModel
+    from core.params import DOBParams, NFTSMCParams, PIDParams
+    from core.plant_models import FrictionParams, SensorParams
+    from core.runner import run_closed_loop
+    from paper_repro import removal
+    from paper_repro.scenarios.common import force_controller
+
+    tk = task(rd["path"] if path is None else path)
+    model = RobotModel()
+    q0 = tk.initial_configuration(model)
+    if joint == "nftsmc":
+        jp = NFTSMCParams.paper_fig8(**rd["nftsmc"])
+    elif joint == "pid":
+        jp = PIDParams.paper_fig8()
+    else:
+        raise InvalidParameter("joint", joint, "'nftsmc' or 'pid'")
+    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", rd["cal"]), jp, DOBParams(), dt=DT)
+    surface, on_step = removal.process_surface(tk, rd["process"], DT)  # process disturbances (opt-in)
+    plant = backends.make(backend, dt=DT, contact=backends.Contact(surface, KE, 0.0),
+                          sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
+                          friction=FrictionParams.ur5_like())
+    try:
+        dist = disturbances(tk, rd["disturbance"]) if (disturbed and T > D1) else []
+        df = run_closed_loop(plant, ctrl, T, q0, disturbances=dist, on_step=on_step)
+        lat = None
+        if latency:
+            st = plant.state()
+            out = np.zeros(6)
+            wr = plant.tool_wrench()
+            lat = np.empty(2000)
+            for i in range(lat.size):
+                t0 = time.perf_counter()
+                ctrl(T + (i + 1) * DT, st.q, st.qd, wr, out)
+                lat[i] = (time.perf_counter() - t0) * 1e3
+    finally:
+        plant.close()
+    return df, lat
