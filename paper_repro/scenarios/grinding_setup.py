@@ -35,7 +35,8 @@ import numpy as np
 
 from core.errors import InvalidParameter
 
-__all__ = ["PATHS", "DISTURBANCES", "task", "reading", "disturbances", "run_one", "R_CURVED"]
+__all__ = ["PATHS", "DISTURBANCES", "task", "reading", "disturbances", "run_one", "R_CURVED", "sweep_ctx",
+           "SWEEP_AXES"]
 
 DT, FD, KE = 1e-3, 25.0, 3500.0
 T_LONG = 30.0
@@ -175,3 +176,55 @@ def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, dis
     finally:
         plant.close()
     return df, lat
+
+
+#: space.toml axes this scenario reads (axis -> literal option) and the process axes' units
+SWEEP_AXES = {"grinding_disturbance": "normal", "grinding_path": "straight", "process_spindle": "none",
+              "process_waviness": "none", "process_stiffness": "none", "conv13": "literal",
+              "nftsmc_fig8": "m5_n5_h0.5"}
+PROCESS_WAVELENGTH = 2e-3  # m, the wavelength the process_waviness / process_stiffness axes declare
+SPINDLE_RPM = 10_000.0  # the paper's maximum spindle speed: the process_spindle axis runs at it (1st harmonic)
+
+
+def _level(axis: str, option: str, unit: str, scale: float) -> float:
+    if option == "none":
+        return 0.0
+    try:
+        if not option.endswith(unit):
+            raise ValueError(option)
+        v = float(option[: -len(unit)]) * scale
+    except ValueError:
+        raise InvalidParameter(axis, option, f"'none' or a number followed by {unit!r}") from None
+    return v
+
+
+def sweep_ctx(options: dict, cal) -> dict:
+    """ctx of this scenario under a reconstruction-space reading (axis -> option; absent axes: literal).
+
+    ``process_spindle`` ``<F>N``: :class:`core.process.Spindle` at 10,000 rpm, first harmonic
+    (166.7 Hz), force amplitude F; ``process_waviness`` ``<A>um``: waviness amplitude A at a 2 mm
+    wavelength; ``process_stiffness`` ``<d>pct``: k_e (1 + d/100 sin(2 pi s / 2 mm)); ``conv13``,
+    ``nftsmc_fig8``: the NFTSMC overrides of the Figs. 8-9 scenario (``paper_repro.sweep.apply``).
+    """
+    from core.process import Spindle
+
+    r = {k: options.get(k, v) for k, v in SWEEP_AXES.items()}
+    f_v = _level("process_spindle", r["process_spindle"], "N", 1.0)
+    a_w = _level("process_waviness", r["process_waviness"], "um", 1e-6)
+    d_k = _level("process_stiffness", r["process_stiffness"], "pct", 1e-2)
+    proc = Spindle(rpm=SPINDLE_RPM, force=f_v).disturbance(
+        waviness_amplitude=a_w, waviness_wavelength=PROCESS_WAVELENGTH, stiffness_variation=d_k,
+        stiffness_wavelength=PROCESS_WAVELENGTH)
+    nf = {}
+    if r["conv13"] == "reciprocal":
+        nf["convention"] = "reciprocal"
+    elif r["conv13"] != "literal":
+        raise InvalidParameter("conv13", r["conv13"], "'literal' or 'reciprocal'")
+    if r["nftsmc_fig8"] == "m1_n1_h0.1":
+        nf.update(m=1.0, n=1.0, h=0.1)
+    elif r["nftsmc_fig8"] != "m5_n5_h0.5":
+        raise InvalidParameter("nftsmc_fig8", r["nftsmc_fig8"], "'m5_n5_h0.5' or 'm1_n1_h0.1'")
+    ctx = {"cal": cal, "grinding_disturbance": r["grinding_disturbance"], "grinding_path": r["grinding_path"],
+           "process": proc if proc.active else None, "nftsmc": nf}
+    reading(ctx)  # validates the direction and the path
+    return ctx

@@ -96,6 +96,8 @@ def run_task(job: str, items: tuple, cal: dict) -> dict:
             part, ctx = fig10_ctx(Reading(items), cal, be)
         elif mod == "fig8_9":
             ctx = fig8_ctx(Reading(items), cal)
+        elif mod == "grinding":  # the grinding readings (paper_repro/scenarios/grinding_setup.py)
+            ctx = scenarios.module("grinding_setup").sweep_ctx(Reading(items).as_dict(), cal)
         else:
             ctx = {"cal": cal}
         res = scenarios.module(mod).run(be, part, ctx)
