@@ -382,18 +382,21 @@ def _bench() -> int:
     return 0
 
 
-def _fluctuation(levels=(0.0, 0.1, 0.2, 0.4, 0.8), f_v: float = 166.7) -> int:
-    """Half peak-to-peak of the measured f_n over the quiet window (the fluctuation claims' recipe) with a
-    spindle vibration of amplitude F_v at f_v (10,000 rpm), basic and AVIC, 4 s runs, reference plant."""
-    from core.process import ProcessDisturbance
+def _fluctuation(levels=(0.0, 0.1, 0.16, 0.2, 0.36, 0.4, 0.7, 0.8), rpm: float = 10_000.0) -> int:
+    """Half peak-to-peak of the measured f_n over the quiet window (the fluctuation claims' recipe) with the
+    spindle vibration of ``core.process.Spindle`` (rpm, first harmonic, amplitude F_v), basic and AVIC, 4 s runs of
+    the primary (straight) path, reference plant."""
+    from core.process import Spindle
     from paper_repro.measure import METRICS
     from paper_repro.scenarios import grinding
 
     q0, q1 = grinding.QUIET
-    print(f"spindle vibration at {f_v} Hz; half peak-to-peak of measured f_n over [{q0}, {q1}] s (reference plant)")
+    f_v = Spindle(rpm=rpm).frequency
+    print(f"spindle vibration at {rpm:g} rpm = {f_v:.1f} Hz; half peak-to-peak of measured f_n over [{q0}, {q1}] s "
+          "(reference plant)")
     for kind in ("basic", "avic"):
         for fv in levels:
-            dist = ProcessDisturbance(spindle_frequency=f_v, spindle_force=fv)
+            dist = Spindle(rpm=rpm, force=fv).disturbance()
             df = grinding._run("reference", kind, grinding.T_SHORT, {"process": dist})[0]
             v = METRICS["half_p2p"](df["t"].to_numpy(), df["f_n"].to_numpy(), q0, q1)
             print(f"  {kind:5s} F_v = {fv:4.2f} N: {v:.4f} N")

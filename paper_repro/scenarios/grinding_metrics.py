@@ -60,11 +60,12 @@ def derived(df, tk, model, k_e: float, df_undisturbed=None) -> dict:
     return out
 
 
-def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends, t_end):
+def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends, variants=True, variant="spline_bulge"):
     """The issue-15 grinding claims: smoother than AIC, no vibration, path recovery, curved face, PID baseline.
 
     ``dom``: the claims' domain kwargs (t0, t1, exclude); ``windows``: the disturbance windows
-    with their recovery ([a, b) pairs); ``d_ends``: ((end of disturbance, next event), ...)."""
+    with their recovery ([a, b) pairs); ``d_ends``: ((end of disturbance, next event), ...);
+    ``variants``: also the other path's variant rows (its runs are in ``tr_var``), named ``variant``."""
     sc = "grinding"
     r.measure("fig15.avic.smoother_than_aic", backend, tr_ctl, ("f_n_aic", "f_n_avic"), "half_p2p_domain",
               combine="diff", scenario=sc, controller="avic", label="AIC - AVIC fluctuation [N]", **dom)
@@ -110,10 +111,12 @@ def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends
     for k in ("avic", "pid"):
         r.measure(None, backend, tr_ctl, f"erms_{k}", "rms_domain", scenario=sc, controller=k,
                   label="RMS joint error over the claims' domain [deg]", **dom)
-    # the earlier primary path as a variant (grinding_path axis option spline_bulge)
+    if not variants:
+        return
+    # the other path (the earlier primary, grinding_path option spline_bulge) as a variant
     r.measure("abstract.tracking_error", backend, tr_var, "emax_bulge", "peak_abs_domain", scenario=sc,
-              controller="avic", variant="spline_bulge", **dom)
+              controller="avic", variant=variant, **dom)
     r.measure("abstract.force_error", backend, tr_var, "f_n_bulge", "mean_abs_dev_domain", scenario=sc,
-              controller="avic", variant="spline_bulge", target=25.0, **dom)
+              controller="avic", variant=variant, target=25.0, **dom)
     r.measure("fig15.avic.smoother_than_aic", backend, tr_var, ("f_n_aic_bulge", "f_n_bulge"), "half_p2p_domain",
-              combine="diff", scenario=sc, controller="avic", variant="spline_bulge", **dom)
+              combine="diff", scenario=sc, controller="avic", variant=variant, **dom)

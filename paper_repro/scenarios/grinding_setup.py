@@ -18,7 +18,9 @@ ctx keys read by :func:`run_one` (every key optional; a bad value is ``InvalidPa
 ``cal`` (calibration), ``grinding_disturbance`` (``normal`` | ``tangential`` | ``tool_moment``
 | ``joint_torque``), ``grinding_path`` (``straight`` | ``spline_bulge``), ``process`` (a
 ``core.process.ProcessDisturbance`` or None), ``nftsmc`` (overrides of
-``NFTSMCParams.paper_fig8``: the ``conv13`` and ``nftsmc_fig8`` readings).
+``NFTSMCParams.paper_fig8``: the ``conv13`` and ``nftsmc_fig8`` readings), ``variants`` (bool,
+default True: also run the other path's AIC/AVIC runs, whose rows are variants; the sweep,
+which keeps primary rows only, sets it False).
 
 Disturbance directions (``grinding_disturbance``; magnitudes ours, the paper prints only the
 times): ``normal`` a 20 N pull at the tool along the outward normal; ``tangential`` a 20 N push
@@ -90,7 +92,7 @@ def task(path: str = "straight"):
     return _TASKS[path]
 
 
-_KEYS = ("cal", "grinding_disturbance", "grinding_path", "process", "nftsmc")
+_KEYS = ("cal", "grinding_disturbance", "grinding_path", "process", "nftsmc", "variants")
 
 
 def reading(ctx) -> dict:
@@ -101,7 +103,9 @@ def reading(ctx) -> dict:
         raise InvalidParameter("ctx", unknown, f"keys among {_KEYS}")
     out = {"cal": ctx.get("cal"), "disturbance": ctx.get("grinding_disturbance", "normal"),
            "path": ctx.get("grinding_path", "straight"), "process": ctx.get("process"),
-           "nftsmc": dict(ctx.get("nftsmc") or {})}
+           "nftsmc": dict(ctx.get("nftsmc") or {}), "variants": ctx.get("variants", True)}
+    if not isinstance(out["variants"], bool):
+        raise InvalidParameter("variants", out["variants"], "True or False (run the other-path variant runs)")
     if out["disturbance"] not in DISTURBANCES:
         raise InvalidParameter("grinding_disturbance", out["disturbance"], f"one of {DISTURBANCES}")
     if out["path"] not in PATHS[:2]:
@@ -225,6 +229,6 @@ def sweep_ctx(options: dict, cal) -> dict:
     elif r["nftsmc_fig8"] != "m5_n5_h0.5":
         raise InvalidParameter("nftsmc_fig8", r["nftsmc_fig8"], "'m5_n5_h0.5' or 'm1_n1_h0.1'")
     ctx = {"cal": cal, "grinding_disturbance": r["grinding_disturbance"], "grinding_path": r["grinding_path"],
-           "process": proc if proc.active else None, "nftsmc": nf}
+           "process": proc if proc.active else None, "nftsmc": nf, "variants": False}
     reading(ctx)  # validates the direction and the path
     return ctx
