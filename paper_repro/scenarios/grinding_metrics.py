@@ -60,7 +60,8 @@ def derived(df, tk, model, k_e: float, df_undisturbed=None) -> dict:
     return out
 
 
-def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends, variants=True, variant="spline_bulge"):
+def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends, variants=True,
+                    variant="spline_bulge"):
     """The issue-15 grinding claims: smoother than AIC, no vibration, path recovery, curved face, PID baseline.
 
     ``dom``: the claims' domain kwargs (t0, t1, exclude); ``windows``: the disturbance windows

@@ -1,4 +1,4 @@
-"""Grinding set-up (issues 10, 15, 8): path variants, disturbance directions, the sweep's readings, PID and curved runs."""
+"""Grinding set-up (issues 10, 15, 8): path variants, disturbance directions, sweep readings, PID and curved runs."""
 from __future__ import annotations
 
 import numpy as np
