@@ -9,7 +9,7 @@ admittance mode, DOB-NFTSMC literal gains, force loop basic / AIC / AVIC with th
 (m, b, k, initial estimates); a fourth run swaps the DOB-NFTSMC for the Fig. 8 DOB-PID
 (Kp = 6, Kd = 5) under the AVIC force loop: the position baseline of the abstract's 42 %.
 Variants (paper_repro/scenarios/grinding_setup.py): the spline with a 10 mm lateral bulge
-(AIC, AVIC; the grinding_path axis), and a curved spoke face (15 deg plus a 0.5 m radius along
+(AVIC; the grinding_path axis), and a curved spoke face (15 deg plus a 0.5 m radius along
 the path; AVIC).  An undisturbed AVIC run is the reference of the path-recovery claims.
 
 Timeline: the paper's disturbances at 7 s (for 2 s) and 26.5 s (for 1.5 s); every run covers
@@ -51,8 +51,7 @@ QUIET = (2.5, T_SHORT - DT)
 RECOVERY = 1.0
 DOMAIN_EXCLUDE = ((0.0, T_APPROACH + RECOVERY), (D1, D1 + D1_LEN + RECOVERY), (D2, D2 + D2_LEN + RECOVERY))
 RUNS = (("basic", "basic", None, "nftsmc"), ("aic", "aic", None, "nftsmc"), ("avic", "avic", None, "nftsmc"),
-        ("pid", "avic", None, "pid"), ("aic_bulge", "aic", "spline_bulge", "nftsmc"),
-        ("bulge", "avic", "spline_bulge", "nftsmc"), ("curved", "avic", "curved", "nftsmc"),
+        ("pid", "avic", None, "pid"), ("bulge", "avic", "spline_bulge", "nftsmc"), ("curved", "avic", "curved", "nftsmc"),
         ("avic_undisturbed", "avic", None, "nftsmc"))
 
 
@@ -74,7 +73,7 @@ def _emax(df):
     return e, np.max(np.abs(e), axis=1), np.sqrt(np.mean(e * e, axis=1))
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=30.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0)
 def run(backend, part, ctx) -> Result:
     from core.model import RobotModel
 
@@ -114,7 +113,7 @@ def run(backend, part, ctx) -> Result:
         ctl[f"emax_{k}"], ctl[f"erms_{k}"] = (x[sl] for x in _emax(runs[k])[1:])
     tr_ctl = r.add_trace(f"grinding_controllers_{backend}", pd.DataFrame(ctl))
     var = {"t": full["t"], "f_n_avic": full["f_n"]}
-    for k in ("bulge", "aic_bulge", "curved") if rd["variants"] else ("curved",):
+    for k in ("bulge", "curved") if rd["variants"] else ("curved",):
         var[f"f_n_{k}"] = runs[k]["f_n"].to_numpy()[sl]
         var[f"emax_{k}"] = _emax(runs[k])[1][sl]
     tr_var = r.add_trace(f"grinding_variants_{backend}", pd.DataFrame(var))

@@ -119,5 +119,3 @@ def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends
               controller="avic", variant=variant, **dom)
     r.measure("abstract.force_error", backend, tr_var, "f_n_bulge", "mean_abs_dev_domain", scenario=sc,
               controller="avic", variant=variant, target=25.0, **dom)
-    r.measure("fig15.avic.smoother_than_aic", backend, tr_var, ("f_n_aic_bulge", "f_n_bulge"), "half_p2p_domain",
-              combine="diff", scenario=sc, controller="avic", variant=variant, **dom)

@@ -19,7 +19,7 @@ ctx keys read by :func:`run_one` (every key optional; a bad value is ``InvalidPa
 | ``joint_torque``), ``grinding_path`` (``straight`` | ``spline_bulge``), ``process`` (a
 ``core.process.ProcessDisturbance`` or None), ``nftsmc`` (overrides of
 ``NFTSMCParams.paper_fig8``: the ``conv13`` and ``nftsmc_fig8`` readings), ``variants`` (bool,
-default True: also run the other path's AIC/AVIC runs, whose rows are variants; the sweep,
+default True: also run the other path's AVIC run, whose rows are variants; the sweep,
 which keeps primary rows only, sets it False).
 
 Disturbance directions (``grinding_disturbance``; magnitudes ours, the paper prints only the
