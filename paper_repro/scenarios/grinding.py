@@ -51,8 +51,8 @@ QUIET = (2.5, T_SHORT - DT)
 RECOVERY = 1.0
 DOMAIN_EXCLUDE = ((0.0, T_APPROACH + RECOVERY), (D1, D1 + D1_LEN + RECOVERY), (D2, D2 + D2_LEN + RECOVERY))
 RUNS = (("basic", "basic", None, "nftsmc"), ("aic", "aic", None, "nftsmc"), ("avic", "avic", None, "nftsmc"),
-        ("pid", "avic", None, "pid"), ("bulge", "avic", "spline_bulge", "nftsmc"), ("curved", "avic", "curved", "nftsmc"),
-        ("avic_undisturbed", "avic", None, "nftsmc"))
+        ("pid", "avic", None, "pid"), ("bulge", "avic", "spline_bulge", "nftsmc"),
+        ("curved", "avic", "curved", "nftsmc"), ("avic_undisturbed", "avic", None, "nftsmc"))
 
 
 def jobs(backends6):
