@@ -137,8 +137,8 @@ def robot_home_targets(modules) -> dict:
         out["fig10"] = lambda spec, model: initial_configuration(f10.press_task({"robot": spec}), model,
                                                                  {"robot": spec})
     if "grinding" in modules:
-        from paper_repro.scenarios import grinding as gr
+        from paper_repro.scenarios import grinding_setup as gs
 
-        out["grinding"] = lambda spec, model: initial_configuration(gr._task({"robot": spec}), model,
+        out["grinding"] = lambda spec, model: initial_configuration(gs.task("straight", {"robot": spec}), model,
                                                                     {"robot": spec})
     return out

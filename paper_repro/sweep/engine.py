@@ -86,7 +86,7 @@ class Task:
 
 
 #: scenario modules that take a reading through ctx (job_ctx); the others run with {"cal": cal} only
-READING_MODULES = ("fig10", "fig8_9")
+READING_MODULES = ("fig10", "fig8_9", "grinding")
 
 
 def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict) -> tuple:
@@ -97,6 +97,10 @@ def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict) -> tuple:
         return fig10_ctx(reading, cal, be)
     if mod == "fig8_9":
         return part, fig8_ctx(reading, cal)
+    if mod == "grinding":  # the grinding readings (paper_repro/scenarios/grinding_setup.py)
+        from paper_repro.scenarios.grinding_setup import sweep_ctx
+
+        return part, sweep_ctx(reading.as_dict(), cal)
     return part, {"cal": cal}
 
 
