@@ -21,9 +21,9 @@ from numba import njit
 
 from core.force.avic_dampmap import avic_dampmap_step
 from core.force.avic_lookahead import avic_lookahead_step
+from core.force.avic_net import STEPS as NET_STEPS
 from core.force.avic_refmodel import avic_refmodel_step
 from core.force.avic_rtrl import avic_rtrl_step
-from core.force.avic_net import STEPS as NET_STEPS
 from core.force.contact import contact_force_scalar
 from core.force.controllers import aic_step, avic_step, basic_step
 from core.force.law import H_BD, H_BH, H_CONTACT, H_E, H_EF, H_KD, H_KH, H_MD, H_TH, H_XD

@@ -59,8 +59,8 @@ from backends.reference.force1d import SensorModel, ServoModel
 from core.errors import InvalidParameter
 from core.force.avic_dampmap import DampingMapParams
 from core.force.avic_lookahead import LookaheadParams
-from core.force.avic_refmodel import RefModelParams
 from core.force.avic_net import N_IN, AVICNetParams
+from core.force.avic_refmodel import RefModelParams
 from core.force.controllers import make_force_controller
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
 from paper_repro.sweep.space import Reading
