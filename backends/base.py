@@ -20,13 +20,14 @@ from core._rbd import SerialChainKernel
 from core._validate import as_float, state_vector
 from core.errors import HfpcError, InvalidParameter, InvalidShape, SimulationDiverged
 from core.model import RobotModel
-from core.plant_models import ForceSensor, FrictionParams, SensorParams, friction_torque
+from core.plant_models import ForceSensor, FrictionParams, SensorParams, StribeckFriction
 from core.plant_step import (
     LOG,
     NEED_CONTACT,
     PLANT,
     STATUS_TEXT,
     contact_update,
+    load_friction,
     post_engine,
     pre_engine,
     sense,
@@ -147,8 +148,9 @@ class Plant(ABC):
         self.dof = self.model.dof
         if friction is None:
             friction = FrictionParams.none(self.dof)
-        if not isinstance(friction, FrictionParams) or friction.dof != self.dof:
-            raise InvalidParameter("friction", friction, f"a core.plant_models.FrictionParams with dof={self.dof}")
+        if not isinstance(friction, (FrictionParams, StribeckFriction)) or friction.dof != self.dof:
+            raise InvalidParameter("friction", friction, "a core.plant_models.FrictionParams or StribeckFriction "
+                                   f"with dof={self.dof}")
         self.friction = friction
         if sensor is None:
             sensor = SensorParams.ideal()
@@ -178,7 +180,7 @@ class Plant(ABC):
         v.dt[0], v.qd_max[0] = self.dt, self.qd_max
         self._has_friction = not friction.is_zero
         v.has_friction[0] = float(self._has_friction)
-        v.fric_co[:], v.fric_v[:], v.fric_eps[0] = friction.f_c + friction.f_o, friction.f_v, friction.eps
+        load_friction(v, friction)  # (2), or the plant-side StribeckFriction (issue 15 item 5)
         v.noise_std[0], v.resolution[0], v.delay[0] = sensor.noise_std, sensor.resolution, sensor.delay_steps
         if self._kin is not None:
             k = self._kin
@@ -274,7 +276,7 @@ class Plant(ABC):
         tot = self._tau_total
         np.add(tau, self._tau_d, out=tot)
         if self._has_friction:
-            tot -= friction_torque(qd, self.friction, out=self._fric)
+            tot -= self.friction.torque(qd, self._t, out=self._fric)
         analytic = self._contact is not None and self._contact.mode == "analytic"
         if analytic or self._has_wext:
             if not analytic:  # otherwise self._J is current: computed after the last step

@@ -5,7 +5,7 @@ buffer described by :data:`PLANT` (a :class:`core.layout.Layout`), and calls two
 compiled functions per step around the engine's own step:
 
 * :func:`pre_engine` (before the engine): torque check, ``tau + tau_d``,
-  friction (2), contact torque ``- J_v^T f_e``, external wrench ``+ J^T w``, and,
+  friction (2) or the plant-side Stribeck friction, contact torque ``- J_v^T f_e``, external wrench ``+ J^T w``, and,
   when a log is attached, the log row of this step (t, q, qd, tau, measured and
   true force);
 * :func:`post_engine` (after it): time, divergence check, tool kinematics (the
@@ -28,7 +28,7 @@ from numba import njit
 from core._rbd import _jacobian, _kinematics
 from core.layout import Layout, field, field2, field3
 
-__all__ = ["PLANT", "LOG", "pre_engine", "post_engine", "sense", "contact_update", "tool_kinematics", "STATUS_TEXT",
+__all__ = ["PLANT", "LOG", "load_friction", "pre_engine", "post_engine", "sense", "contact_update", "tool_kinematics", "STATUS_TEXT",
            "NEED_CONTACT"]
 
 PLANT = Layout("plant_step", [
@@ -42,12 +42,16 @@ PLANT = Layout("plant_step", [
     ("Rp", ("n", 3, 3)), ("pp", ("n", 3)), ("ax", ("n", 3)), ("Rt", (3, 3)), ("pt", 3),
     ("R", ("n", 3, 3)), ("p", ("n", 3)), ("z", ("n", 3)), ("R_tool", (3, 3)),
     ("delay_buf", ("nb", 6)), ("noise", "nz"),
+    # core.plant_models.StribeckFriction (fric_stribeck = 1): fric_co holds f_c, fric_ds = f_s - f_c
+    ("fric_stribeck", 1), ("fric_ds", "n"), ("fric_vs", "n"), ("fric_delta", 1), ("fric_drift_c", 1),
+    ("fric_drift_v", 1), ("fric_until", 1),
 ])
 
 (DT, T, QD_MAX, HAS_FRIC, ANALYTIC, HAS_WEXT, SENSING, PLANE, CONTACT_ON, FRIC_CO, FRIC_V, FRIC_EPS, SURF_P, SURF_N,
  K_E, B_E, NOISE_STD, RES, DELAY, SENS_K, NOISE_POS, LOG_ON, LOG_EVERY, LOG_K, LOG_ROW, LOG_ROWS, TAU_D, W_EXT,
  F_CONTACT, WRENCH, TRUE_W, W_WORK, TAU_TOTAL, FRIC, TMP, P_TOOL, V_TOOL, JAC, RP, PP, AX, RT, PT, RR, PJ, ZZ, R_TOOL,
- DELAY_BUF, NOISE) = PLANT.indices(*PLANT.names)
+ DELAY_BUF, NOISE, FRIC_STRIBECK, FRIC_DS, FRIC_VS, FRIC_DELTA, FRIC_DRIFT_C, FRIC_DRIFT_V,
+ FRIC_UNTIL) = PLANT.indices(*PLANT.names)
 
 #: the base columns of one row of :func:`core.runner.run_closed_loop`'s log (the controller's signals follow)
 LOG = Layout("log_row", [("t", 1), ("q", "n"), ("qd", "n"), ("tau", "n"), ("f_meas", 3), ("f_true", 3)])
@@ -55,6 +59,18 @@ L_T, L_Q, L_QD, L_TAU, L_FMEAS, L_FTRUE = LOG.indices(*LOG.names)
 
 NEED_CONTACT = 10  # post_engine: kinematics done, the caller computes f_contact then calls sense()
 STATUS_TEXT = {1: "non-finite torque command", 2: "non-finite joint state", 3: "joint speed above qd_max"}
+
+
+def load_friction(v, friction) -> None:
+    """Write a ``core.plant_models.FrictionParams`` (2) or ``StribeckFriction`` into the bound views ``v``."""
+    if hasattr(friction, "f_s"):  # StribeckFriction (duck-typed: this module stays free of the params module)
+        v.fric_co[:], v.fric_v[:], v.fric_eps[0] = friction.f_c, friction.f_v, friction.eps
+        v.fric_stribeck[0], v.fric_ds[:], v.fric_vs[:] = 1.0, friction.f_s - friction.f_c, friction.v_s
+        v.fric_delta[0], v.fric_until[0] = friction.delta, friction.drift_until
+        v.fric_drift_c[0], v.fric_drift_v[0] = friction.drift_c, friction.drift_v
+    else:
+        v.fric_stribeck[0] = 0.0
+        v.fric_co[:], v.fric_v[:], v.fric_eps[0] = friction.f_c + friction.f_o, friction.f_v, friction.eps
 
 
 @njit(cache=True, inline="always")
@@ -70,6 +86,21 @@ def tool_kinematics(buf, off, q):
                 field2(buf, off, RT, 3, 3), field(buf, off, PT), field3(buf, off, RR, n, 3, 3),
                 p, z, p_tool, field2(buf, off, R_TOOL, 3, 3))
     _jacobian(p, z, p_tool, field2(buf, off, JAC, 6, n))
+
+
+@njit(cache=True)
+def _stribeck(buf, off, qd, eps, co, fv, fr):
+    """core.plant_models.StribeckFriction at the step's start time into ``fr`` (twin: ``stribeck_torque``)."""
+    n = qd.shape[0]
+    ds = field(buf, off, FRIC_DS)
+    vs = field(buf, off, FRIC_VS)
+    delta = buf[off[FRIC_DELTA]]
+    tc = min(buf[off[T]], buf[off[FRIC_UNTIL]])
+    kc = 1.0 + buf[off[FRIC_DRIFT_C]] * tc
+    kv = 1.0 + buf[off[FRIC_DRIFT_V]] * tc
+    for i in range(n):
+        level = co[i] + ds[i] * math.exp(-(abs(qd[i] / vs[i]) ** delta))
+        fr[i] = math.tanh(qd[i] / eps) * (level * kc) + (fv[i] * kv) * qd[i]
 
 
 @njit(cache=True)
@@ -107,9 +138,14 @@ def pre_engine(buf, off, tau, q, qd, log, loff):
         fv = field(buf, off, FRIC_V)
         eps = buf[off[FRIC_EPS]]
         fr = field(buf, off, FRIC)
-        for i in range(n):
-            fr[i] = math.tanh(qd[i] / eps) * co[i] + fv[i] * qd[i]
-            tot[i] -= fr[i]
+        if buf[off[FRIC_STRIBECK]] == 0.0:
+            for i in range(n):
+                fr[i] = math.tanh(qd[i] / eps) * co[i] + fv[i] * qd[i]
+                tot[i] -= fr[i]
+        else:
+            _stribeck(buf, off, qd, eps, co, fv, fr)
+            for i in range(n):
+                tot[i] -= fr[i]
     analytic = buf[off[ANALYTIC]] != 0.0
     wext = buf[off[HAS_WEXT]] != 0.0
     if analytic or wext:

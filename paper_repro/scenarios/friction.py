@@ -1,0 +1,141 @@
+"""Unmodelled friction (issue 15 item 5): the Figs. 8-9 tracking and the grinding path on a plant
+whose friction is not the model (2).
+
+Every other scenario's plant has friction (2) with ``FrictionParams.ur5_like()``, the model the
+paper writes down; the controllers model no friction explicitly (the DOB (5) lumps it into xi).
+Here the plant has ``StribeckFriction.mismatch_ur5()`` instead: a Stribeck curve (Coulomb level
+0.8x, break-away 1.5x the model's f_c + f_o, Stribeck velocity 0.1 rad/s, viscous 1.5x at t = 0)
+with a linear thermal drift (viscous -2 %/s, Coulomb/break-away -0.5 %/s over the first 30 s,
+then held); see core.plant_models and docs/RECONSTRUCTION.md G13.  Each run is repeated on the
+nominal plant (2), same everything else, for the side-by-side numbers.  Runs: the Figs. 8-9
+scenario (its trajectory, start offset, [4, 5) s joint disturbance, DOB-NFTSMC with the literal
+and the reciprocal gain convention, 6 s at 1 kHz) and the grinding scenario's 30 s AVIC run
+(its task, sensor, contact, disturbances and controller).  Claim bound: the paper's only stated
+accuracy, "position tracking error reduced to <0.4 deg" (abstract), over the domain of
+abstract.tracking_error (the whole run minus approach, each disturbance and 1 s recovery);
+on the 6 s Figs. 8-9 run the same rule leaves [2, 4) s (2 s approach, [4, 6) s disturbance +
+recovery).  The unmodelled torque max_j |F_plant - F_(2)| along each mismatched run is stored.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from paper_repro.scenarios import fig8_9 as f89
+from paper_repro.scenarios import grinding as gr
+from paper_repro.scenarios.common import Result, force_controller
+from paper_repro.scenarios.suite import SUITE
+
+FIGURES = ("friction",)
+CLAIMS = ("friction.unmodelled.tracking",)
+THR_DEG = 0.4  # the abstract's bound
+FRICTIONS = ("nominal", "mismatch")
+#: the Figs. 8-9 domain by the grinding rule: 2 s approach, the disturbance + 1 s recovery excluded
+F89_EXCLUDE = ((0.0, 2.0), (f89.T_DIST, f89.T_DIST + f89.D_DIST + gr.RECOVERY))
+F89_CTRLS = (("nftsmc", "fig8_9_literal"), ("nftsmc_rec", "fig8_9_reciprocal"))
+
+
+def jobs(backends6):
+    return [(b, "friction") for b in backends6]
+
+
+def plant_friction(kind: str):
+    """The plant friction of a run: ``nominal`` (2) as in every other scenario, or the ``mismatch``."""
+    from core.plant_models import FrictionParams, StribeckFriction
+
+    return FrictionParams.ur5_like() if kind == "nominal" else StribeckFriction.mismatch_ur5()
+
+
+def unmodelled_torque(t, qd) -> np.ndarray:
+    """max_j |F_mismatch(qd_j, t) - F_(2)(qd_j)| per sample (the torque the model (2) misses)."""
+    from core.plant_models import FrictionParams, StribeckFriction, friction_torque, stribeck_torque
+
+    nom, mm = FrictionParams.ur5_like(), StribeckFriction.mismatch_ur5()
+    return np.array([float(np.max(np.abs(stribeck_torque(v, x, mm) - friction_torque(v, nom))))
+                     for x, v in zip(t, qd)])
+
+
+def _qd(df) -> np.ndarray:
+    return df[[f"qd{j + 1}" for j in range(6)]].to_numpy()
+
+
+def run_fig8_9(backend, ctrl: str, friction: str, ctx=None) -> pd.DataFrame:
+    """The Figs. 8-9 closed loop of controller ``ctrl`` on ``backend`` with the plant friction ``friction``."""
+    import backends
+    from core.model import RobotModel
+    from core.runner import Disturbance, run_closed_loop
+
+    model = RobotModel()
+    q0 = f89.reference(0.0)[0] + f89.OFFSET
+    with backends.make(backend, dt=f89.DT, friction=plant_friction(friction)) as plant:
+        return run_closed_loop(plant, f89._controller(ctrl, model, ctx), f89.T, q0,
+                               disturbances=[Disturbance(f89.T_DIST, f89.D_DIST, tau=f89.TAU_DIST)])
+
+
+def run_grinding(backend, friction: str, ctx=None) -> pd.DataFrame:
+    """The grinding scenario's 30 s AVIC run on ``backend`` with the plant friction ``friction``."""
+    import backends
+    from core.hybrid import HybridController
+    from core.model import RobotModel
+    from core.params import DOBParams, NFTSMCParams
+    from core.plant_models import SensorParams
+    from core.runner import Disturbance, run_closed_loop
+
+    ctx = ctx or {}
+    task = gr._task()
+    model = RobotModel()
+    ctrl = HybridController(model, task, force_controller("avic", gr.DT, "inverse", ctx.get("cal")),
+                            NFTSMCParams.paper_fig8(), DOBParams(), dt=gr.DT)
+    w = np.zeros(6)
+    w[:3] = -gr.F_DIST * task.normal
+    dist = [Disturbance(gr.D1, gr.D1_LEN, wrench=w), Disturbance(gr.D2, gr.D2_LEN, wrench=w)]
+    with backends.make(backend, dt=gr.DT, contact=backends.Contact(task.surface, gr.KE, 0.0),
+                       sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
+                       friction=plant_friction(friction)) as plant:
+        return run_closed_loop(plant, ctrl, gr.T_LONG, task.initial_configuration(model), disturbances=dist)
+
+
+def _emax_deg(e_rad) -> np.ndarray:
+    return np.max(np.abs(np.degrees(e_rad)), axis=1)
+
+
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0)
+def run(backend, part, ctx) -> Result:
+    r = Result()
+    cols: dict = {}
+    for ctrl, _ in F89_CTRLS:
+        for fr in FRICTIONS:
+            df = run_fig8_9(backend, ctrl, fr, ctx)
+            t = df["t"].to_numpy()
+            qd_ref = np.array([f89.reference(x)[0] for x in t])
+            cols["t"] = t
+            cols[f"emax_{ctrl}_{fr}"] = _emax_deg(df[[f"q{j + 1}" for j in range(6)]].to_numpy() - qd_ref)
+            if fr == "mismatch":
+                cols[f"dtau_{ctrl}"] = unmodelled_torque(t, _qd(df))
+    tr1 = r.add_trace(f"friction_fig8_9_{backend}", pd.DataFrame(cols))
+    g = {}
+    for fr in FRICTIONS:
+        df = run_grinding(backend, fr, ctx).iloc[::gr.LONG_STRIDE].reset_index(drop=True)
+        g["t"] = df["t"].to_numpy()
+        g[f"emax_{fr}"] = _emax_deg(df[[f"e{j}" for j in range(1, 7)]].to_numpy())
+        if fr == "mismatch":
+            g["dtau"] = unmodelled_torque(g["t"], _qd(df))
+    tr2 = r.add_trace(f"friction_grinding_{backend}", pd.DataFrame(g))
+    sc, cid = "friction", "friction.unmodelled.tracking"
+    dom = dict(t0=0.0, t1=gr.T_LONG, exclude=gr.DOMAIN_EXCLUDE)
+    r.measure(cid, backend, tr2, "emax_mismatch", "peak_abs_domain", scenario=sc, controller="avic",
+              label="max |e| outside approach/disturbances, mismatched friction [deg]", **dom)
+    r.measure(None, backend, tr2, "emax_nominal", "peak_abs_domain", scenario=sc, controller="avic",
+              label="max |e| outside approach/disturbances, nominal friction (2) [deg]", **dom)
+    r.measure(None, backend, tr2, "dtau", "peak", scenario=sc, controller="avic",
+              label="max unmodelled friction torque |F_plant - F_(2)| [N m]")
+    f89dom = dict(t0=0.0, t1=f89.T, exclude=F89_EXCLUDE)
+    for ctrl, variant in F89_CTRLS:
+        r.measure(cid, backend, tr1, f"emax_{ctrl}_mismatch", "peak_abs_domain", scenario=sc, controller=ctrl,
+                  variant=variant, **f89dom)
+        r.measure(None, backend, tr1, f"emax_{ctrl}_nominal", "peak_abs_domain", scenario=sc, controller=ctrl,
+                  label=f"Figs. 8-9 max |e| on [2, 4) s, nominal friction (2) [deg] ({variant})", **f89dom)
+        r.measure(None, backend, tr1, f"dtau_{ctrl}", "peak", scenario=sc, controller=ctrl,
+                  label=f"Figs. 8-9 max unmodelled friction torque [N m] ({variant})")
+    r.info["choices"] = {"friction": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
+    return r
