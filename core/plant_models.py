@@ -156,7 +156,7 @@ class StribeckFriction:
     @classmethod
     def mismatch_ur5(cls, dof: int = 6) -> StribeckFriction:
         """The friction scenario's plant friction: (2) with ``FrictionParams.ur5_like()`` is what the
-        controllers' model says; the plant has instead (ours, declared in docs/RECONSTRUCTION.md G13):
+        controllers' model says; the plant has instead (ours, declared in docs/RECONSTRUCTION.md G9b):
 
         * Coulomb level ``f_c = 0.8 (f_c + f_o)``: 20 % below the model's kinetic level;
         * break-away ``f_s = 1.5 (f_c + f_o)``: 50 % above it at rest (f_s / f_c = 1.9), the most the

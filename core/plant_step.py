@@ -28,8 +28,8 @@ from numba import njit
 from core._rbd import _jacobian, _kinematics
 from core.layout import Layout, field, field2, field3
 
-__all__ = ["PLANT", "LOG", "load_friction", "pre_engine", "post_engine", "sense", "contact_update", "tool_kinematics", "STATUS_TEXT",
-           "NEED_CONTACT"]
+__all__ = ["PLANT", "LOG", "load_friction", "pre_engine", "post_engine", "sense", "contact_update", "tool_kinematics",
+           "STATUS_TEXT", "NEED_CONTACT"]
 
 PLANT = Layout("plant_step", [
     ("dt", 1), ("t", 1), ("qd_max", 1), ("has_friction", 1), ("analytic", 1), ("has_wext", 1), ("sensing", 1),

@@ -6,7 +6,7 @@ paper writes down; the controllers model no friction explicitly (the DOB (5) lum
 Here the plant has ``StribeckFriction.mismatch_ur5()`` instead: a Stribeck curve (Coulomb level
 0.8x, break-away 1.5x the model's f_c + f_o, Stribeck velocity 0.1 rad/s, viscous 1.5x at t = 0)
 with a linear thermal drift (viscous -2 %/s, Coulomb/break-away -0.5 %/s over the first 30 s,
-then held); see core.plant_models and docs/RECONSTRUCTION.md G13.  Each run is repeated on the
+then held); see core.plant_models and docs/RECONSTRUCTION.md G9b.  Each run is repeated on the
 nominal plant (2), same everything else, for the side-by-side numbers.  Runs: the Figs. 8-9
 scenario (its trajectory, start offset, [4, 5) s joint disturbance, DOB-NFTSMC with the literal
 and the reciprocal gain convention, 6 s at 1 kHz) and the grinding scenario's 30 s AVIC run
