@@ -7,7 +7,9 @@ Regions (stated once here, referred to by every property docstring):
   (24) ``0 < kappa < 1``, ``phi`` in ``[1e-4, 1]``;
 * environments: ``k_e`` in [500, 20000] N/m, ``b_e`` in [0, 200] N s/m,
   ``x_e`` in [-0.1, 0.1] m, ``f_d`` in [5, 50] N;
-* initial errors ``|e0|, |ed0| <= 1`` (rad, rad/s); disturbances bounded by a drawn ``d_max``.
+* initial errors ``|e0|, |ed0| <= 1`` (rad, rad/s); disturbances bounded by a drawn ``d_max``;
+* P04's informative region: a ramped constant joint disturbance whose bound budget
+  ``D = kappa |tau_d| / (ramp c)`` is drawn log-uniformly (:func:`budgeted_disturbances`).
 """
 from __future__ import annotations
 
@@ -110,3 +112,19 @@ def bounded_disturbances(draw, d_max: float, n_harm: int = 3):
     w = np.array([draw(floats(0.0, 20.0)) for _ in range(n_harm)])
     p = np.array([draw(floats(0.0, 2 * np.pi)) for _ in range(n_harm)])
     return a, w, p
+
+
+@st.composite
+def budgeted_disturbances(draw, kappa: float, budget_range: tuple[float, float], dof: int = 6,
+                          c=(20.0, 500.0), ramp=(0.05, 0.2)):
+    """``(c, tau_d, ramp)``: DOB gain ``Y = c I`` (log-uniform in ``c``), ramp time, and a constant joint
+    disturbance of any direction whose P04 acceleration-residual budget
+    ``D = kappa |tau_d| / (ramp c)`` (``kappa = sqrt(sigma/sigma_min) sigma / sigma_min`` of the held
+    pose) is log-uniform in ``budget_range``: the draw is made in the quantity the bound depends on, so
+    the region where the bound is informative is sampled over its whole range, not its 1e-4 corner."""
+    cc = draw(log_floats(*c))
+    rp = draw(floats(*ramp))
+    u = np.array(draw(st.lists(floats(-1.0, 1.0), min_size=dof, max_size=dof)))
+    u[draw(st.integers(0, dof - 1))] = draw(st.sampled_from((1.0, -1.0)))  # max-norm 1: every direction, no filter
+    D = draw(log_floats(*budget_range))
+    return cc, u / np.linalg.norm(u) * (D * cc * rp / kappa), rp

@@ -26,11 +26,12 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from _coverage import Tally
-from hypothesis import example, given
+import pytest
+from _coverage import Tally, assert_nontrivial
+from hypothesis import event, example, given
 from hypothesis import strategies as st
 from scipy.optimize import brentq
-from strategies import budget, floats, log_floats, nftsmc_gains
+from strategies import budget, budgeted_disturbances, floats, log_floats, nftsmc_gains
 
 import backends
 from core.model import RobotModel
@@ -53,11 +54,25 @@ def _fal(s, kappa, phi):
     return s * phi ** (kappa - 1.0) if s <= phi else s ** kappa
 
 
+@functools.cache
+def _sigmas():
+    """(sigma_min, sigma) of M(Q0) with 1 % margins, as used by the bound."""
+    lam = np.linalg.eigvalsh(RobotModel().mass(Q0))
+    return float(lam[0]) * 0.99, float(lam[-1]) * 1.01
+
+
+def _kappa():
+    """``D = kappa r / c``: ``kappa = sqrt(sigma / sigma_min) sigma / sigma_min`` (steps 1-2)."""
+    smin, sigma = _sigmas()
+    return float(np.sqrt(sigma / smin) * sigma / smin)
+
+
+KAPPA = _kappa()
+
+
 def _bound(p, c, tau_d, ramp):
     """Per-joint bound ``E_i`` of the module docstring (steps 1-4) and allowance ``A_i``."""
-    _, model = _setup()
-    lam = np.linalg.eigvalsh(model.mass(Q0))
-    smin, sigma = float(lam[0]) * 0.99, float(lam[-1]) * 1.01
+    smin, sigma = _sigmas()
     r = float(np.linalg.norm(tau_d)) / ramp
     X = np.sqrt(sigma / smin) * sigma * r / c
     D = X / smin
@@ -97,23 +112,37 @@ def _run(p, c, tau_d, ramp):
     return df[[f"q{i + 1}" for i in range(6)]].to_numpy(), df[[f"qd{i + 1}" for i in range(6)]].to_numpy()
 TRACKING = Tally("test_tracking_error_below_computed_bound")
 _GAINS = NFTSMCParams(gamma1=2.0, gamma2=1.5, K1=1.0, K2=1.0, m=1.0, n=1.0, h=0.5, kappa=0.5, phi=0.01)
+#: the gain region of both properties (strategies.nftsmc_gains arguments)
+GAIN_REGION = dict(dof=6, K=(0.5, 10.0), mn=(1.0, 50.0), phi=(1e-3, 0.05), gamma1_max=6.0)
+#: ceiling of the drawn budget D: with m >= 1, S <= D / m <= D; with k1 = K1 >= 0.5 and gamma1 > 1,
+#: E < pi whenever S < pi + 0.5 pi = 4.71; 4.5 leaves room for the allowance A_i <= 2.5e-3 rad
+#: (checked by test_budget_ceiling_keeps_every_bound_below_pi on the region's worst corners)
+D_MAX = 4.5
+#: budget range: D from 1e-4 (bounds ~ 1e-4 rad) to D_MAX (bounds up to ~1.5 rad)
+BUDGET = (1e-4, D_MAX)
 
 
 @budget(ci=20, dev=60, fuzz=10_000)
 @example(NFTSMCParams(gamma1=2.0, gamma2=[1.5] * 5 + [1.984375], K1=1.0, K2=1.0, m=1.0, n=1.0, h=0.5,
-                     kappa=0.5, phi=0.01), 100.0, [0.0] * 6, 0.125)
-@example(_GAINS, 500.0, [0.0, 0.0, 0.0, 0.0, 4e-4, 5e-4], 0.2)
-@given(nftsmc_gains(dof=6, K=(0.5, 10.0), mn=(1.0, 50.0), phi=(1e-3, 0.05), gamma1_max=6.0),
-       log_floats(20.0, 500.0), st.lists(floats(-5.0, 5.0), min_size=6, max_size=6), floats(0.05, 0.2))
-def test_tracking_error_below_computed_bound(p, c, tau_d, ramp):
-    """Region: gains of ``nftsmc_gains(dof=6, K in [0.5, 10], m, n in [1, 50], phi in
-    [1e-3, 0.05], gamma1 <= 6)``, Y = c I with c in [20, 500], constant disturbance torque
-    |tau_d,i| <= 5 N m ramped in over 0.05-0.2 s, pose Q0 held, 0.5 s at dt = 1 ms.
-    The bound is claimed while the layer step gain ``nu <= 1`` on every joint over the run
-    (as in P2 and P6: for ``nu >= 2`` the sampled layer repels; counterexample below).
-    A bound of pi rad or more on some joint is recorded as vacuous (event) for that run;
-    the ratio max_i err_i / (E_i + A_i) is logged (``target``)."""
-    tau_d = np.array(tau_d)
+                     kappa=0.5, phi=0.01), (100.0, [0.0] * 6, 0.125))
+@example(_GAINS, (500.0, [0.0, 0.0, 0.0, 0.0, 4e-4, 5e-4], 0.2))
+@given(nftsmc_gains(**GAIN_REGION), budgeted_disturbances(KAPPA, BUDGET))
+def test_tracking_error_below_computed_bound(p, dist):
+    """Region (where the stated bound is informative): gains of ``nftsmc_gains(dof=6, K in [0.5, 10],
+    m, n in [1, 50], phi in [1e-3, 0.05], gamma1 <= 6)``, Y = c I with c in [20, 500], a constant
+    disturbance torque of any direction ramped in over 0.05-0.2 s whose budget
+    ``D = kappa |tau_d| / (ramp c)`` is log-uniform in [1e-4, 4.5] rad/s^2 (``kappa`` = 1.8e5 at Q0:
+    sigma_min(M) = 1.3e-3 kg m^2, the wrist-3 inertia), i.e. |tau_d| <= 2.6e-3 N m; pose Q0 held,
+    0.5 s at dt = 1 ms.  With D <= 4.5 every joint bound is below pi rad (``D_MAX``), so the
+    bound says something on every draw; larger disturbances, where it cannot, are
+    :func:`test_never_diverges_under_large_disturbances`.  The bound is claimed while the layer
+    step gain ``nu <= 1`` on every joint over the run (as in P2 and P6: for ``nu >= 2`` the
+    sampled layer repels; counterexample below).  Events: ``not claimed`` (nu > 1) and
+    ``vacuous`` (a bound >= pi rad: kept as a guard, D_MAX excludes it) are trivial examples;
+    the ratio max_i err_i / (E_i + A_i) is logged (``target``); ``test_nontrivial_fraction``
+    asserts >= 80 % checked."""
+    c, tau_d, ramp = dist
+    tau_d = np.asarray(tau_d, dtype=np.float64)
     E, A, _ = _bound(p, c, tau_d, ramp)  # computed before the run
     q, qd = _run(p, c, tau_d, ramp)
     assert np.all(np.isfinite(q))
@@ -128,6 +157,45 @@ def test_tracking_error_below_computed_bound(p, c, tau_d, ramp):
         TRACKING.slack(float(np.max(err / (E + A))), 1.0, "P04 max_i err_i / bound_i")
     for i in range(6):
         assert err[i] <= E[i] + A[i], (i, err[i], E[i], A[i])
+
+
+@budget(ci=8, dev=30, fuzz=2_000)
+@given(nftsmc_gains(**GAIN_REGION), log_floats(20.0, 500.0), st.lists(floats(-5.0, 5.0), min_size=6, max_size=6),
+       floats(0.05, 0.2))
+def test_never_diverges_under_large_disturbances(p, c, tau_d, ramp):
+    """The earlier, wider region: |tau_d,i| <= 5 N m (same gains, c and ramps).  Claimed: the loop
+    never diverges (finite state over the run, checked on every draw), and the error stays below
+    the bound ``E_i + A_i`` where ``nu <= 1``.  Here the bound chain is vacuous on most draws
+    (event ``large disturbance: bound >= pi rad``: about 90 % in the ci profile); that is why the
+    bound property above is drawn in its informative region instead."""
+    tau_d = np.array(tau_d)
+    E, A, _ = _bound(p, c, tau_d, ramp)
+    q, qd = _run(p, c, tau_d, ramp)
+    assert np.all(np.isfinite(q)) and np.all(np.isfinite(qd))
+    if np.max(_nu(p, qd)) > NU_MAX:
+        event("large disturbance: bound not claimed (nu > 1)")
+        return
+    event("large disturbance: bound >= pi rad" if np.max(E + A) >= VACUOUS_BOUND
+          else "large disturbance: bound < pi rad")
+    err = np.max(np.abs(q - Q0), axis=0)
+    assert np.all(err <= E + A), (err, E + A)
+
+
+def test_budget_ceiling_keeps_every_bound_below_pi():
+    """D_MAX is inside the informative region for every gain set of GAIN_REGION: the largest E (m = n = 1,
+    K1 = 0.5, gamma1 just above gamma2 >= 1.01) plus the largest allowance A (K1 = 10, gamma1 = 6,
+    K2 = 0.5, gamma2 = 1.01) stays below pi rad at the ceiling."""
+    worst_e = NFTSMCParams(gamma1=1.0201, gamma2=1.01, K1=0.5, K2=0.5, m=1.0, n=1.0, h=0.5, kappa=0.95,
+                           phi=0.05)
+    worst_a = NFTSMCParams(gamma1=6.0, gamma2=1.01, K1=10.0, K2=0.5, m=1.0, n=1.0, h=0.5, kappa=0.95, phi=0.05)
+    c, ramp = 100.0, 0.1
+    tau = np.zeros(6)
+    tau[0] = D_MAX * c * ramp / KAPPA
+    E, _, D = _bound(worst_e, c, tau, ramp)
+    _, A, _ = _bound(worst_a, c, tau, ramp)
+    assert D == pytest.approx(D_MAX, rel=1e-12)  # the strategy's budget is the bound's D
+    assert np.max(E) + np.max(A) < VACUOUS_BOUND, (E, A)
+    assert np.max(E) > 1.0  # and the ceiling is not far inside: bounds of order 1 rad are sampled
 
 
 def test_bound_bracket_beyond_1e6():
@@ -160,3 +228,9 @@ def test_outside_region_the_layer_repels():
     err = np.max(np.abs(q - Q0), axis=0)
     nu = _nu(LAYER_REPELS, qd)
     assert nu[2] > 2.0 and err[2] > E[2] + A[2], (nu, err, E + A)
+
+
+def test_nontrivial_fraction():
+    """At least 80 % of the examples of ``test_tracking_error_below_computed_bound`` checked the bound
+    (the others are its vacuous branches, each recorded as an event)."""
+    assert_nontrivial(TRACKING)
