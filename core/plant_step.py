@@ -27,6 +27,7 @@ from numba import njit
 
 from core._rbd import _jacobian, _kinematics
 from core.layout import Layout, field, field2, field3
+from core.plant_models import StribeckFriction
 
 __all__ = ["PLANT", "LOG", "load_friction", "pre_engine", "post_engine", "sense", "contact_update", "tool_kinematics",
            "STATUS_TEXT", "NEED_CONTACT"]
@@ -63,7 +64,7 @@ STATUS_TEXT = {1: "non-finite torque command", 2: "non-finite joint state", 3: "
 
 def load_friction(v, friction) -> None:
     """Write a ``core.plant_models.FrictionParams`` (2) or ``StribeckFriction`` into the bound views ``v``."""
-    if hasattr(friction, "f_s"):  # StribeckFriction (duck-typed: this module stays free of the params module)
+    if isinstance(friction, StribeckFriction):
         v.fric_co[:], v.fric_v[:], v.fric_eps[0] = friction.f_c, friction.f_v, friction.eps
         v.fric_stribeck[0], v.fric_ds[:], v.fric_vs[:] = 1.0, friction.f_s - friction.f_c, friction.v_s
         v.fric_delta[0], v.fric_until[0] = friction.delta, friction.drift_until
