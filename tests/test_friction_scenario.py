@@ -8,23 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 
-import backends
-from core.model import RobotModel
-from core.runner import Disturbance, run_closed_loop
 from paper_repro.scenarios import fig8_9 as f89
 from paper_repro.scenarios import friction as fr
 from paper_repro.scenarios import grinding as gr
 
 
-def test_nominal_fig8_9_run_is_the_fig8_9_scenario_run():
-    from core.plant_models import FrictionParams
-
-    got = fr.run_fig8_9("reference", "nftsmc", "nominal")
-    with backends.make("reference", dt=f89.DT, friction=FrictionParams.ur5_like()) as plant:
-        ref = run_closed_loop(plant, f89._controller("nftsmc", RobotModel()), f89.T, f89.reference(0.0)[0] + f89.OFFSET,
-                              disturbances=[Disturbance(f89.T_DIST, f89.D_DIST, tau=f89.TAU_DIST)])
-    np.testing.assert_array_equal(got.to_numpy(), ref.to_numpy(),
-                                  err_msg="friction.run_fig8_9 no longer mirrors the fig8_9 scenario's run")
+def test_nominal_fig8_9_runs_are_the_fig8_9_scenario_runs():
+    trace = f89.run("reference", "fig8_9", {}).traces["fig8_9_reference"]
+    for ctrl, _ in fr.F89_CTRLS:
+        got = fr.fig8_9_emax(fr.run_fig8_9("reference", ctrl, "nominal"))
+        np.testing.assert_array_equal(got, trace[f"emax_{ctrl}"].to_numpy(),
+                                      err_msg=f"friction.run_fig8_9({ctrl!r}) no longer mirrors the fig8_9 scenario")
 
 
 def test_nominal_grinding_run_is_the_grinding_scenario_avic_run():

@@ -33,6 +33,9 @@ FRICTIONS = ("nominal", "mismatch")
 #: the Figs. 8-9 domain by the grinding rule: 2 s approach, the disturbance + 1 s recovery excluded
 F89_EXCLUDE = ((0.0, 2.0), (f89.T_DIST, f89.T_DIST + f89.D_DIST + gr.RECOVERY))
 F89_CTRLS = (("nftsmc", "fig8_9_literal"), ("nftsmc_rec", "fig8_9_reciprocal"))
+#: the grinding scenario's disturbance: a 20 N pull along the surface normal at the tool (its literal
+#: reading; tests/test_friction_scenario.py checks that run_grinding mirrors grinding._run bitwise)
+F_DIST = 20.0
 
 
 def jobs(backends6):
@@ -87,7 +90,7 @@ def run_grinding(backend, friction: str, ctx=None) -> pd.DataFrame:
     ctrl = HybridController(model, task, force_controller("avic", gr.DT, "inverse", ctx.get("cal")),
                             NFTSMCParams.paper_fig8(), DOBParams(), dt=gr.DT)
     w = np.zeros(6)
-    w[:3] = -gr.F_DIST * task.normal
+    w[:3] = -F_DIST * np.asarray(task.normal, dtype=float)
     dist = [Disturbance(gr.D1, gr.D1_LEN, wrench=w), Disturbance(gr.D2, gr.D2_LEN, wrench=w)]
     with backends.make(backend, dt=gr.DT, contact=backends.Contact(task.surface, gr.KE, 0.0),
                        sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
@@ -99,6 +102,12 @@ def _emax_deg(e_rad) -> np.ndarray:
     return np.max(np.abs(np.degrees(e_rad)), axis=1)
 
 
+def fig8_9_emax(df) -> np.ndarray:
+    """max_j |q_j - q_d,j| (deg) of a Figs. 8-9 run, as the fig8_9 scenario computes it."""
+    qd_ref = np.array([f89.reference(x)[0] for x in df["t"].to_numpy()])
+    return _emax_deg(df[[f"q{j + 1}" for j in range(6)]].to_numpy() - qd_ref)
+
+
 @SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0)
 def run(backend, part, ctx) -> Result:
     r = Result()
@@ -107,9 +116,8 @@ def run(backend, part, ctx) -> Result:
         for fr in FRICTIONS:
             df = run_fig8_9(backend, ctrl, fr, ctx)
             t = df["t"].to_numpy()
-            qd_ref = np.array([f89.reference(x)[0] for x in t])
             cols["t"] = t
-            cols[f"emax_{ctrl}_{fr}"] = _emax_deg(df[[f"q{j + 1}" for j in range(6)]].to_numpy() - qd_ref)
+            cols[f"emax_{ctrl}_{fr}"] = fig8_9_emax(df)
             if fr == "mismatch":
                 cols[f"dtau_{ctrl}"] = unmodelled_torque(t, _qd(df))
     tr1 = r.add_trace(f"friction_fig8_9_{backend}", pd.DataFrame(cols))
