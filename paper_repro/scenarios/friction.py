@@ -23,7 +23,7 @@ import pandas as pd
 
 from paper_repro.scenarios import fig8_9 as f89
 from paper_repro.scenarios import grinding as gr
-from paper_repro.scenarios.common import Result, force_controller
+from paper_repro.scenarios.common import Result
 from paper_repro.scenarios.suite import SUITE
 
 FIGURES = ("friction",)
@@ -33,9 +33,6 @@ FRICTIONS = ("nominal", "mismatch")
 #: the Figs. 8-9 domain by the grinding rule: 2 s approach, the disturbance + 1 s recovery excluded
 F89_EXCLUDE = ((0.0, 2.0), (f89.T_DIST, f89.T_DIST + f89.D_DIST + gr.RECOVERY))
 F89_CTRLS = (("nftsmc", "fig8_9_literal"), ("nftsmc_rec", "fig8_9_reciprocal"))
-#: the grinding scenario's disturbance: a 20 N pull along the surface normal at the tool (its literal
-#: reading; tests/test_friction_scenario.py checks that run_grinding mirrors grinding._run bitwise)
-F_DIST = 20.0
 
 
 def jobs(backends6):
@@ -76,26 +73,12 @@ def run_fig8_9(backend, ctrl: str, friction: str, ctx=None) -> pd.DataFrame:
 
 
 def run_grinding(backend, friction: str, ctx=None) -> pd.DataFrame:
-    """The grinding scenario's 30 s AVIC run on ``backend`` with the plant friction ``friction``."""
-    import backends
-    from core.hybrid import HybridController
-    from core.model import RobotModel
-    from core.params import DOBParams, NFTSMCParams
-    from core.plant_models import SensorParams
-    from core.runner import Disturbance, run_closed_loop
+    """The grinding scenario's 30 s AVIC run on ``backend`` (its literal reading: primary path, the
+    normal pull) with the plant friction ``friction``: ``grinding_setup.run_one`` itself."""
+    from paper_repro.scenarios import grinding_setup as gs
 
-    ctx = ctx or {}
-    task = gr._task()
-    model = RobotModel()
-    ctrl = HybridController(model, task, force_controller("avic", gr.DT, "inverse", ctx.get("cal")),
-                            NFTSMCParams.paper_fig8(), DOBParams(), dt=gr.DT)
-    w = np.zeros(6)
-    w[:3] = -F_DIST * np.asarray(task.normal, dtype=float)
-    dist = [Disturbance(gr.D1, gr.D1_LEN, wrench=w), Disturbance(gr.D2, gr.D2_LEN, wrench=w)]
-    with backends.make(backend, dt=gr.DT, contact=backends.Contact(task.surface, gr.KE, 0.0),
-                       sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
-                       friction=plant_friction(friction)) as plant:
-        return run_closed_loop(plant, ctrl, gr.T_LONG, task.initial_configuration(model), disturbances=dist)
+    rd = gs.reading({"cal": (ctx or {}).get("cal")})
+    return gs.run_one(backend, "avic", rd, friction=plant_friction(friction))[0]
 
 
 def _emax_deg(e_rad) -> np.ndarray:

@@ -138,12 +138,14 @@ def disturbances(tk, direction: str):
     return [Disturbance(D1, D1_LEN, **kw), Disturbance(D2, D2_LEN, **kw)]
 
 
-def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, disturbed=True, latency=False):
+def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, disturbed=True, latency=False,
+            friction=None):
     """One grinding run: (closed-loop DataFrame at 1 kHz, controller step times [ms] or None).
 
     ``kind``: force law (basic / aic / avic); ``joint``: ``nftsmc`` (DOB-NFTSMC, the paper's)
     or ``pid`` (DOB-PID with the Fig. 8 gains, the 42 % claim's baseline); ``path``: a
-    :data:`PATHS` entry (default: the reading's primary path).
+    :data:`PATHS` entry (default: the reading's primary path); ``friction``: the plant's friction
+    (default ``FrictionParams.ur5_like()``, the model (2); the friction scenario passes its mismatch).
     """
     import backends
     from core.hybrid import HybridController
@@ -167,7 +169,7 @@ def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, dis
     surface, on_step = removal.process_surface(tk, rd["process"], DT)  # process disturbances (opt-in)
     plant = make_plant(backend, rctx, dt=DT, contact=backends.Contact(surface, KE, 0.0),
                        sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
-                       friction=FrictionParams.ur5_like())
+                       friction=FrictionParams.ur5_like() if friction is None else friction)
     try:
         dist = disturbances(tk, rd["disturbance"]) if (disturbed and T > D1) else []
         df = run_closed_loop(plant, ctrl, T, q0, disturbances=dist, on_step=on_step)
