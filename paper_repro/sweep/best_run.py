@@ -105,6 +105,8 @@ def plan_reading(todo, reading: Reading, cal: dict, space: Space | None = None) 
             eff = eff.replace(**{axis: lit[axis]})
             rows.append({"axis": axis, "option": opt, "job": f"{mod}/{be}", "applied": False, "reason": why})
         new_part, ctx = engine.job_ctx(mod, be, part, eff, cal)  # {"cal": cal} for a module without readings
+        if mod == "grinding":  # a full run: the other-path variant runs too (the sweep skips them)
+            ctx = {**ctx, "variants": True}
         if (mod, be, new_part) in seen:  # fig10 on force1d: one job (the reading's convention), not two
             continue
         seen.add((mod, be, new_part))

@@ -70,7 +70,10 @@ def test_plan_reading_applies_per_plant_and_reports_the_rest(space):
     for be in ("reference", "mujoco"):
         assert by[("fig10", be)][1]["dob_beta"] == 5.0 and by[("fig10", be)][1]["press_convention"] == "direct"
     assert by[("fig8_9", "dart")][1]["dob_beta"] == 5.0
-    assert by[("grinding", "reference")][1] == {"cal": cal} and by[("fig3", "model")][1] == {"cal": cal}
+    g = by[("grinding", "reference")][1]  # the grinding reading at its literal options, variant runs included
+    assert (g["grinding_disturbance"], g["grinding_path"], g["process"], g["nftsmc"], g["variants"]) == \
+        ("normal", "straight", None, {}, True)
+    assert by[("fig3", "model")][1] == {"cal": cal}
     na = {(a["axis"], a["job"]): a["reason"] for a in app if not a["applied"]}
     assert set(na) == {("fig10_servo", "fig10/reference"), ("fig10_servo", "fig10/mujoco"),
                        ("dob_gain", "grinding/reference"), ("dob_gain", "fig10/force1d")}  # 1-DOF: no observer
