@@ -39,6 +39,11 @@ def R(lo=None, hi=None, lo_open=True, hi_open=True, optional=False):
     return ("real", lo, hi, lo_open, hi_open, optional)
 
 
+def RI(lo):
+    """A real in (lo, +inf], +inf included (e.g. a range that inf turns off)."""
+    return ("real_inf", lo)
+
+
 def V(n, lo=None, hi=None, lo_open=True, hi_open=True):
     return ("vec", n, lo, hi, lo_open, hi_open)
 
@@ -66,7 +71,7 @@ SPECS = {
     FrictionParams: (dict(), {"f_c": V(6, 0.0, lo_open=False), "f_v": V(6, 0.0, lo_open=False),
                               "f_o": V(6, 0.0, lo_open=False), "eps": R(0.0), "dof": I(1, 64)}),
     SensorParams: (dict(), {"noise_std": R(0.0, lo_open=False), "resolution": R(0.0, lo_open=False),
-                            "delay_steps": I(0, 1000), "seed": I(0)}),
+                            "delay_steps": I(0, 1000), "seed": I(0), "force_range": RI(0.0)}),
     ContactParams: (dict(), {"k_e": R(0.0), "b_e": R(0.0, lo_open=False), "x_e": R()}),
     ImpedanceParams: (dict(), {"m": R(0.0), "b": R(0.0, lo_open=False), "k": R(0.0, lo_open=False)}),
     EstimatorParams: (dict(), {"lambdas": V(3, 0.0), "gain_convention": C("inverse", "direct"), "b_e0": R(),
@@ -140,6 +145,10 @@ def invalid_values(dom):
         types = BAD_TYPES if optional else st.one_of(BAD_TYPES, st.just(None))
         return st.one_of(NONFINITE, _outside(lo, hi, lo_open, hi_open), types,
                          st.just([1.0, 2.0]), st.just(np.array([1.0])))
+    if kind == "real_inf":  # +inf is valid: only NaN and -inf are the non-finite bad values
+        _, lo = dom
+        return st.one_of(st.sampled_from([math.nan, -INF, np.float64("nan")]), _outside(lo, None, True, True),
+                         BAD_TYPES, st.just(None), st.just([1.0, 2.0]), st.just(np.array([1.0])))
     if kind == "vec":
         _, n, lo, hi, lo_open, hi_open = dom
         bad_entry = st.one_of(NONFINITE, _outside(lo, hi, lo_open, hi_open))
@@ -220,7 +229,7 @@ def test_invalid_parameters_rejected(data):
 
 
 @budget(ci=20, dev=50)
-@given(st.sampled_from([(c, f) for c, f in CASES if SPECS[c][1][f][0] in ("real", "vec")]),
+@given(st.sampled_from([(c, f) for c, f in CASES if SPECS[c][1][f][0] in ("real", "real_inf", "vec")]),
        st.integers(min_value=2**1024, max_value=2**1100))
 @example((ContactParams, "k_e"), 10**400)
 def test_huge_int_rejected(case, value):
