@@ -228,10 +228,13 @@ class SensorParams:
 
     def __post_init__(self) -> None:
         fr = self.force_range
-        if (isinstance(fr, bool) or not isinstance(fr, (int, float, np.integer, np.floating))
-                or math.isnan(float(fr)) or not float(fr) > 0.0):
+        try:
+            frf = float(fr) if isinstance(fr, (int, float, np.integer, np.floating)) else math.nan
+        except OverflowError:  # an int beyond float range
+            frf = math.nan
+        if isinstance(fr, bool) or math.isnan(frf) or not frf > 0.0:
             raise InvalidParameter("force_range", fr, "a force range > 0 N (math.inf: no saturation)")
-        object.__setattr__(self, "force_range", float(fr))
+        object.__setattr__(self, "force_range", frf)
         ns = as_float("noise_std", self.noise_std)
         check_range("noise_std", ns, lo=0.0, lo_open=False)
         res = as_float("resolution", self.resolution)

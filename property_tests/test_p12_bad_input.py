@@ -232,6 +232,7 @@ def test_invalid_parameters_rejected(data):
 @given(st.sampled_from([(c, f) for c, f in CASES if SPECS[c][1][f][0] in ("real", "real_inf", "vec")]),
        st.integers(min_value=2**1024, max_value=2**1100))
 @example((ContactParams, "k_e"), 10**400)
+@example((SensorParams, "force_range"), 2**1100)  # raised OverflowError (found by hand, 2026-12-15)
 def test_huge_int_rejected(case, value):
     """An integer too large for a float (out of range for every real field) must raise
     InvalidParameter.  Counterexample: ``ContactParams(k_e=10**400)`` raises OverflowError."""
