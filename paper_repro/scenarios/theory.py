@@ -51,6 +51,7 @@ DT = 1e-4
 REACH = dict(gamma1=2.0, gamma2=1.5, K1=1.0, K2=1.0, m=1.0, n=1.0, h=0.5, kappa=0.5, phi=0.01, dof=1)
 REACH_E0, REACH_ED0, REACH_T = 1.0, -0.5, 3.0
 SLIDE_E0, SLIDE_TOL = 1.0, 1e-3
+GAS_STRIDE = 10  # store every 10th 0.1 ms step of the GAS runs (1 ms)
 GAS_E0 = (-10.0, -3.0, -1.0, -0.3, 0.3, 1.0, 3.0, 10.0)
 GAS_ED0 = (-10.0, -3.0, 0.0, 3.0, 10.0)
 GAS_T, GAS_WINDOW = 15.0, 1.0
@@ -161,11 +162,13 @@ def _gas(r):
             with np.errstate(all="ignore"):
                 t, e, _, _ = simulate(p, e0, ed0, DT, GAS_T)
             name = f"e_{i}_{j}"
-            cols[name] = e
+            cols[name] = e[::GAS_STRIDE]
             names.append(name)
-    tr = r.add_trace("theory_gas", pd.DataFrame({"t": t, **cols}))
+    # stored at 1 ms (the experiment's control step): 40 runs at 0.1 ms were 33 MB of results/; |e| decays
+    # smoothly on [14, 15] s, so the 1 ms samples give its maximum there to far below the 1e-3 rad tolerance
+    tr = r.add_trace("theory_gas", pd.DataFrame({"t": t[::GAS_STRIDE], **cols}))
     r.measure("theory.global_asymptotic", "model", tr, tuple(names), "max_abs_error", combine="max",
-              scenario="theory", label="max over 40 starts of max |e| on [14, 15] s [rad]",
+              scenario="theory", label="max over 40 starts of max |e| on [14, 15] s [rad] (1 ms samples)",
               t0=GAS_T - GAS_WINDOW)
     r.info["gas_starts"] = {"e0": list(GAS_E0), "ed0": list(GAS_ED0)}
 

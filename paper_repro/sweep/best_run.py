@@ -25,6 +25,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from core.errors import HfpcError
 from paper_repro.sweep import engine
 from paper_repro.sweep.space import Reading, Space, load_space
@@ -141,6 +143,10 @@ def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, job
             f.write("\n")
         _add_reading_column(stage / "claims.csv", reading.rid)
         report.rewrite(stage)  # REPORT.md with the reading section (report._with_sweep)
+        info["shared_traces"] = share_traces(stage / "traces", Path(sweep_dir) / "traces")
+        with open(stage / "reading.json", "w") as f:
+            json.dump(info, f, indent=2, sort_keys=True)
+            f.write("\n")
         old = None
         if out.exists():
             old = out.with_name(f".{out.name}.old-{os.getpid()}")
@@ -152,6 +158,34 @@ def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, job
         shutil.rmtree(stage_dir, ignore_errors=True)
     summary["reading"] = info
     return summary
+
+
+def share_traces(traces: Path, literal: Path) -> list[str]:
+    """Delete the traces of ``traces`` that equal, column by column and bit for bit, the trace of the same
+    name in the literal run's ``literal`` folder (the 6-DOF runs of a reading that moves only the 1-DOF
+    plant, e.g.), and list them in ``traces/SHARED.json``; their claim rows read the same numbers from
+    the literal trace.  A trace with a wall-clock column (latency) is always kept.  Returns the names."""
+    import pandas as pd
+
+    shared = []
+    for f in sorted(Path(traces).glob("*.parquet")):
+        g = Path(literal) / f.name
+        if not g.is_file():
+            continue
+        a, b = pd.read_parquet(f), pd.read_parquet(g)
+        if any("latency" in c or "step_ms" in c for c in a.columns) or list(a.columns) != list(b.columns) \
+                or len(a) != len(b):
+            continue
+        if all(np.array_equal(a[c].to_numpy(), b[c].to_numpy(), equal_nan=True) for c in a.columns):
+            shared.append(f.name)
+    for name in shared:
+        (Path(traces) / name).unlink()
+    with open(Path(traces) / "SHARED.json", "w") as fh:
+        json.dump({"same_as": str(Path(literal).name), "note": "these traces equal the literal run's traces of "
+                   "the same name bit for bit (results/traces/) and are not stored twice", "names": shared},
+                  fh, indent=2)
+        fh.write("\n")
+    return shared
 
 
 def _add_reading_column(path: Path, rid: str) -> None:
