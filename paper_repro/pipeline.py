@@ -144,7 +144,8 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
     """Pseudo-results (``error`` set) for claims the scenarios did not measure as they declared.
 
     * a simulable claim of claims.csv that no registered scenario declares;
-    * a simulable claim declared by a scenario whose jobs all ran without error, with no measurement;
+    * a simulable claim declared by a scenario whose jobs all ran without error, with no measurement
+      (and no reason in a job's ``info["not_measured"]``);
     * a claim measured by a scenario that does not declare it.
 
     The pipeline appends them to the job results, so the run fails like a failing
@@ -164,6 +165,9 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
         if res["error"]:
             failed.add(mod)
         measured.setdefault(mod, set()).update(r["m"].claim_id for r in res["rows"] if r["m"].claim_id)
+        # a scenario may say why it did not measure a claim on a plant (Result.info["not_measured"]:
+        # {claim_id: reason}, e.g. the curved face under native contact); such a claim is accounted for
+        measured[mod].update(c for c in (res.get("info") or {}).get("not_measured", {}) if c in reg[mod].claims)
     out = []
 
     def err(mod, what, ids):

@@ -82,8 +82,14 @@ def run(backend, part, ctx) -> Result:
     model = robot_model(rctx)
     variant_path = "spline_bulge" if rd["path"] == "straight" else "straight"
     runs, lat = {}, None
+    from backends._profiles import split
+
+    # native contact (profiles native / defaults) supports planes only: the curved-face run is not run there
+    native = split(backend)[1] in ("native", "defaults")
     for name, kind, path, joint in RUNS:
         if path == "spline_bulge" and not rd["variants"]:
+            continue
+        if path == "curved" and native:
             continue
         p = variant_path if path == "spline_bulge" else path
         df, lt = gs.run_one(backend, kind, rd, path=p, joint=joint, latency=(name == "avic"),
@@ -114,7 +120,7 @@ def run(backend, part, ctx) -> Result:
         ctl[f"emax_{k}"], ctl[f"erms_{k}"] = (x[sl] for x in _emax(runs[k])[1:])
     tr_ctl = r.add_trace(f"grinding_controllers_{backend}", pd.DataFrame(ctl))
     var = {"t": full["t"], "f_n_avic": full["f_n"]}
-    for k in ("bulge", "curved") if rd["variants"] else ("curved",):
+    for k in [k for k in ("bulge", "curved") if k in runs]:
         var[f"f_n_{k}"] = runs[k]["f_n"].to_numpy()[sl]
         var[f"emax_{k}"] = _emax(runs[k])[1][sl]
     tr_var = r.add_trace(f"grinding_variants_{backend}", pd.DataFrame(var))
@@ -160,7 +166,7 @@ def run(backend, part, ctx) -> Result:
     gm.measure_issue15(r, backend, tr_ctl=tr_ctl, tr_avic=tr2, tr_var=tr_var, dom=dom,
                        windows=[w for w in DOMAIN_EXCLUDE[1:]],
                        d_ends=((D1 + D1_LEN, D2 - DT), (D2 + D2_LEN, T_LONG)), variants=rd["variants"],
-                       variant=variant_path)
+                       variant=variant_path, curved="curved" in runs)
     r.info["choices"] = {"grinding": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
     removal.add_outputs(r, backend, {k: runs[k] for k in ("basic", "aic", "avic")}, gs.task(rd["path"], rctx), model,
                         quiet_start=QUIET[0], windows=((D1, D1_LEN), (D2, D2_LEN)))

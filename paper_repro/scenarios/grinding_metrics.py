@@ -61,7 +61,7 @@ def derived(df, tk, model, k_e: float, df_undisturbed=None) -> dict:
 
 
 def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends, variants=True,
-                    variant="spline_bulge"):
+                    variant="spline_bulge", curved=True):
     """The issue-15 grinding claims: smoother than AIC, no vibration, path recovery, curved face, PID baseline.
 
     ``dom``: the claims' domain kwargs (t0, t1, exclude); ``windows``: the disturbance windows
@@ -101,11 +101,15 @@ def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends
               label="max path deviation outside the disturbances [mm]", **dom)
     r.measure(None, backend, tr_avic, "dev_rel_mm", "peak_abs_domain", scenario=sc, controller="avic",
               label="max distance to the undisturbed run's tool outside the disturbances [mm]", **dom)
-    r.measure("experiment.curved_constant_force", backend, tr_var, ("f_n_avic", "f_n_curved"), "half_p2p_domain",
-              combine="max", scenario=sc, controller="avic",
-              label="max(inclined, curved) fluctuation of f_n over the claims' domain [N]", **dom)
-    r.measure(None, backend, tr_var, "f_n_curved", "mean_abs_dev_domain", scenario=sc, controller="avic",
-              label="curved face: mean |f_n - f_d| [N]", target=25.0, **dom)
+    if curved:  # not under native contact (planes only): the row is absent there, and r.info says why
+        r.measure("experiment.curved_constant_force", backend, tr_var, ("f_n_avic", "f_n_curved"),
+                  "half_p2p_domain", combine="max", scenario=sc, controller="avic",
+                  label="max(inclined, curved) fluctuation of f_n over the claims' domain [N]", **dom)
+        r.measure(None, backend, tr_var, "f_n_curved", "mean_abs_dev_domain", scenario=sc, controller="avic",
+                  label="curved face: mean |f_n - f_d| [N]", target=25.0, **dom)
+    else:
+        r.info["not_measured"] = {"experiment.curved_constant_force": "the curved-face run needs analytic contact: "
+                                  "native contact supports planes only (docs/BACKENDS.md)"}
     r.measure("experiment.pid_improvement", backend, tr_ctl, ("erms_avic", "erms_pid"), "rms_domain",
               combine="improve_pct", scenario=sc, controller="avic", label="100 (1 - RMS_e NFTSMC / RMS_e PID) [%]",
               **dom)
