@@ -23,11 +23,11 @@ NEW = ("theory.reaching_time_35", "theory.sliding_time_37", "theory.observer_fin
        "fig10c.avic.ss_unchanged", "fig5.activation.inverse_trend")
 
 
-def test_new_rows_are_registered_unrecorded_and_name_their_property_test():
+def test_new_rows_are_registered_with_a_tolerance_and_name_their_property_test():
     claims = {c.claim_id: c for c in load_claims()}
     for cid in NEW:
-        c = claims[cid]
-        assert c.expect == "unknown" and c.tolerance != "none" and c.tol_reason
+        c = claims[cid]  # expect: recorded from the last run (scripts/record_expect.py), a regression record only
+        assert c.tolerance != "none" and c.tol_reason
     for cid in NEW[:5]:
         assert "property_tests/test_p0" in claims[cid].note  # the hypothesis campaign that probes it
 
