@@ -26,7 +26,7 @@ from numba import njit
 from core.errors import InvalidParameter
 from core.force.controllers import AVICController, _KernelForceController
 from core.force.impedance import semi_implicit_step
-from core.force.law import H_DFPREV, H_DT, H_STATUS, P_THR, commit, estimate, filter_state, force_layout, inputs_finite
+from core.force.law import H_DFPREV, H_DT, H_STATUS, adaptive_begin, commit, force_layout
 from core.force.rnn_init import RNNState
 from core.force.rnn_kernels import (
     OUT_BD,
@@ -120,14 +120,9 @@ def avic_begin(buf, f_meas, x_m, xd_m, f_d):
     Returns ``(ok, contact, learn, bh, kh, th, e_f, x_d, df, e, ed, kd, bd)``; ``ok`` False means the
     caller returns NaN (status already set).
     """
-    if not inputs_finite(buf, f_meas, x_m, xd_m, f_d):
+    ok, contact, bh, kh, th, e_f, x_d, df, e, ed = adaptive_begin(buf, f_meas, x_m, xd_m, f_d)
+    if not ok:
         return False, False, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    dt = buf[H_DT]
-    contact = f_meas > buf[P_THR]
-    bh, kh, th, e_f = estimate(buf, contact, f_meas, x_m, xd_m, dt)
-    x_d = (th + f_d) / kh  # (47)
-    df = f_meas - f_d
-    e, ed = filter_state(buf, x_d, x_m, xd_m)
     st, kd, bd = net_forward(buf, df, buf[H_DFPREV], e, ed, kh)
     if st != 0:
         buf[H_STATUS] = 2.0

@@ -54,13 +54,10 @@ from core.force.law import (
     H_DT,
     H_KD,
     H_STATUS,
-    P_THR,
     KernelForceLaw,
+    adaptive_begin,
     commit,
-    estimate,
-    filter_state,
     force_layout,
-    inputs_finite,
 )
 from core.force.params import EstimatorParams, RNNParams
 from core.force.rnn_init import RNNState, init_theta, initial_state_z
@@ -181,14 +178,10 @@ def _build_step(act: int, inp: int, out: int, o_learn: int, o_kraw: int, o_braw:
 
     @njit(cache=True)
     def avic_net_variant_step(buf, f_meas, x_m, xd_m, f_d):
-        if not inputs_finite(buf, f_meas, x_m, xd_m, f_d):
+        ok, contact, bh, kh, th, e_f, x_d, df, e, ed = adaptive_begin(buf, f_meas, x_m, xd_m, f_d)
+        if not ok:
             return math.nan
         dt = buf[H_DT]
-        contact = f_meas > buf[P_THR]
-        bh, kh, th, e_f = estimate(buf, contact, f_meas, x_m, xd_m, dt)
-        x_d = (th + f_d) / kh  # (47)
-        df = f_meas - f_d
-        e, ed = filter_state(buf, x_d, x_m, xd_m)
         df_prev = buf[H_DFPREV]
         if not (math.isfinite(df) and math.isfinite(df_prev) and math.isfinite(e) and math.isfinite(ed)
                 and math.isfinite(kh)):

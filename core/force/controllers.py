@@ -54,8 +54,8 @@ from core.force.law import (
     P_THR,
     SIGNALS,
     KernelForceLaw,
+    adaptive_begin,
     commit,
-    estimate,
     filter_state,
     force_layout,
     inputs_finite,
@@ -132,14 +132,10 @@ def basic_step(buf, f_meas, x_m, xd_m, f_d):
 @njit(cache=True)
 def aic_step(buf, f_meas, x_m, xd_m, f_d):
     """AIC: estimator (57) + adaptive reference (47), fixed (m, b, k)."""
-    if not inputs_finite(buf, f_meas, x_m, xd_m, f_d):
+    ok, contact, bh, kh, th, e_f, x_d, df, e, ed = adaptive_begin(buf, f_meas, x_m, xd_m, f_d)
+    if not ok:
         return math.nan
     dt = buf[H_DT]
-    contact = f_meas > buf[P_THR]
-    bh, kh, th, e_f = estimate(buf, contact, f_meas, x_m, xd_m, dt)
-    x_d = (th + f_d) / kh  # (47)
-    df = f_meas - f_d
-    e, ed = filter_state(buf, x_d, x_m, xd_m)
     kd = buf[A_K]
     bd = buf[A_B]
     md = buf[A_M]
@@ -150,14 +146,10 @@ def aic_step(buf, f_meas, x_m, xd_m, f_d):
 @njit(cache=True)
 def avic_step(buf, f_meas, x_m, xd_m, f_d):
     """AVIC: AIC with K_d, B_d from the recurrent network (62) each step, learning online in contact."""
-    if not inputs_finite(buf, f_meas, x_m, xd_m, f_d):
+    ok, contact, bh, kh, th, e_f, x_d, df, e, ed = adaptive_begin(buf, f_meas, x_m, xd_m, f_d)
+    if not ok:
         return math.nan
     dt = buf[H_DT]
-    contact = f_meas > buf[P_THR]
-    bh, kh, th, e_f = estimate(buf, contact, f_meas, x_m, xd_m, dt)
-    x_d = (th + f_d) / kh  # (47)
-    df = f_meas - f_d
-    e, ed = filter_state(buf, x_d, x_m, xd_m)
     cfg = buf[V_CFG:V_CFG_END]
     theta = buf[int(buf[V_OFF + VO_THETA]):int(buf[V_OFF + VO_VEL])]
     vel = buf[int(buf[V_OFF + VO_VEL]):int(buf[V_OFF + VO_Z])]

@@ -113,6 +113,21 @@ def filter_state(buf, x_d, x_m, xd_m):
 
 
 @njit(cache=True)
+def adaptive_begin(buf, f_meas, x_m, xd_m, f_d):
+    """The common start of an adaptive law's step: input check, estimator (55)-(57), the adaptive
+    reference x_d (47), dF and the bumpless filter state.  Returns ``(ok, contact, bh, kh, th, e_f,
+    x_d, df, e, ed)``; ``ok`` False (status set by :func:`inputs_finite`): the caller returns NaN."""
+    if not inputs_finite(buf, f_meas, x_m, xd_m, f_d):
+        return False, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    contact = f_meas > buf[P_THR]
+    bh, kh, th, e_f = estimate(buf, contact, f_meas, x_m, xd_m, buf[H_DT])
+    x_d = (th + f_d) / kh  # (47)
+    df = f_meas - f_d
+    e, ed = filter_state(buf, x_d, x_m, xd_m)
+    return True, contact, bh, kh, th, e_f, x_d, df, e, ed
+
+
+@njit(cache=True)
 def commit(buf, x_d, e1, ed1, bh, kh, th, e_f, kd, bd, md, df, contact):
     """Write one step's results into the header; returns x_c (NaN and status 3 if the state is not finite)."""
     x_c = x_d - e1
