@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import sys
 from pathlib import Path
@@ -235,6 +236,9 @@ def main_profiles(a) -> int:
         s = run_all(out / "profiles", list(PROFILE_FIGURES), run_names, a.jobs, progress=not a.quiet)
         rows = chk.read_claims_csv(out / "profiles" / "claims.csv")
         cross = chk.read_claims_csv(out / "profiles" / "cross_sim.csv")
+        with open(out / "profiles" / "run.json") as f:  # claims a job could not measure there, and why
+            for job, claims in sorted(json.load(f).get("not_measured", {}).items()):
+                notes += [f"{cid} not measured on {job}: {why}" for cid, why in sorted(claims.items())]
     if reuse:
         six = {n.partition(SEP)[0] for n in names}
         rows += [r for r in chk.read_claims_csv(main_rows) if r["backend"] in six]

@@ -222,9 +222,11 @@ def write_all(out: Path, rows, results, cal, wall, jobs) -> dict:
         md.append("| " + " | ".join(_num(r.get(c, "")) if c not in mdcols[:5] else str(r.get(c, ""))
                                     for c in mdcols) + " |")
     _write(out / "cross_sim.md", "\n".join(md) + "\n")
-    choices, errors, secs = {}, [], {}
+    choices, errors, secs, unmeasured = {}, [], {}, {}
     for res in results:
         choices.update(res["info"].get("choices", {}))
+        if res["info"].get("not_measured"):  # claims a job says it could not measure, with the reason
+            unmeasured["/".join(res["job"])] = dict(res["info"]["not_measured"])
         if res["error"]:
             errors.append(("/".join(res["job"]), res["error"]))
         secs["/".join(res["job"])] = round(res["seconds"], 2)
@@ -232,6 +234,8 @@ def write_all(out: Path, rows, results, cal, wall, jobs) -> dict:
            "errors": [e[0] for e in errors], "versions": _versions(),
            "n_clipped_fig7": next((r["info"]["n_clipped"] for r in results if "n_clipped" in r["info"]), None),
            "removal": removal.summary(out)}
+    if unmeasured:
+        run["not_measured"] = unmeasured
     _write(out / "run.json", json.dumps(run, indent=2, sort_keys=True) + "\n")
     _write(out / "REPORT.md", _with_sweep(render(rows, run, cal), out))
     counts = headline_counts(rows)
