@@ -24,10 +24,9 @@ from __future__ import annotations
 from numba import njit
 
 from core.errors import InvalidParameter
-from core.force.controllers import AVICController, _KernelForceController
+from core.force.controllers import AVICController
 from core.force.impedance import semi_implicit_step
 from core.force.law import H_DFPREV, H_DT, H_STATUS, adaptive_begin, commit, force_layout
-from core.force.rnn_init import RNNState
 from core.force.rnn_kernels import (
     OUT_BD,
     OUT_BRAW,
@@ -44,7 +43,6 @@ from core.force.rnn_kernels import (
     WK_X,
     WK_Y,
     _clip,
-    rnn_config,
     rnn_grad,
     rnn_online_step,
     rnn_update,
@@ -159,18 +157,10 @@ class AVICLossLaw(AVICController):
         self.law = law
         super().__init__(dt, estimator, rnn, learn)
 
+    var_fields = ("theta", "vel", "z", "zprev", "work")  # avic_layout's variable part (var_off)
+
     def _fill(self, v) -> None:
-        _KernelForceController._fill(self, v)
-        rp = self.rnn
-        st = RNNState.initial(rp)
-        v.learn[0] = 1.0 if self.learn else 0.0
-        v.cfg[:] = rnn_config(rp, k_hat0=self.estimator.k_e0, dt=self.dt)
-        v.theta[:] = st.theta
-        v.z[:] = st.z
-        v.K_d[0], v.B_d[0], v.M_d[0] = rp.K_d0, rp.B_d0, rp.M_d
-        b = self.bound
-        v.var_off[:] = [b.offset("theta"), b.offset("vel"), b.offset("z"), b.offset("zprev"), b.offset("work"),
-                        b.size]
+        super()._fill(v)  # AVICController's: estimator, network config, weights, impedance, var_off
         self._fill_law(v)
 
     def _dims(self) -> dict:

@@ -22,6 +22,7 @@ from core.force.controllers import _ForceControllerBase
 from core.force.estimator import EstimatorState, adaptive_reference, estimator_update
 from core.force.impedance import ImpedanceState, semi_implicit_step
 from core.force.params import RNNParams
+from core.force.reference import ReadableSignals
 from core.force.rnn_init import RNNState
 from core.force.rnn_kernels import floor_zeta, step_rates, theta_slices
 from core.force.rnn_net import ImpedanceRNN, _floor
@@ -49,7 +50,7 @@ def filter_sensitivities(s: tuple, e: float, ed: float, df: float, m: float, b: 
     return ske + dt * skv1, skv1, sbe + dt * sbv1, sbv1
 
 
-class ReferenceAVICLoss(_ForceControllerBase):
+class ReferenceAVICLoss(ReadableSignals, _ForceControllerBase):
     """Readable version of an AVIC loss reading ``kind`` (a key of ``_PARAMS``); same protocol and signals."""
 
     def __init__(self, kind: str, dt: float, estimator=None, rnn: RNNParams | None = None, learn: bool = True,
@@ -147,9 +148,3 @@ class ReferenceAVICLoss(_ForceControllerBase):
         self.in_contact = contact
         return self.x_d - self.imp.e
 
-    @property
-    def signals(self) -> dict[str, float]:
-        return {"x_d": self.x_d, "e": self.imp.e, "ed": self.imp.ed, "K_d": self.K_d, "B_d": self.B_d,
-                "M_d": self.M_d, "k_e_hat": self.est.k_hat, "x_e_hat": self.est.x_e_hat,
-                "b_e_hat": self.est.b_hat, "e_f": self.est.e_f, "df": self.df,
-                "in_contact": float(getattr(self, "in_contact", 0.0))}

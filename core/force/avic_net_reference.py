@@ -17,6 +17,7 @@ from core.force.avic_net import AVICNetController, AVICNetParams
 from core.force.estimator import EstimatorState, adaptive_reference, estimator_update
 from core.force.impedance import ImpedanceState, semi_implicit_step
 from core.force.params import EstimatorParams, RNNParams
+from core.force.reference import ReadableSignals
 from core.force.rnn_kernels import floor_zeta
 from core.force.rnn_net import ImpedanceRNN, _floor, reference_update
 
@@ -46,7 +47,7 @@ def _clip(v: float, lim: float) -> float:
     return min(max(v, -lim), lim)
 
 
-class ReferenceAVICNet:
+class ReferenceAVICNet(ReadableSignals):
     """Readable version of :class:`core.force.avic_net.AVICNetController`; same protocol and signals."""
 
     def __init__(self, dt: float, estimator: EstimatorParams | None = None, rnn: RNNParams | None = None,
@@ -122,8 +123,3 @@ class ReferenceAVICNet:
     def theta(self) -> np.ndarray:
         return self.model.theta()
 
-    @property
-    def signals(self) -> dict[str, float]:
-        return {"x_d": self.x_d, "e": self.imp.e, "ed": self.imp.ed, "K_d": self.K_d, "B_d": self.B_d,
-                "M_d": self.M_d, "k_e_hat": self.est.k_hat, "x_e_hat": self.est.x_e_hat,
-                "b_e_hat": self.est.b_hat, "e_f": self.est.e_f, "df": self.df, "in_contact": float(self.in_contact)}

@@ -251,6 +251,9 @@ class AVICController(_KernelForceController):
         rp = self.rnn
         return {"nth": rp.n_theta, "n2": rp.n2, "nwork": work_size(rp)}
 
+    #: the variable fields whose offsets the kernel reads from ``var_off`` (then the buffer's end)
+    var_fields = ("theta", "vel", "z", "work")
+
     def _fill(self, v) -> None:
         super()._fill(v)
         rp = self.rnn
@@ -261,7 +264,7 @@ class AVICController(_KernelForceController):
         v.z[:] = st.z
         v.K_d[0], v.B_d[0], v.M_d[0] = rp.K_d0, rp.B_d0, rp.M_d
         b = self.bound
-        v.var_off[:] = [b.offset("theta"), b.offset("vel"), b.offset("z"), b.offset("work"), b.size]
+        v.var_off[:] = [b.offset(f) for f in self.var_fields] + [b.size]
 
     @property
     def theta(self) -> np.ndarray:

@@ -18,7 +18,19 @@ from core.force.rnn_net import ImpedanceRNN, rnn_reference_step
 __all__ = ["ReferenceForceController"]
 
 
-class ReferenceForceController(_ForceControllerBase):
+class ReadableSignals:
+    """The :attr:`signals` of the readable (numpy/torch) force laws, read from their plain state
+    (``x_d``, ``imp``, ``K_d``, ``B_d``, ``M_d``, ``est``, ``df``, ``in_contact``)."""
+
+    @property
+    def signals(self) -> dict[str, float]:
+        return {"x_d": self.x_d, "e": self.imp.e, "ed": self.imp.ed, "K_d": self.K_d, "B_d": self.B_d,
+                "M_d": self.M_d, "k_e_hat": self.est.k_hat, "x_e_hat": self.est.x_e_hat,
+                "b_e_hat": self.est.b_hat, "e_f": self.est.e_f, "df": self.df,
+                "in_contact": float(getattr(self, "in_contact", 0.0))}
+
+
+class ReferenceForceController(ReadableSignals, _ForceControllerBase):
     """Readable (numpy + torch) version of the kernel controllers; same protocol and signals.
 
     Composes :func:`core.force.estimator.estimator_update`, (47), the torch network with
@@ -73,9 +85,3 @@ class ReferenceForceController(_ForceControllerBase):
         self.in_contact = contact
         return self.x_d - self.imp.e
 
-    @property
-    def signals(self) -> dict[str, float]:
-        return {"x_d": self.x_d, "e": self.imp.e, "ed": self.imp.ed, "K_d": self.K_d, "B_d": self.B_d,
-                "M_d": self.M_d, "k_e_hat": self.est.k_hat, "x_e_hat": self.est.x_e_hat,
-                "b_e_hat": self.est.b_hat, "e_f": self.est.e_f, "df": self.df,
-                "in_contact": float(getattr(self, "in_contact", 0.0))}
