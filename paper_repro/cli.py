@@ -22,7 +22,7 @@ def _err(msg) -> int:
 
 
 def _run(a) -> int:
-    if a.reading:  # issue 8 item 10: the whole run under one sweep reading
+    if a.reading is not None:  # issue 8 item 10: the whole run under one sweep reading ('' is refused there)
         return _run_reading(a)
     from core.errors import HfpcError
     from paper_repro import _cli_checks as chk
@@ -62,7 +62,7 @@ def _run(a) -> int:
         print(f"WARNING: {calibration.CAL_FILE} is stale for the {conv!r} convention: {why}", file=sys.stderr)
     chk.sigterm_as_interrupt()
     try:
-        s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet, robot=robot)
+        s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet, robot=robot, force=a.force)
     except KeyboardInterrupt:
         print("interrupted: nothing written (the temporary folder was removed)", file=sys.stderr)
         return 130
@@ -116,15 +116,22 @@ def _run_reading(a) -> int:
                                "results/ (give another --out; the default is results/best)")
         if a.check:
             raise chk.CliError("--check compares with the literal run's verdicts; it does not apply to --reading")
-        if a.robot or a.tool_frame:
-            raise chk.CliError("--reading runs the project arm under one sweep reading; --robot does not combine "
-                               "with it here (use python -m paper_repro sweep --robot for readings on your arm)")
+        if a.robot or a.tool_frame or a.task_scale is not None:
+            raise chk.CliError("--reading runs the project arm under one sweep reading; --robot/--tool-frame/"
+                               "--task-scale do not combine with it here (use python -m paper_repro sweep --robot "
+                               "for readings on your arm)")
         if out.is_dir() and any(out.iterdir()) and not (out / "reading.json").is_file() and not a.force:
             raise chk.CliError(f"--out {str(out)!r} is a non-empty folder that is not a --reading run (no "
                                "reading.json); it would be replaced whole: give another --out, or --force")
         requested = chk.check_backends(a.backend)
+        if a.profile:  # --profile is honoured under a reading too (ENGINE@PROFILE plants); a typo is refused
+            from paper_repro.profiles import expand, parse_profiles
+
+            requested, notes = expand(requested, parse_profiles(a.profile))
+            for n in notes:
+                print(f"note: {n}")
         chk.sigterm_as_interrupt()
-        s = run_reading(out, a.reading, a.sweep, a.figure, requested, a.jobs, progress=not a.quiet)
+        s = run_reading(out, a.reading, a.sweep, a.figure, requested, a.jobs, progress=not a.quiet, force=a.force)
     except KeyboardInterrupt:
         print("interrupted: nothing written (the temporary folder was removed)", file=sys.stderr)
         return 130

@@ -23,13 +23,16 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing as mp
 import os
+import re
+import time
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 from core._validate import check_int
-from core.errors import InvalidParameter
+from core.errors import HfpcError, InvalidParameter
 
-__all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "KINDS"]
+__all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "KINDS", "ClusterError",
+           "check_address", "CONNECT_TIMEOUT", "WORKER_TIMEOUT"]
 
 KINDS = ("serial", "process", "dask")
 ROOT = Path(__file__).resolve().parents[1]  # the repository (workers put it on their path)
@@ -129,16 +132,57 @@ class ProcessExecutor(Executor):
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: declared cluster timeouts (seconds): reaching the scheduler, and a worker to appear (or to return)
+CONNECT_TIMEOUT = 10.0
+WORKER_TIMEOUT = 60.0
+_POLL = 1.0
+_ADDRESS = re.compile(r"(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})|inproc://\S+")
+
+
+class ClusterError(HfpcError, RuntimeError):
+    """The dask cluster cannot run the jobs: no scheduler, no worker, workers on other code, all workers gone."""
+
+
+def check_address(address) -> str:
+    """A dask scheduler address ``[scheme://]host:port`` (scheme tcp, tls, ucx, ws, wss) or ``inproc://...``."""
+    m = _ADDRESS.fullmatch(address.strip()) if isinstance(address, str) else None
+    if not m or (m.group(1) is not None and not 1 <= int(m.group(1)) <= 65535):
+        raise InvalidParameter("scheduler", address, "a dask scheduler address [scheme://]host:port, e.g. "
+                               "'tcp://127.0.0.1:8786' (port 1..65535; scheme tcp, tls, ucx, ws or wss)")
+    return address.strip()
+
+
+def _seconds(name: str, value) -> float:
+    from core._validate import as_float, check_range
+
+    v = as_float(name, value)
+    check_range(name, v, 0.0, 86400.0, lo_open=True, hi_open=False)
+    return v
+
+
 class DaskExecutor(Executor):
-    """``dask.distributed``: a ``LocalCluster`` of ``jobs`` single-threaded worker processes, or ``address``."""
+    """``dask.distributed``: a ``LocalCluster`` of ``jobs`` single-threaded worker processes, or ``address``.
+
+    ``timeout``: seconds to reach the scheduler (:class:`ClusterError` after it, one line).
+    ``worker_timeout``: seconds to wait for a first worker, and for a worker to come back when every
+    worker has left in the middle of the jobs (:class:`ClusterError` then, naming how many jobs were
+    not done).  ``version``: a top-level function (e.g. ``paper_repro.sweep.engine.code_version``)
+    that every worker runs on its own files before it gets work; a worker whose answer differs from
+    this process's is refused by name (jobs go to the others only; none left: ClusterError)."""
 
     name = "dask"
 
-    def __init__(self, jobs: int = 1, address: str | None = None, timeout: float = 60.0) -> None:
+    def __init__(self, jobs: int = 1, address: str | None = None, timeout: float = CONNECT_TIMEOUT,
+                 worker_timeout: float = WORKER_TIMEOUT, version: Callable[[], str] | None = None) -> None:
         from dask.distributed import Client, LocalCluster
 
         self.jobs = check_int("jobs", jobs, 1, 256)
+        self.timeout = _seconds("timeout", timeout)
+        self.worker_timeout = _seconds("worker_timeout", worker_timeout)
         self._cluster = None
+        self._allowed: list[str] | None = None
+        self.refused: dict[str, str] = {}
+        self.address = address
         if address is None:
             # the workers must import this repository also when it is not installed (a checkout)
             path = os.environ.get("PYTHONPATH", "")
@@ -148,17 +192,48 @@ class DaskExecutor(Executor):
                                          dashboard_address=":0", silence_logs=40)  # any free port
             self._client = Client(self._cluster)
         else:
-            if not isinstance(address, str) or not address:
-                raise InvalidParameter("address", address, "a dask scheduler address such as 'tcp://host:8786'")
-            self._client = Client(address, timeout=timeout)
+            address = self.address = check_address(address)
+            try:
+                self._client = Client(address, timeout=self.timeout)
+            except (OSError, TimeoutError) as exc:
+                raise ClusterError(f"no dask scheduler answers at {address!r} within {self.timeout:g} s "
+                                   f"({type(exc).__name__}); start one with `dask scheduler` or check --scheduler"
+                                   ) from None
+        try:
+            self._admit(version)
+        except BaseException:
+            self.close()
+            raise
+
+    def _admit(self, version) -> None:
+        where = self.address or "the local cluster"
+        try:
+            self._client.wait_for_workers(1, timeout=self.worker_timeout)
+        except (TimeoutError, OSError):
+            raise ClusterError(f"no dask worker joined the scheduler at {where} within {self.worker_timeout:g} s "
+                               "(start workers with `dask worker ADDRESS` with this checkout on PYTHONPATH)") from None
+        if version is None:
+            return
+        want = version()
+        got = self._client.run(version, on_error="return")
+        for w, v in sorted(got.items()):
+            if v != want:
+                self.refused[w] = (f"code version {v!r}" if isinstance(v, str) else
+                                   f"cannot compute the code version ({type(v).__name__}: {v})")
+        self._allowed = sorted(w for w in got if w not in self.refused)
+        if not self._allowed:
+            raise ClusterError(f"every dask worker at {where} runs other code than this client (version {want!r}): "
+                               + "; ".join(f"{w}: {why}" for w, why in self.refused.items())
+                               + " (start the workers from this checkout, with it on PYTHONPATH)")
 
     @property
     def workers(self) -> int:
-        return len(self._client.scheduler_info()["workers"])
+        ws = self._client.scheduler_info()["workers"]
+        return len(ws) if self._allowed is None else len(set(ws) & set(self._allowed))
 
     def prepare(self, fn: Callable) -> None:
-        """Run ``fn()`` once on every worker (imports, numba cache loads) before submitting."""
-        self._client.run(fn)
+        """Run ``fn()`` once on every (admitted) worker (imports, numba cache loads) before submitting."""
+        self._client.run(fn, workers=self._allowed)
 
     @property
     def client(self):
@@ -166,28 +241,54 @@ class DaskExecutor(Executor):
         return self._client
 
     def submit(self, fn: Callable, /, *args):
-        return self._client.submit(fn, *args, pure=False)  # a job is never deduplicated or cached
+        if self._allowed is None:
+            return self._client.submit(fn, *args, pure=False)  # a job is never deduplicated or cached
+        return self._client.submit(fn, *args, pure=False, workers=self._allowed, allow_other_workers=False)
 
     def as_completed(self, futures) -> Iterator:
-        from dask.distributed import as_completed
+        """Futures as they finish; :class:`ClusterError` when no (admitted) worker is left for
+        ``worker_timeout`` seconds while jobs are pending (they would never finish)."""
+        from dask.distributed import wait
 
-        return as_completed(futures)
+        pending, n, gone = set(futures), len(futures), None
+        while pending:
+            try:
+                done, pending = wait(pending, timeout=_POLL, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            yield from done
+            if done or not pending:
+                gone = None
+                continue
+            if self.workers:
+                gone = None
+            elif gone is None:
+                gone = time.monotonic()
+            elif time.monotonic() - gone > self.worker_timeout:
+                raise ClusterError(f"every dask worker left {self.address or 'the local cluster'} with "
+                                   f"{len(pending)} of {n} jobs not done (none came back within "
+                                   f"{self.worker_timeout:g} s)")
 
     def close(self) -> None:
-        self._client.close()
+        client = getattr(self, "_client", None)
+        if client is not None:
+            client.close()
         if self._cluster is not None:
             self._cluster.close()
 
 
-def make_executor(kind: str = "process", jobs: int = 1, address: str | None = None) -> Executor:
-    """``"serial"``, ``"process"`` (``"serial"`` when ``jobs == 1``) or ``"dask"`` (``address`` optional)."""
+def make_executor(kind: str = "process", jobs: int = 1, address: str | None = None, *,
+                  timeout: float = CONNECT_TIMEOUT, worker_timeout: float = WORKER_TIMEOUT,
+                  version: Callable[[], str] | None = None) -> Executor:
+    """``"serial"``, ``"process"`` (``"serial"`` when ``jobs == 1``) or ``"dask"`` (``address`` optional;
+    ``timeout``, ``worker_timeout`` and ``version`` as :class:`DaskExecutor`)."""
     if kind not in KINDS:
         raise InvalidParameter("executor", kind, "one of " + ", ".join(KINDS))
     jobs = check_int("jobs", jobs, 1, 256)
     if address is not None and kind != "dask":
         raise InvalidParameter("address", address, "None unless executor='dask'")
     if kind == "dask":
-        return DaskExecutor(jobs, address)
+        return DaskExecutor(jobs, address, timeout, worker_timeout, version)
     if kind == "serial" or jobs == 1:
         return SerialExecutor()
     return ProcessExecutor(jobs)

@@ -1,14 +1,12 @@
 """Run the scenarios (on an executor), write traces, evaluate claims, swap the results folder in atomically.
 
 Everything a run writes goes into a temporary folder next to ``out`` that replaces
-``out`` in one ``os.replace`` once the run is complete: no file needs an atomic write
+``out`` whole once the run is complete (``core._io.staged``: locked against a second writer,
+refusing to drop entries it did not write unless ``force``): no file needs an atomic write
 of its own, and an interrupted run leaves the previous ``out`` untouched."""
 from __future__ import annotations
 
 import math
-import os
-import shutil
-import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -186,7 +184,8 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
-            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None) -> dict:
+            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
+            force: bool = False) -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -196,6 +195,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
     ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
     (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
+    ``force``: replace ``out`` even if it holds top-level entries this run does not write
+    (``core._io.WouldLose`` otherwise; ``out`` is locked against a second writer meanwhile).
     """
     out = Path(out)
     t_start = time.perf_counter()
@@ -211,12 +212,13 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         skipped = robot_skipped(figures, backend_names)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, jobs, address) if own else executor
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    (tmp / "traces").mkdir()
-    (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
-    try:
+    from core._io import staged
+
+    with staged(out, force=force, what="paper_repro run") as st:  # locked; swapped in whole by commit()
+        tmp = st.path
+        (tmp / "traces").mkdir()
+        (tmp / "figures").mkdir()
+        args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
         finally:
@@ -236,16 +238,6 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
 
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
-        # swap the finished folder in (never leaves a half-written results/)
-        old = None
-        if out.exists():
-            old = out.with_name(f".{out.name}.old-{os.getpid()}")
-            os.replace(out, old)
-        os.replace(tmp, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-        summary["wall"] = time.perf_counter() - t_start
-        return summary
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        st.commit()  # swap the finished folder in (never leaves a half-written results/)
+    summary["wall"] = time.perf_counter() - t_start
+    return summary

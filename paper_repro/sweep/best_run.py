@@ -20,9 +20,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +41,8 @@ def resolve(spec: str, sweep_dir, space: Space | None = None) -> tuple[Reading, 
     Axes the sweep's readings.csv does not have (declared after it ran) are set to their literal
     option and named in ``source["axes_filled_literal"]``."""
     space = space or load_space()
+    if not isinstance(spec, str) or not spec.strip():
+        raise ReadingError(f"--reading {spec!r}: give 'literal', 'best' or a reading id of the sweep's readings.csv")
     if spec == "literal":
         return space.literal(), {"spec": spec, "sweep": "", "axes_filled_literal": []}
     d = Path(sweep_dir) / "sweep"
@@ -120,9 +119,13 @@ def plan_reading(todo, reading: Reading, cal: dict, space: Space | None = None) 
     return jobs, uniq
 
 
-def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, jobs: int = 1, progress=True) -> dict:
-    """Run the reproduction under the reading ``spec`` into ``out`` (swapped in whole); the run's summary."""
+def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, jobs: int = 1, progress=True,
+                force: bool = False) -> dict:
+    """Run the reproduction under the reading ``spec`` into ``out`` (swapped in whole, locked); the run's summary.
+    A folder holding jobs this run would not recompute is refused unless ``force`` (names them)."""
+    from core._io import staged, write_json
     from paper_repro import calibration, report
+    from paper_repro._cli_checks import refuse_shrinking
     from paper_repro.pipeline import plan, run_all
 
     space = load_space()
@@ -130,32 +133,19 @@ def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, job
     cal = calibration.load()
     planned, applicability = plan_reading(plan(figures, backend_names), reading, cal, space)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage_dir = Path(tempfile.mkdtemp(prefix=f".{out.name}.reading-", dir=out.parent))
-    stage = stage_dir / "run"
-    try:
+    refuse_shrinking(out, [tuple(map(str, j[:3])) for j in planned], force)  # before any job
+    with staged(out, force=force, what="paper_repro run --reading") as st:
+        stage = st.path
         summary = run_all(stage, figures, backend_names, jobs, progress, planned=planned)
         info = {"reading_id": reading.rid, "deviations": space.deviations(reading), "reading": reading.as_dict(),
                 "source": source, "code_version": engine.code_version(), "applicability": applicability,
                 "jobs": ["/".join(map(str, j[:3])) for j in planned]}
-        with open(stage / "reading.json", "w") as f:
-            json.dump(info, f, indent=2, sort_keys=True)
-            f.write("\n")
+        write_json(stage / "reading.json", info)
         _add_reading_column(stage / "claims.csv", reading.rid)
         report.rewrite(stage)  # REPORT.md with the reading section (report._with_sweep)
         info["shared_traces"] = share_traces(stage / "traces", Path(sweep_dir) / "traces")
-        with open(stage / "reading.json", "w") as f:
-            json.dump(info, f, indent=2, sort_keys=True)
-            f.write("\n")
-        old = None
-        if out.exists():
-            old = out.with_name(f".{out.name}.old-{os.getpid()}")
-            os.replace(out, old)
-        os.replace(stage, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    finally:
-        shutil.rmtree(stage_dir, ignore_errors=True)
+        write_json(stage / "reading.json", info)
+        st.commit()
     summary["reading"] = info
     return summary
 
@@ -180,11 +170,11 @@ def share_traces(traces: Path, literal: Path) -> list[str]:
             shared.append(f.name)
     for name in shared:
         (Path(traces) / name).unlink()
-    with open(Path(traces) / "SHARED.json", "w") as fh:
-        json.dump({"same_as": str(Path(literal).name), "note": "these traces equal the literal run's traces of "
-                   "the same name bit for bit (results/traces/) and are not stored twice", "names": shared},
-                  fh, indent=2)
-        fh.write("\n")
+    from core._io import write_json
+
+    write_json(Path(traces) / "SHARED.json", {"same_as": str(Path(literal).name), "note": "these traces equal the "
+               "literal run's traces of the same name bit for bit (results/traces/) and are not stored twice",
+               "names": shared})
     return shared
 
 

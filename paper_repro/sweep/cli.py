@@ -1,4 +1,11 @@
-"""The ``sweep`` sub-command of ``python -m paper_repro`` (the parser block and its handler)."""
+"""The ``sweep`` sub-command of ``python -m paper_repro`` (the parser block and its handler).
+
+Every option is used or refused: ``--axes`` with ``--design default`` and an empty ``--backend`` are
+refused; ``--out`` must be a folder (checked before any run); the design size and a time estimate
+are printed before any run, and a design above the declared caps is refused unless ``--force``
+(``paper_repro.sweep.run.MAX_READINGS``/``MAX_RUNS``).  Ctrl-C or SIGTERM stops with one line: the
+runs finished so far are in the cache, and the same command resumes.
+"""
 from __future__ import annotations
 
 import sys
@@ -7,23 +14,30 @@ __all__ = ["add_parser", "main"]
 
 
 def _list(text: str | None) -> list[str] | None:
-    if not text:
+    if text is None:
         return None
     return [x.strip() for x in text.split(",") if x.strip()]
 
 
 def add_parser(sub) -> None:
+    from paper_repro.executor import WORKER_TIMEOUT
+
     s = sub.add_parser("sweep", help="sweep the declared reconstruction space (paper_repro/space.toml) on dask")
     s.add_argument("--design", default="default", choices=("default", "oat", "factorial", "random"),
-                   help="default = oat over every axis + the AVIC factorial")
+                   help="default = oat over every axis + the AVIC factorial (takes no --axes)")
     s.add_argument("--axes", help="comma-separated axes (oat: only these; factorial: these; random: sample these)")
     s.add_argument("--n", type=int, default=20, help="readings of the random design")
-    s.add_argument("--seed", type=int, default=0, help="seed of the random design")
+    s.add_argument("--seed", type=int, default=0, help="seed of the random design (an integer >= 0)")
     s.add_argument("--backend", default="force1d,reference", help="plants, comma-separated: force1d, reference")
     s.add_argument("--jobs", type=int, default=2, help="LocalCluster worker processes (no --scheduler)")
     s.add_argument("--scheduler", help="address of a running dask scheduler, e.g. tcp://host:8786")
+    s.add_argument("--worker-timeout", type=float, default=WORKER_TIMEOUT, metavar="S",
+                   help=f"seconds to wait for a dask worker (at the start, or when every worker has left); "
+                        f"default {WORKER_TIMEOUT:g}")
     s.add_argument("--serial", action="store_true", help="run in this process, no dask (debugging)")
     s.add_argument("--out", default="/tmp/sweep-results", help="output folder (the sweep writes OUT/sweep/)")
+    s.add_argument("--force", action="store_true", help="run a design above the caps, and replace a sweep folder "
+                   "holding readings this design does not have")
     s.add_argument("--exploratory", action="store_true",
                    help="allow a results/ folder with uncommitted space.toml / calibration_set.toml (marked)")
     s.add_argument("--fig10-only", action="store_true", help="skip the literal-only jobs (Figs. 3, 5, 7, 8-9, 15-18)")
@@ -37,11 +51,17 @@ def add_parser(sub) -> None:
 
 
 def main(a) -> int:
-    from core.errors import HfpcError
-    from paper_repro.sweep.run import run_sweep
+    from core.errors import HfpcError, InvalidParameter
+    from paper_repro._cli_checks import sigterm_as_interrupt
+    from paper_repro.sweep.run import PLANTS, run_sweep
 
     try:
         robot = None
+        plants = _list(a.backend)
+        if not plants:
+            raise InvalidParameter("backend", a.backend, "one or more of " + ", ".join(PLANTS) + " (comma-separated)")
+        if a.axes is not None and not _list(a.axes):
+            raise InvalidParameter("axes", a.axes, "comma-separated axis names of paper_repro/space.toml")
         if a.robot is not None or a.tool_frame is not None or a.task_scale is not None:  # your own arm
             from paper_repro._cli_checks import CliError
             from paper_repro.robot_task import load_robot
@@ -50,13 +70,21 @@ def main(a) -> int:
                 raise CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
             robot = load_robot(a.robot, a.tool_frame, a.task_scale)
             print(f"robot: {robot.label()}; task scale {robot.scale:.4g} ({robot.scale_source})")
+        sigterm_as_interrupt()
         meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed,
-                         plants=tuple(_list(a.backend) or ()), jobs=a.jobs, scheduler=a.scheduler,
+                         plants=tuple(plants), jobs=a.jobs, scheduler=a.scheduler,
                          executor="serial" if a.serial else "dask", exploratory=a.exploratory,
-                         progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot)
+                         progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot, force=a.force,
+                         worker_timeout=a.worker_timeout, announce=print)
+    except KeyboardInterrupt:
+        print(f"interrupted: {a.out}/sweep/ is unchanged; the runs finished so far are cached in {a.out}/sweep/cache/ "
+              "and the same command resumes from them", file=sys.stderr)
+        return 130
     except HfpcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    for w, why in sorted(meta.get("refused_workers", {}).items()):
+        print(f"refused dask worker {w}: {why}")
     for job, why in meta.get("skipped_on_robot", []):
         print(f"skipped on this robot: {job}: {why}")
     pre = meta["preregistration"]

@@ -9,20 +9,18 @@ or a declared ``not_implemented`` option) is recorded as declared-not-run for th
 nothing is dropped silently.
 
 Cache: ``DIR/sweep/cache/<code version>/<job>/<projection id>.json``, one file per
-computation, written atomically (temporary file + ``os.replace``) in the parent as each
-result arrives, so an interrupted or extended sweep resumes without recomputing.  The code
-version is a hash of every source file the measured numbers depend on: ``core/``,
-``backends/``, ``paper_repro/scenarios/``, ``measure.py``, ``calibration.py``, the calibration
-file, and the sweep's ``apply.py``, ``laws.py`` and this module (not the tests; verdicts are
-recomputed from the cached numbers on every run, so claims.csv is not part of it).
+computation, written atomically (``core._io.write_json``) in the parent as each result
+arrives, so an interrupted or extended sweep resumes without recomputing.  The code version
+is the content hash of every input a job can read (``paper_repro.sweep.cache``: every project
+module and data file, the URDFs, space.toml, claims.csv, the calibration data, the installed
+engine and numerics versions); entries are checked against a schema when read, and a bad one
+is named, deleted and recomputed.
 
 Rows hold metric values only (computed on the in-memory traces; the full run's CSV traces
 are rounded to 10 significant digits, so the last digits can differ from ``results/``).
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import os
 import time
@@ -30,6 +28,7 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
+from core._io import write_json
 from core.errors import SimulationDiverged
 from paper_repro.sweep.executor import ROOT
 from paper_repro.sweep.space import Reading, Space, digest
@@ -57,22 +56,11 @@ def jobs_for(backends, with_literal_only=True) -> list[str]:
     return out
 
 
-#: what the measured numbers depend on (the verdict side, claims.csv and the report code, is not cached)
-_CODE = ("core", "backends", "paper_repro/scenarios", "paper_repro/measure.py", "paper_repro/calibration.py",
-         "paper_repro/data/calibration.json", "paper_repro/sweep/apply.py", "paper_repro/sweep/laws.py",
-         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py")
+def code_version(root: Path | None = None) -> str:
+    """The cache key: the content of every input a job can read (``paper_repro.sweep.cache``)."""
+    from paper_repro.sweep.cache import code_version as cv
 
-
-def code_version(root: Path = ROOT) -> str:
-    """Hash of the source files the measured numbers depend on (tests excluded)."""
-    h = hashlib.sha256()
-    files = []
-    for name in _CODE:
-        p = root / name
-        files += sorted(x for x in p.rglob("*.py") if "tests" not in x.relative_to(root).parts) if p.is_dir() else [p]
-    for p in files:
-        h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")
-    return h.hexdigest()[:12]
+    return cv(ROOT if root is None else root)
 
 
 @dataclass(frozen=True)
@@ -152,12 +140,11 @@ def _cache_path(cache: Path, t: Task) -> Path:
     return cache / t.job.replace("/", "_") / f"{t.key}.json"
 
 
-def _write_atomic(path: Path, obj) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "w") as f:
-        json.dump(obj, f, sort_keys=True)
-    os.replace(tmp, path)
+def cached(cache: Path, t: Task, quiet: bool = False) -> dict | None:
+    """The valid cache entry of ``t`` or None (an invalid one is named, deleted and so recomputed)."""
+    from paper_repro.sweep.cache import read_entry
+
+    return read_entry(_cache_path(cache, t), t.job, dict(t.reading.items), quiet)
 
 
 def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) -> tuple[dict, dict]:
@@ -165,10 +152,9 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
     uniq = {t.key: t for t in tasks}
     results, todo = {}, []
     for key, t in uniq.items():
-        p = _cache_path(cache, t)
-        if p.exists():
-            with open(p) as f:
-                results[key] = json.load(f)
+        hit = cached(cache, t)
+        if hit is not None:
+            results[key] = hit
         else:
             todo.append(t)
     todo.sort(key=lambda t: -_COST.get(t.job, 1.0))
@@ -183,13 +169,16 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
         bar = tqdm(total=len(todo), desc="sweep", unit="run")
     for fut in executor.as_completed(list(futs)):
         t = futs[fut]
-        res = fut.result()
+        try:
+            res = fut.result()
+        except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker) is this run's error, not a crash
+            res = {"rows": [], "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0, "pid": None}
         res.update(job=t.job, reading=dict(t.reading.items))
         stats["pids"].add(res.get("pid"))
         if res["error"]:
             stats["errors"].append((t.job, t.reading.rid, res["error"]))
         else:
-            _write_atomic(_cache_path(cache, t), res)  # errors are not cached: a rerun retries them
+            write_json(_cache_path(cache, t), res, indent=None)  # errors are not cached: a rerun retries them
         results[t.key] = res
         if bar:
             bar.update(1)

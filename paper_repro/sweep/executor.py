@@ -3,22 +3,30 @@
 ``make_executor("serial" | "dask", jobs, scheduler)``: with no scheduler, dask starts a
 ``LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True)``; a scheduler address
 (``"tcp://host:8786"``) connects a ``Client`` to a separately started cluster
-(``dask scheduler`` + ``dask worker ADDRESS``, started from the repository's root or with it
-on ``PYTHONPATH``).
+(``dask scheduler`` + ``dask worker ADDRESS``, with the repository on ``PYTHONPATH``).  Each
+worker reports its code version before it gets work and is refused by name when it runs other
+code; no worker within ``worker_timeout`` seconds, or none left mid-sweep, stops the sweep with
+one line (``ClusterError``).
 """
 from __future__ import annotations
 
 from core.errors import InvalidParameter
-from paper_repro.executor import ROOT, DaskExecutor, SerialExecutor
+from paper_repro.executor import CONNECT_TIMEOUT, ROOT, WORKER_TIMEOUT, ClusterError, DaskExecutor, SerialExecutor
 from paper_repro.executor import make_executor as _make
 
-__all__ = ["SerialExecutor", "DaskExecutor", "make_executor", "ROOT"]
+__all__ = ["SerialExecutor", "DaskExecutor", "make_executor", "ROOT", "ClusterError", "WORKER_TIMEOUT"]
 
 
-def make_executor(backend: str, jobs: int = 1, scheduler: str | None = None):
-    """``backend`` in {"serial", "dask"}; a scheduler address implies dask."""
-    if scheduler:
+def make_executor(backend: str, jobs: int = 1, scheduler: str | None = None, worker_timeout: float = WORKER_TIMEOUT,
+                  timeout: float = CONNECT_TIMEOUT):
+    """``backend`` in {"serial", "dask"}; a scheduler address implies dask.  Every dask worker reports its
+    code version (``engine.code_version``, the cache key) before it gets work; another one is refused."""
+    if scheduler is not None:
         backend = "dask"
     if backend not in ("serial", "dask"):
         raise InvalidParameter("executor", backend, "'serial' or 'dask'")
-    return _make(backend, jobs, scheduler if backend == "dask" else None)
+    if backend == "serial":
+        return _make("serial", jobs)
+    from paper_repro.sweep.engine import code_version
+
+    return _make("dask", jobs, scheduler, timeout=timeout, worker_timeout=worker_timeout, version=code_version)

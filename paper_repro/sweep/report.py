@@ -18,8 +18,8 @@ from paper_repro.registry import load_claims
 __all__ = ["sweep_section", "headline", "rates"]
 
 
-def _load(out: Path):
-    d = Path(out) / "sweep"
+def _load(out: Path, folder=None):
+    d = Path(folder) if folder is not None else Path(out) / "sweep"
     rob = pd.read_csv(d / "robust.csv", keep_default_na=False)
     sens = pd.read_csv(d / "sensitivity.csv", keep_default_na=False)
     meta = json.loads((d / "meta.json").read_text())
@@ -115,8 +115,9 @@ def best_run_note(out: Path, meta: dict) -> str:
             f"--sweep {out} --out {out}/best` writes it (every figure on every installed plant).")
 
 
-def sweep_section(out) -> str:
-    rob, sens, meta, nr = _load(Path(out))
+def sweep_section(out, folder=None) -> str:
+    """The section of the sweep in ``out/sweep/`` (or in ``folder``: the sweep's staged set before its swap)."""
+    rob, sens, meta, nr = _load(Path(out), folder)
     pre = meta["preregistration"]
     mark = " (EXPLORATORY: pre-registration not enforced)" if meta["exploratory"] else ""
     lines = [f"## Reconstruction sweep{mark}", "",

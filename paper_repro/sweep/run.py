@@ -20,15 +20,16 @@ Pre-registration: writing under a ``results`` folder of the repository refuses w
 from __future__ import annotations
 
 import json
-import os
 import time
 from pathlib import Path
 
 import pandas as pd
 
+from core._io import WouldLose, staged, write_json
+from core._validate import check_int
 from core.errors import InvalidParameter
 from paper_repro.sweep import engine, verdicts
-from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
+from paper_repro.sweep.executor import ROOT, WORKER_TIMEOUT, SerialExecutor, make_executor
 from paper_repro.sweep.space import (
     AVIC_AXES,
     CALSET_FILE,
@@ -41,7 +42,8 @@ from paper_repro.sweep.space import (
     random_design,
 )
 
-__all__ = ["design_readings", "run_sweep", "preregistration", "PLANTS"]
+__all__ = ["design_readings", "design_size", "run_sweep", "preregistration", "estimate", "PLANTS", "MAX_READINGS",
+           "MAX_RUNS"]
 
 PLANTS = ("force1d", "reference")
 DESIGNS = ("default", "oat", "factorial", "random")
@@ -53,21 +55,51 @@ def preregistration() -> dict:
                                 "dirty": dirty(CALSET_FILE)}}
 
 
-def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0) -> list[tuple[str, object]]:
-    """[(design tag, reading)] without duplicates (first occurrence kept)."""
+#: declared bounds of one sweep (refused above them unless force=True / --force)
+MAX_READINGS = 2000
+MAX_RUNS = 5000
+
+
+def design_size(space, design: str, axes=None, n: int = 20) -> int:
+    """Readings the design asks for, computed without enumerating it (before any memory is spent)."""
+    if design == "factorial":
+        size = 1
+        for a in axes or AVIC_AXES:
+            size *= len(space.axis(a).options)
+        return size
+    if design == "random":
+        return int(n)
+    per = [len(a.options) - 1 for a in space.axes if design != "oat" or not axes or a.name in axes]
+    size = 1 + sum(per)
+    if design == "default":
+        size += design_size(space, "factorial")
+    return size
+
+
+def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0, force: bool = False,
+                    cap: int = MAX_READINGS) -> list[tuple[str, object]]:
+    """[(design tag, reading)] without duplicates (first occurrence kept).  Above ``cap`` readings the
+    design is refused (InvalidParameter) unless ``force``, before it is enumerated."""
     if design not in DESIGNS:
         raise InvalidParameter("design", design, "one of " + ", ".join(DESIGNS))
     if axes:
+        if design == "default":
+            raise InvalidParameter("axes", ",".join(axes), "no --axes with --design default (oat over every axis + "
+                                   "the AVIC factorial); use --design oat, factorial or random with --axes")
         for a in axes:
             space.axis(a)  # unknown axis -> InvalidParameter naming the known ones
+    n = check_int("n", n, 1)
+    seed = check_int("seed", seed, 0)
+    size = design_size(space, design, axes, n)
+    if size > cap and not force:
+        raise InvalidParameter("n" if design == "random" else "design", f"{design} of {size} readings",
+                               f"at most {cap} readings per sweep (--force to run more)")
     if design == "oat":
         tagged = [("oat", r) for r in oat(space, axes)]
     elif design == "factorial":
         tagged = [("factorial", r) for r in factorial(space, tuple(axes or AVIC_AXES))]
     elif design == "random":
-        if int(n) < 1:
-            raise InvalidParameter("n", n, "an integer >= 1")
-        tagged = [("random", r) for r in random_design(space, int(n), int(seed), axes)]
+        tagged = [("random", r) for r in random_design(space, n, seed, axes)]
     else:  # default: oat over every axis + the AVIC factorial
         tagged = [("oat", r) for r in oat(space)] + [("factorial", r) for r in factorial(space, AVIC_AXES)]
     seen, out = set(), []
@@ -76,6 +108,30 @@ def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0) -
             seen.add(r.rid)
             out.append((tag, r))
     return out
+
+
+def estimate(cache_root: Path, todo, workers: int) -> tuple[float, str]:
+    """(seconds, where the per-job costs come from) for the runs ``todo`` on ``workers`` workers: the mean
+    measured run time per job of every entry under the cache root (any code version), else engine._COST."""
+    from paper_repro.sweep.cache import entry_problem
+
+    measured: dict = {}
+    for p in Path(cache_root).glob("*/*/*.json"):
+        try:
+            e = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue
+        if entry_problem(e, e.get("job") if isinstance(e, dict) else None,
+                         e.get("reading") if isinstance(e, dict) else None) is None:
+            measured.setdefault(e["job"], []).append(float(e["seconds"]))
+    total, n_measured = 0.0, 0
+    for t in todo:
+        c = measured.get(t.job)
+        total += sum(c) / len(c) if c else engine._COST.get(t.job, 1.0)
+        n_measured += bool(c)
+    src = (f"measured run times of {sum(len(v) for v in measured.values())} cached runs" if n_measured == len(todo)
+           else f"measured run times for {n_measured} of {len(todo)} runs, declared costs for the others")
+    return total / max(1, workers), src
 
 
 def _prune(space, best: str, readings, objective: dict, cache, cal, claims):
@@ -102,10 +158,39 @@ def _inside_results(out: Path) -> bool:
     return out == res or res in out.parents
 
 
+def _check_out(out: Path) -> None:
+    """--out must be a folder (or creatable): refused up front, before any computation."""
+    for p in (out, *out.parents):
+        if p.exists():
+            if not p.is_dir():
+                raise InvalidParameter("out", str(out), "a folder" + ("" if p == out else f" ({str(p)!r} is a file)"))
+            return
+
+
+def _refuse_shrink(d: Path, readings, force: bool) -> None:
+    """An existing sweep folder whose readings the new design does not hold is refused unless force."""
+    old = d / "readings.csv"
+    if force or not old.is_file():
+        return
+    try:
+        have = set(pd.read_csv(old, usecols=["reading_id"], dtype=str).reading_id)
+    except (OSError, ValueError):
+        raise WouldLose(f"{str(old)!r} is unreadable; the sweep would replace it: --force to do so") from None
+    lost = sorted(have - {r.rid for r in readings})
+    if lost:
+        raise WouldLose(f"{str(d)!r} holds {len(have)} readings; this design would drop {len(lost)} of them "
+                        f"({', '.join(lost[:3])}{' ...' if len(lost) > 3 else ''}); give another --out, or --force")
+
+
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
-              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None) -> dict:
+              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None,
+              force=False, worker_timeout=WORKER_TIMEOUT, announce=None) -> dict:
+    """The sweep into ``out/sweep/`` (swapped in whole, locked; the cache carried over).  ``announce``:
+    called with one line (the design size and the time estimate) before any run; ``print`` when None
+    and ``progress``.  ``force``: allow a design above the caps, and replacing a sweep with fewer readings."""
     t_start = time.perf_counter()
     out = Path(out)
+    _check_out(out)
     for p in plants:
         if p not in PLANTS:
             raise InvalidParameter("backend", p, "one of " + ", ".join(PLANTS))
@@ -114,7 +199,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         raise InvalidParameter("out", str(out), "a folder outside results/ while space.toml or calibration_set.toml "
                                "has uncommitted changes (commit them first: pre-registration), or --exploratory")
     space = load_space()
-    tagged = design_readings(space, design, axes, n, seed)
+    tagged = design_readings(space, design, axes, n, seed, force)
     readings = [r for _, r in tagged]
     job_list = engine.jobs_for(plants, with_literal_only)
     skipped = []
@@ -124,105 +209,113 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         job_list, skipped = sweep_jobs(job_list, engine.JOB_PARTS)
         robot = preflight(robot, {engine.JOB_PARTS[j][0] for j in job_list})
     per_reading, not_run = engine.plan_tasks(space, readings, job_list)
+    d = out / "sweep"
+    _refuse_shrink(d, readings, force)
     from paper_repro import calibration
 
     cal = calibration.load()
     version = engine.code_version()
-    cache = out / "sweep" / "cache" / (version if robot is None else f"{version}-{robot.key()}")
-    tasks = [t for d in per_reading.values() for t in d.values()]
-    todo = [t for t in {t.key: t for t in tasks}.values() if not engine._cache_path(cache, t).exists()]
-    t0 = time.perf_counter()
-    if todo:
-        engine.warm(sorted({t.job for t in todo}))
-    t_warm = time.perf_counter() - t0
-    ex = make_executor(executor if todo else "serial", jobs, None if not todo else scheduler)  # all cached: no cluster
-    try:
+    with staged(d, force=force, what="paper_repro sweep", carry=("cache",)) as st:
+        cache = d / "cache" / (version if robot is None else f"{version}-{robot.key()}")
+        tasks = [t for r in per_reading.values() for t in r.values()]
+        uniq = list({t.key: t for t in tasks}.values())
+        todo = [t for t in uniq if engine.cached(cache, t) is None]
+        if len(todo) > MAX_RUNS and not force:
+            raise InvalidParameter("design", f"{design}: {len(todo)} runs to compute",
+                                   f"at most {MAX_RUNS} runs per sweep (--force to run more)")
+        workers = 1 if executor == "serial" or not todo else jobs
+        secs, src = estimate(d / "cache", todo, workers)
+        line = (f"design {design}: {len(readings)} readings, {len(uniq)} distinct runs ({len(uniq) - len(todo)} "
+                f"cached, {len(todo)} to compute); estimated {secs / 60:.1f} min on {workers} worker(s) "
+                f"({src})")
+        if announce is not None:
+            announce(line)
+        elif progress:
+            print(line)
         t0 = time.perf_counter()
-        results, stats = engine.compute(tasks, cache, ex, cal, progress, robot)
-        t_compute = time.perf_counter() - t0
-        n_workers = ex.workers
-    finally:
-        ex.close()
-    claims = verdicts.load_registry()
-    cbr = verdicts.claims_by_reading(per_reading, results, claims)
-    best, objective = verdicts.best_reading(space, readings, cbr, claims)
-    t0 = time.perf_counter()
-    pruned = _prune(space, best, readings, objective, cache, cal, claims) if best else None
-    if pruned is not None and pruned.rid != best:  # run the pruned best reading on every job
-        tagged.append(("best", pruned))
-        readings.append(pruned)
-        per2, nr2 = engine.plan_tasks(space, [pruned], job_list)
-        per_reading.update(per2)
-        not_run += nr2
-        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()], cache, SerialExecutor(), cal, False,
-                                   robot)
-        results.update(res2)
-        stats["errors"] += st2["errors"]
+        if todo:
+            engine.warm(sorted({t.job for t in todo}))
+        t_warm = time.perf_counter() - t0
+        ex = make_executor(executor if todo else "serial", jobs, None if not todo else scheduler,
+                           worker_timeout=worker_timeout)  # all cached: no cluster
+        try:
+            t0 = time.perf_counter()
+            results, stats = engine.compute(tasks, cache, ex, cal, progress, robot)
+            t_compute = time.perf_counter() - t0
+            n_workers = ex.workers
+            refused = dict(getattr(ex, "refused", {}))
+        finally:
+            ex.close()
+        claims = verdicts.load_registry()
         cbr = verdicts.claims_by_reading(per_reading, results, claims)
         best, objective = verdicts.best_reading(space, readings, cbr, claims)
-    t_prune = time.perf_counter() - t0
-    rob = verdicts.robust(space, readings, cbr, best, not_run, claims)
-    sens = verdicts.sensitivity(space, readings, cbr, not_run, claims)
-    d = out / "sweep"
-    d.mkdir(parents=True, exist_ok=True)
-    blocked = {}
-    for rid, job, *_ in not_run:
-        blocked.setdefault(rid, set()).add(job)
-    rows = []
-    for tag, r in tagged:
-        rows.append({"reading_id": r.rid, **r.as_dict(), "design": tag, "n_axes_changed": len(space.deviations(r)),
-                     "not_run_on": ";".join(sorted(blocked.get(r.rid, ())))})
-    _csv(pd.DataFrame(rows, columns=["reading_id", *space.names, "design", "n_axes_changed", "not_run_on"]),
-         d / "readings.csv")
-    from paper_repro.robot_task import label_frame  # --robot: name the robot, label the verdicts "other-robot:"
+        t0 = time.perf_counter()
+        pruned = _prune(space, best, readings, objective, cache, cal, claims) if best else None
+        if pruned is not None and pruned.rid != best:  # run the pruned best reading on every job
+            tagged.append(("best", pruned))
+            readings.append(pruned)
+            per2, nr2 = engine.plan_tasks(space, [pruned], job_list)
+            per_reading.update(per2)
+            not_run += nr2
+            res2, st2 = engine.compute([t for t in per2[pruned.rid].values()], cache, SerialExecutor(), cal, False,
+                                       robot)
+            results.update(res2)
+            stats["errors"] += st2["errors"]
+            cbr = verdicts.claims_by_reading(per_reading, results, claims)
+            best, objective = verdicts.best_reading(space, readings, cbr, claims)
+        t_prune = time.perf_counter() - t0
+        rob = verdicts.robust(space, readings, cbr, best, not_run, claims)
+        sens = verdicts.sensitivity(space, readings, cbr, not_run, claims)
+        w = st.path  # every output goes into the staged folder; commit() swaps it in whole
+        blocked = {}
+        for rid, job, *_ in not_run:
+            blocked.setdefault(rid, set()).add(job)
+        rows = []
+        for tag, r in tagged:
+            rows.append({"reading_id": r.rid, **r.as_dict(), "design": tag, "n_axes_changed": len(space.deviations(r)),
+                         "not_run_on": ";".join(sorted(blocked.get(r.rid, ())))})
+        _csv(pd.DataFrame(rows, columns=["reading_id", *space.names, "design", "n_axes_changed", "not_run_on"]),
+             w / "readings.csv")
+        from paper_repro.robot_task import label_frame  # --robot: name the robot, label the verdicts "other-robot:"
 
-    _csv(label_frame(cbr, robot), d / "claims_by_reading.csv")
-    _csv(label_frame(rob, robot), d / "robust.csv")
-    _csv(label_frame(sens, robot), d / "sensitivity.csv")
-    _csv(pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"]), d / "not_run.csv")
-    verdicts.heatmap(cbr, rob, readings, d / "heatmap.png")
-    meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "plants": list(plants),
-            "jobs_requested": jobs, "workers": n_workers, "executor": ex.name, "scheduler": scheduler or "",
-            "exploratory": bool(exploratory), "preregistration": pre, "code_version": version,
-            "n_readings": len(readings), "literal": space.literal().rid, "best": best,
-            "best_objective": objective.get(best), "best_deviations": space.deviations(
-                next(r for r in readings if r.rid == best)) if best else {},
-            "tasks": stats["tasks"], "cached": stats["cached"], "computed": stats["computed"],
-            "errors": stats["errors"], "worker_pids": stats["pids"], "seconds_warm": t_warm,
-            "seconds_compute": t_compute, "seconds_prune": t_prune, "seconds_total": time.perf_counter() - t_start,
-            "declared_not_run_axes": [a.name for a in space.axes if not a.implemented],
-            "robot": None if robot is None else robot.as_dict(), "skipped_on_robot": [list(x) for x in skipped]}
-    history = []  # every invocation on this folder (a resumed sweep keeps the first run's timings)
-    if (d / "meta.json").exists():
-        try:
-            history = json.loads((d / "meta.json").read_text()).get("history", [])
-        except (OSError, ValueError):
-            history = []
-    meta["history"] = history + [{k: meta[k] for k in ("design", "n_readings", "tasks", "cached", "computed",
-                                                       "workers", "seconds_total", "code_version")}]
-    _write_json(d / "meta.json", meta)
-    from paper_repro.sweep.report import sweep_section
+        _csv(label_frame(cbr, robot), w / "claims_by_reading.csv")
+        _csv(label_frame(rob, robot), w / "robust.csv")
+        _csv(label_frame(sens, robot), w / "sensitivity.csv")
+        _csv(pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"]), w / "not_run.csv")
+        verdicts.heatmap(cbr, rob, readings, w / "heatmap.png")
+        meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "plants": list(plants),
+                "jobs_requested": jobs, "workers": n_workers, "executor": ex.name, "scheduler": scheduler or "",
+                "refused_workers": refused,
+                "exploratory": bool(exploratory), "preregistration": pre, "code_version": version,
+                "n_readings": len(readings), "literal": space.literal().rid, "best": best,
+                "best_objective": objective.get(best), "best_deviations": space.deviations(
+                    next(r for r in readings if r.rid == best)) if best else {},
+                "tasks": stats["tasks"], "cached": stats["cached"], "computed": stats["computed"],
+                "errors": stats["errors"], "worker_pids": stats["pids"], "seconds_warm": t_warm,
+                "seconds_compute": t_compute, "seconds_prune": t_prune,
+                "seconds_total": time.perf_counter() - t_start,
+                "declared_not_run_axes": [a.name for a in space.axes if not a.implemented],
+                "robot": None if robot is None else robot.as_dict(), "skipped_on_robot": [list(x) for x in skipped]}
+        history = []  # every invocation on this folder (a resumed sweep keeps the first run's timings)
+        if (d / "meta.json").exists():
+            try:
+                history = json.loads((d / "meta.json").read_text()).get("history", [])
+            except (OSError, ValueError):
+                history = []
+        meta["history"] = history + [{k: meta[k] for k in ("design", "n_readings", "tasks", "cached", "computed",
+                                                           "workers", "seconds_total", "code_version")}]
+        write_json(w / "meta.json", meta, default=str)
+        from paper_repro.sweep.report import sweep_section
 
-    text = sweep_section(out)
-    if robot is not None:
-        from paper_repro.robot_task import sweep_note
+        text = sweep_section(out, folder=w)
+        if robot is not None:
+            from paper_repro.robot_task import sweep_note
 
-        text = sweep_note(meta) + text
-    tmp = d / f".SWEEP.md.tmp{os.getpid()}"
-    tmp.write_text(text)
-    os.replace(tmp, d / "SWEEP.md")
+            text = sweep_note(meta) + text
+        (w / "SWEEP.md").write_text(text)
+        st.commit()
     return meta
 
 
 def _csv(df: pd.DataFrame, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    df.to_csv(tmp, index=False)
-    os.replace(tmp, path)
-
-
-def _write_json(path: Path, obj) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "w") as f:
-        json.dump(obj, f, indent=2, sort_keys=True, default=str)
-        f.write("\n")
-    os.replace(tmp, path)
+    df.to_csv(path, index=False)
