@@ -97,7 +97,7 @@ class BackendSpec:
     kwargs: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
 
     def installed(self) -> bool:
-        return self.module is None or importlib.util.find_spec(self.module) is not None
+        return _module_installed(self.module)
 
     def load(self) -> Callable[..., Plant]:
         """The Plant class (imports the simulator)."""
@@ -129,20 +129,94 @@ def register(name: str, entry_point: str | Callable[..., Plant], *, module: str 
     """
     if not isinstance(name, str) or not name.isidentifier():
         raise InvalidParameter("name", name, "a Python identifier such as 'mujoco'")
-    if isinstance(entry_point, str):
-        mod_name, sep, attr = entry_point.partition(":")
-        if not (sep and mod_name and attr.isidentifier()):
-            raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass'")
-    elif not callable(entry_point):
-        raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' or a Plant class")
     for key, val in (("module", module), ("extra", extra), ("dist", dist)):
         if val is not None and (not isinstance(val, str) or not val):
             raise InvalidParameter(key, val, "None or a non-empty str")
+    if isinstance(entry_point, str):
+        mod_name, sep, attr = entry_point.partition(":")
+        if not (sep and mod_name and attr.isidentifier() and all(p.isidentifier() for p in mod_name.split("."))):
+            raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass'")
+    elif not (isinstance(entry_point, type) and issubclass(entry_point, Plant)):
+        raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' or a subclass of "
+                               "backends.base.Plant")
     if name in _REGISTRY and not override:
         raise InvalidParameter("name", name, "a name not registered yet (or override=True)")
-    s = BackendSpec(name, entry_point, module, extra, dist, str(description), MappingProxyType(dict(kwargs or {})))
+    opts = _check_kwargs(name, entry_point, module, kwargs)
+    s = BackendSpec(name, entry_point, module, extra, dist, str(description), MappingProxyType(opts))
     _REGISTRY[name] = s
     return s
+
+
+#: make()'s own arguments: never a registered default option
+_RESERVED = ("robot", "dt", "contact")
+
+
+def _module_installed(module: str | None) -> bool:
+    """``module`` importable (None: always); a broken name (missing parent package) is False, never an error."""
+    if module is None:
+        return True
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def _plant_parameters(entry_point, module) -> set[str] | None:
+    """Keyword names the Plant's ``__init__`` accepts, without importing a simulator: the signature of a
+    class, else the ``def __init__`` of the entry module's source (None: cannot be read, not checked).
+    A string entry whose module does not exist is an error when its simulator is installed."""
+    import ast
+    import inspect
+
+    if not isinstance(entry_point, str):
+        params = inspect.signature(entry_point.__init__).parameters.values()
+        if any(p.kind is p.VAR_KEYWORD for p in params):
+            return None
+        return {p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)} - {"self"}
+    mod_name, _, attr = entry_point.partition(":")
+    if not _module_installed(module):
+        return None  # another distribution's plant whose simulator is missing: checked at make()
+    try:
+        spec_ = importlib.util.find_spec(mod_name)
+    except (ImportError, ValueError):
+        spec_ = None
+    if spec_ is None:
+        raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' with an importable module",
+                               f"module {mod_name!r} not found")
+    if not spec_.origin or not spec_.origin.endswith(".py"):
+        return None
+    try:
+        tree = ast.parse(open(spec_.origin, encoding="utf-8").read())
+    except (OSError, SyntaxError, UnicodeDecodeError):
+        return None
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef) and node.name == attr:
+            for f in node.body:
+                if isinstance(f, ast.FunctionDef) and f.name == "__init__":
+                    if f.args.kwarg is not None:
+                        return None
+                    return {a.arg for a in (*f.args.args, *f.args.kwonlyargs)} - {"self"}
+            return None  # __init__ inherited: not read here
+    raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' naming a class of the module",
+                           f"no class {attr!r} in {spec_.origin}")
+
+
+def _check_kwargs(name: str, entry_point, module, kwargs) -> dict:
+    """Registered default options: a dict of known keyword names (not make()'s robot/dt/contact)."""
+    known = _plant_parameters(entry_point, module)  # also: a string entry resolves to a class of a module
+    if kwargs is None:
+        return {}
+    if not isinstance(kwargs, dict) or not all(isinstance(k, str) for k in kwargs):
+        raise InvalidParameter("kwargs", kwargs, "None or a dict of keyword names to default values")
+    clash = sorted(set(kwargs) & set(_RESERVED))
+    if clash:
+        raise InvalidParameter("kwargs", kwargs, "options other than robot, dt and contact (give those to "
+                               "backends.make)", f"{', '.join(clash)} given")
+    unknown = sorted(set(kwargs) - known) if known is not None else []
+    if unknown:
+        raise InvalidParameter("kwargs", kwargs, f"keyword names of {name!r}'s plant: "
+                               + ", ".join(sorted(known - set(_RESERVED))), f"unknown {', '.join(unknown)}")
+    return dict(kwargs)
 
 
 def unregister(name: str) -> BackendSpec:
@@ -164,8 +238,12 @@ def _load_plugins() -> None:
             warnings.warn(f"entry point {ep.name!r} = {ep.value!r} ({ENTRY_POINT_GROUP}, from {dist}) ignored: "
                           f"backend {ep.name!r} is already registered", stacklevel=3)
             continue
-        register(ep.name, ep.value, module=ep.value.split(":")[0].split(".")[0], dist=dist,
-                 description=f"plugin from {dist}" if dist else "plugin")
+        try:  # a broken plugin is named once and left out; it never breaks the other plants
+            register(ep.name, ep.value, module=ep.value.split(":")[0].split(".")[0], dist=dist,
+                     description=f"plugin from {dist}" if dist else "plugin")
+        except InvalidParameter as exc:
+            warnings.warn(f"entry point {ep.name!r} = {ep.value!r} ({ENTRY_POINT_GROUP}, from {dist}) ignored: {exc}",
+                          stacklevel=3)
 
 
 def registry() -> MappingProxyType:

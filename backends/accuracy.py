@@ -232,6 +232,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         dts = [v * 1e-3 for v in _floats(args.dt_ms)]
         (fine,) = [v * 1e-3 for v in _floats(str(args.fine_ms))]
+        if fine >= min(dts):  # the reference must be finer than every step it checks
+            raise InvalidParameter("--fine-ms", args.fine_ms,
+                                   f"a step below the smallest --dt-ms ({min(dts) * 1e3:g} ms)")
         if not (SAMPLE <= args.T <= 10.0):
             raise InvalidParameter("--T", args.T, f"{SAMPLE} <= T <= 10 s")
         names = args.backend or backends.available()
@@ -242,7 +245,11 @@ def main(argv: list[str] | None = None) -> int:
         out = os.path.abspath(args.out)
         if os.path.exists(out) and not os.path.isdir(out):
             raise InvalidParameter("--out", args.out, "a directory (an existing file is refused)")
-        os.makedirs(out, exist_ok=True)
+        try:
+            os.makedirs(out, exist_ok=True)
+        except OSError as exc:  # e.g. FILE/sub: a file among the parents
+            raise InvalidParameter("--out", args.out, "a folder that can be created",
+                                   exc.strerror or str(exc)) from None
         if not os.access(out, os.W_OK):
             raise InvalidParameter("--out", args.out, "a writable directory")
     except (InvalidParameter, backends.UnknownBackend) as exc:

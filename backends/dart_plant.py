@@ -50,6 +50,9 @@ def _load_skeleton(urdf_path: str):
     loader.setOptions(opts)
     for pkg, d in package_dirs(urdf_path).items():  # package:// URIs resolve against these
         loader.addPackageDirectory(pkg, d)
+    from backends._meshes import check_meshes
+
+    check_meshes(urdf_path)  # a missing mesh is named before DART parses the file
     skel = loader.parseSkeleton(str(Path(urdf_path).resolve()))
     if skel is None:
         raise InvalidParameter("robot", urdf_path, "a URDF that dartpy.utils.DartLoader can parse")

@@ -164,6 +164,9 @@ class PyBulletPlant(Plant):
         flags = pb.URDF_IGNORE_VISUAL_SHAPES  # never URDF_MAINTAIN_LINK_ORDER
         if not defaults:
             flags |= pb.URDF_USE_INERTIA_FROM_FILE
+        from backends._meshes import check_meshes
+
+        check_meshes(self.urdf_path, visual=False)  # a missing mesh is named, not a pybullet.error
         rid = pb.loadURDF(self.urdf_path, useFixedBase=True, flags=flags, physicsClientId=cid)
         if rid < 0:  # pragma: no cover
             raise InvalidParameter("robot", self.urdf_path, "a URDF PyBullet can load")

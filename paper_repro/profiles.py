@@ -142,8 +142,10 @@ def write_table(out: Path, table: list[dict], seconds: float | None, notes=(), p
     w = csv.DictWriter(buf, fieldnames=list(TABLE_COLUMNS), extrasaction="ignore")
     w.writeheader()
     w.writerows(table)
-    (Path(out) / "profiles.csv").write_text(buf.getvalue())
-    (Path(out) / "profiles.md").write_text(section(table, seconds, notes, profiles))
+    from core._io import write_text
+
+    write_text(Path(out) / "profiles.csv", buf.getvalue())
+    write_text(Path(out) / "profiles.md", section(table, seconds, notes, profiles))
 
 
 def _g(s, nd=4) -> str:
@@ -195,16 +197,18 @@ def add_parser(sub) -> None:
     pp.add_argument("--jobs", type=positive_jobs, default=1, help="worker processes (default: 1)")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     pp.add_argument("--rerun", action="store_true", help="run the normalised profile again even if OUT holds a run")
+    pp.add_argument("--force", action="store_true", help="replace OUT/profiles/ even if it is not a profiles run or "
+                    "holds jobs this run does not recompute")
     pp.set_defaults(func=main_profiles)
 
 
 def main_profiles(a) -> int:
-    """``python -m paper_repro profiles``."""
+    """``python -m paper_repro profiles``: OUT is locked while it runs; OUT/profiles/ is swapped in whole."""
     import time
 
+    from core._io import output_lock
     from core.errors import HfpcError
     from paper_repro import _cli_checks as chk
-    from paper_repro.pipeline import run_all
 
     t0 = time.perf_counter()
     try:
@@ -215,25 +219,39 @@ def main_profiles(a) -> int:
             import backends
 
             names = backends.available()
-        out = Path(a.out)
-        if out.exists() and not out.is_dir():
-            raise chk.CliError(f"--out {a.out!r} is an existing file, not a directory")
+        out = chk.check_out_dir(a.out)  # a file, or a path under a file: one line, before any job
         out.mkdir(parents=True, exist_ok=True)
+        main_rows = out / "claims.csv"
+        reuse = "normalised" in profiles and main_rows.is_file() and (out / "run.json").is_file() and not a.rerun
+        run_names = [n for n in names if SEP in n] if reuse else names
+        if run_names:  # a foreign OUT/profiles/ is refused (never deleted), and so is one this run would shrink
+            from paper_repro.pipeline import plan
+
+            chk.refuse_shrinking(out / "profiles", plan(list(PROFILE_FIGURES), run_names), a.force)
+        with output_lock(out, "paper_repro profiles"):  # OutputLocked when another command writes OUT
+            return _profiles(a, out, profiles, names, notes, reuse, run_names, main_rows, t0)
+    except KeyboardInterrupt:
+        print(f"interrupted: {a.out}/profiles/ and the profile table are unchanged", file=sys.stderr)
+        return 130
     except HfpcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    main_rows = out / "claims.csv"
-    reuse = "normalised" in profiles and main_rows.is_file() and (out / "run.json").is_file() and not a.rerun
+
+
+def _profiles(a, out, profiles, names, notes, reuse, run_names, main_rows, t0) -> int:
+    import time
+
+    from paper_repro import _cli_checks as chk
+    from paper_repro.pipeline import run_all
+
     if reuse:  # the main run's rows are the normalised profile: do not run them again
-        run_names = [n for n in names if SEP in n]
         notes.append("normalised rows: from this folder's claims.csv (the main run; --rerun runs them again here)")
-    else:
-        run_names = names
     for n in notes:
         print(f"note: {n}")
+    chk.sigterm_as_interrupt()
     rows, cross, s = [], [], {"errors": []}
     if run_names:
-        s = run_all(out / "profiles", list(PROFILE_FIGURES), run_names, a.jobs, progress=not a.quiet)
+        s = run_all(out / "profiles", list(PROFILE_FIGURES), run_names, a.jobs, progress=not a.quiet, force=a.force)
         rows = chk.read_claims_csv(out / "profiles" / "claims.csv")
         cross = chk.read_claims_csv(out / "profiles" / "cross_sim.csv")
         with open(out / "profiles" / "run.json") as f:  # claims a job could not measure there, and why

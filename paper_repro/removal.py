@@ -404,6 +404,11 @@ def _fluctuation(levels=(0.0, 0.1, 0.16, 0.2, 0.36, 0.4, 0.7, 0.8), rpm: float =
 
 
 if __name__ == "__main__":
-    import sys
+    import argparse
 
-    raise SystemExit(_fluctuation() if "--fluctuation" in sys.argv[1:] else _bench())
+    _ap = argparse.ArgumentParser(prog="python -m paper_repro.removal",
+                                  description="Benchmark of the removal outputs against the 30 s AVIC grinding run "
+                                              "(reference plant), or with --fluctuation the spindle-vibration table.")
+    _ap.add_argument("--fluctuation", action="store_true", help="print the force fluctuation vs spindle vibration")
+    _a = _ap.parse_args()  # --help and unknown options exit here, before any run
+    raise SystemExit(_fluctuation() if _a.fluctuation else _bench())

@@ -123,7 +123,10 @@ def peripheral_speed(params: PrestonParams) -> float:
 
 
 def _arr(name, x, allow_negative=True):
-    a = np.asarray(x, dtype=np.float64)
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):  # text, ragged lists, objects: named, not a numpy traceback
+        raise InvalidParameter(name, x, "real numbers (an array or a scalar)") from None
     if not np.all(np.isfinite(a)):
         raise InvalidParameter(name, x, "finite values")
     if not allow_negative and np.any(a < 0):

@@ -54,9 +54,19 @@ def _job_costs(default_out: Path | None) -> dict:
     return {j: sum(v) / len(v) for j, v in costs.items() if j}
 
 
+def _positive(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"invalid --readings={text!r}: allowed an integer >= 1")
+    return v
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m paper_repro.sweep.bench", description=__doc__)
-    ap.add_argument("--readings", type=int, default=8, help="readings of the 1-DOF job per measurement")
+    ap.add_argument("--readings", type=_positive, default=8, help="readings of the 1-DOF job per measurement (>= 1)")
     ap.add_argument("--default-out", type=Path, help="folder of a finished default sweep (for its wall time)")
     a = ap.parse_args(argv)
     from paper_repro import calibration
