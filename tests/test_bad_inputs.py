@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _bad_surfaces import cases as _surface_cases
 
 import backends
 from backends.base import PlantDivergence, UnknownBackend
@@ -593,6 +594,7 @@ CASES: list[Case] = [
     Case("plan-module-name", "`plan(['grinding'])` (a module, not a figure)", "InvalidParameter listing figure ids",
          raises(IP, r"figure='grinding'.*one of", _plan(["grinding"]))),
 ]
+CASES += _surface_cases(Case, cli, raises)  # issue 26: sweep, cache, swap/lock, cluster, registration, ...
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])

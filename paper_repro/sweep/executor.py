@@ -11,16 +11,19 @@ one line (``ClusterError``).
 from __future__ import annotations
 
 from core.errors import InvalidParameter
-from paper_repro.executor import CONNECT_TIMEOUT, ROOT, WORKER_TIMEOUT, ClusterError, DaskExecutor, SerialExecutor
+from paper_repro.executor import ROOT, WORKER_TIMEOUT, ClusterError, DaskExecutor, SerialExecutor
 from paper_repro.executor import make_executor as _make
 
 __all__ = ["SerialExecutor", "DaskExecutor", "make_executor", "ROOT", "ClusterError", "WORKER_TIMEOUT"]
 
 
-def make_executor(backend: str, jobs: int = 1, scheduler: str | None = None, worker_timeout: float = WORKER_TIMEOUT,
-                  timeout: float = CONNECT_TIMEOUT):
+def make_executor(backend: str, jobs: int = 1, scheduler: str | None = None, worker_timeout: float | None = None,
+                  timeout: float | None = None):
     """``backend`` in {"serial", "dask"}; a scheduler address implies dask.  Every dask worker reports its
-    code version (``engine.code_version``, the cache key) before it gets work; another one is refused."""
+    code version (``engine.code_version``, the cache key) before it gets work; another one is refused.
+    ``timeout``/``worker_timeout`` None: ``paper_repro.executor.CONNECT_TIMEOUT``/``WORKER_TIMEOUT`` (read now)."""
+    from paper_repro import executor as _ex
+
     if scheduler is not None:
         backend = "dask"
     if backend not in ("serial", "dask"):
@@ -29,4 +32,5 @@ def make_executor(backend: str, jobs: int = 1, scheduler: str | None = None, wor
         return _make("serial", jobs)
     from paper_repro.sweep.engine import code_version
 
-    return _make("dask", jobs, scheduler, timeout=timeout, worker_timeout=worker_timeout, version=code_version)
+    return _make("dask", jobs, scheduler, timeout=_ex.CONNECT_TIMEOUT if timeout is None else timeout,
+                 worker_timeout=_ex.WORKER_TIMEOUT if worker_timeout is None else worker_timeout, version=code_version)

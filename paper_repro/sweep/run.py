@@ -28,8 +28,9 @@ import pandas as pd
 from core._io import WouldLose, staged, write_json
 from core._validate import check_int
 from core.errors import InvalidParameter
+from paper_repro.executor import _seconds, check_address
 from paper_repro.sweep import engine, verdicts
-from paper_repro.sweep.executor import ROOT, WORKER_TIMEOUT, SerialExecutor, make_executor
+from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
 from paper_repro.sweep.space import (
     AVIC_AXES,
     CALSET_FILE,
@@ -184,7 +185,7 @@ def _refuse_shrink(d: Path, readings, force: bool) -> None:
 
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
               executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None,
-              force=False, worker_timeout=WORKER_TIMEOUT, announce=None) -> dict:
+              force=False, worker_timeout=None, announce=None) -> dict:
     """The sweep into ``out/sweep/`` (swapped in whole, locked; the cache carried over).  ``announce``:
     called with one line (the design size and the time estimate) before any run; ``print`` when None
     and ``progress``.  ``force``: allow a design above the caps, and replacing a sweep with fewer readings."""
@@ -194,6 +195,10 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     for p in plants:
         if p not in PLANTS:
             raise InvalidParameter("backend", p, "one of " + ", ".join(PLANTS))
+    if scheduler is not None:
+        check_address(scheduler)  # a malformed address: one typed line before anything runs
+    if worker_timeout is not None:
+        worker_timeout = _seconds("worker_timeout", worker_timeout)
     pre = preregistration()
     if _inside_results(out) and not exploratory and (pre["space_toml"]["dirty"] or pre["calibration_set"]["dirty"]):
         raise InvalidParameter("out", str(out), "a folder outside results/ while space.toml or calibration_set.toml "
@@ -232,12 +237,14 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
             announce(line)
         elif progress:
             print(line)
+        remote = bool(todo) and scheduler is not None
+        ex = make_executor(executor, jobs, scheduler, worker_timeout=worker_timeout) if remote else None
         t0 = time.perf_counter()
-        if todo:
+        if todo:  # before a LocalCluster starts its workers: concurrent numba cache writes race
             engine.warm(sorted({t.job for t in todo}))
         t_warm = time.perf_counter() - t0
-        ex = make_executor(executor if todo else "serial", jobs, None if not todo else scheduler,
-                           worker_timeout=worker_timeout)  # all cached: no cluster
+        if ex is None:  # all cached: no cluster
+            ex = make_executor(executor if todo else "serial", jobs, worker_timeout=worker_timeout)
         try:
             t0 = time.perf_counter()
             results, stats = engine.compute(tasks, cache, ex, cal, progress, robot)
