@@ -32,7 +32,7 @@ from core._validate import check_int
 from core.errors import HfpcError, InvalidParameter
 
 __all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "KINDS", "ClusterError",
-           "check_address", "CONNECT_TIMEOUT", "WORKER_TIMEOUT"]
+           "SchedulerUnreachable", "check_address", "CONNECT_TIMEOUT", "WORKER_TIMEOUT"]
 
 KINDS = ("serial", "process", "dask")
 ROOT = Path(__file__).resolve().parents[1]  # the repository (workers put it on their path)
@@ -143,6 +143,10 @@ class ClusterError(HfpcError, RuntimeError):
     """The dask cluster cannot run the jobs: no scheduler, no worker, workers on other code, all workers gone."""
 
 
+class SchedulerUnreachable(ClusterError, OSError):
+    """No dask scheduler answers at the address within the connect timeout."""
+
+
 def check_address(address) -> str:
     """A dask scheduler address ``[scheme://]host:port`` (scheme tcp, tls, ucx, ws, wss) or ``inproc://...``."""
     m = _ADDRESS.fullmatch(address.strip()) if isinstance(address, str) else None
@@ -196,7 +200,7 @@ class DaskExecutor(Executor):
             try:
                 self._client = Client(address, timeout=self.timeout)
             except (OSError, TimeoutError) as exc:
-                raise ClusterError(f"no dask scheduler answers at {address!r} within {self.timeout:g} s "
+                raise SchedulerUnreachable(f"no dask scheduler answers at {address!r} within {self.timeout:g} s "
                                    f"({type(exc).__name__}); start one with `dask scheduler` or check --scheduler"
                                    ) from None
         try:

@@ -19,9 +19,10 @@ CLAIM_COLUMNS = ("claim_id", "source", "quantity", "backend", "paper_value", "me
                  "verdict", "trace", "signal", "variant", "expected", "kind", "role", "recipe", "note")
 
 
-def _write(path: Path, text: str) -> None:  # the pipeline's folder swap makes the run's files atomic
-    with open(path, "w", newline="") as f:
-        f.write(text)
+def _write(path: Path, text: str) -> None:  # atomic: `report`/`profiles` rewrite REPORT.md in a published folder
+    from core._io import write_text
+
+    write_text(path, text, newline="")
 
 
 def _csv(rows, cols) -> str:
