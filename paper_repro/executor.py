@@ -21,9 +21,12 @@ plants, controllers and seeded generators), which ``paper_repro/tests`` checks.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import multiprocessing as mp
 import os
 import re
+import signal
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
@@ -156,6 +159,21 @@ def check_address(address) -> str:
     return address.strip()
 
 
+@contextlib.contextmanager
+def _workers_ignore_sigint():
+    """Worker processes started in this block inherit SIGINT ignored (an ignored signal survives exec, and
+    Python then installs no KeyboardInterrupt handler): a Ctrl-C reaches the client only, which closes
+    the cluster, instead of printing a traceback from every worker and nanny."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 def _seconds(name: str, value) -> float:
     from core._validate import as_float, check_range
 
@@ -192,8 +210,9 @@ class DaskExecutor(Executor):
             path = os.environ.get("PYTHONPATH", "")
             if str(ROOT) not in path.split(os.pathsep):
                 os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), path) if p)
-            self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
-                                         dashboard_address=":0", silence_logs=40)  # any free port
+            with _workers_ignore_sigint():  # Ctrl-C is the client's: it stops the sweep with one line
+                self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
+                                             dashboard_address=":0", silence_logs=40)  # any free port
             self._client = Client(self._cluster)
         else:
             address = self.address = check_address(address)

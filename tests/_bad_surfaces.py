@@ -242,7 +242,7 @@ def _urdf_edit_misses(mp, tmp):
     lines = []
     m1 = run_sweep(tmp / "s", announce=lines.append, **TINY)
     assert m1["computed"] == 2 and m1["cached"] == 0
-    assert re.fullmatch(r"design oat: 2 readings, 2 distinct runs \(0 cached, 2 to compute\); estimated .* min on "
+    assert re.fullmatch(r"design oat: 2 readings, 2 distinct runs \(0 cached, 2 to compute\); estimated .* on "
                         r"1 worker\(s\) \(.*\)", lines[0]), lines
     m2 = run_sweep(tmp / "s", announce=lines.append, **TINY)
     assert m2["computed"] == 0 and m2["cached"] == 2  # same inputs: all from the cache
@@ -517,6 +517,11 @@ def cases(Case, cli, raises) -> list:
              "InvalidParameter naming the address form, before any run, exit 2",
              cli([*DASK, "--scheduler", "nonsense", "--out", "{tmp}/s"], 2,
                  r"invalid scheduler='nonsense': allowed a dask scheduler address")),
+        Case("sweep-jobs-0", "`sweep --jobs 0`", "InvalidParameter: an integer >= 1, before any run, exit 2",
+             cli(["sweep", "--exploratory", "--quiet", "--jobs", "0", "--out", "{tmp}/s"], 2, r"invalid jobs=0")),
+        Case("sweep-worker-timeout-negative", "`sweep --worker-timeout -1`",
+             "InvalidParameter: 0 < worker_timeout, before any run, exit 2",
+             cli([*DASK, "--worker-timeout", "-1", "--out", "{tmp}/s"], 2, r"invalid worker_timeout=-1")),
         Case("sweep-scheduler-unreachable", "`sweep --scheduler tcp://127.0.0.1:PORT` with nothing listening",
              "one line within the declared connect timeout (was 60 s and a 63-line traceback), exit 2",
              with_cli(_unreachable_scheduler)),

@@ -159,6 +159,10 @@ def _inside_results(out: Path) -> bool:
     return out == res or res in out.parents
 
 
+def _duration(secs: float) -> str:
+    return f"{secs:.0f} s" if secs < 120 else f"{secs / 60:.1f} min"
+
+
 def _check_out(out: Path) -> None:
     """--out must be a folder (or creatable): refused up front, before any computation."""
     for p in (out, *out.parents):
@@ -199,6 +203,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         check_address(scheduler)  # a malformed address: one typed line before anything runs
     if worker_timeout is not None:
         worker_timeout = _seconds("worker_timeout", worker_timeout)
+    jobs = check_int("jobs", jobs, 1, 256)
     pre = preregistration()
     if _inside_results(out) and not exploratory and (pre["space_toml"]["dirty"] or pre["calibration_set"]["dirty"]):
         raise InvalidParameter("out", str(out), "a folder outside results/ while space.toml or calibration_set.toml "
@@ -231,7 +236,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         workers = 1 if executor == "serial" or not todo else jobs
         secs, src = estimate(d / "cache", todo, workers)
         line = (f"design {design}: {len(readings)} readings, {len(uniq)} distinct runs ({len(uniq) - len(todo)} "
-                f"cached, {len(todo)} to compute); estimated {secs / 60:.1f} min on {workers} worker(s) "
+                f"cached, {len(todo)} to compute); estimated {_duration(secs)} on {workers} worker(s) "
                 f"({src})")
         if announce is not None:
             announce(line)
