@@ -161,9 +161,10 @@ def _module_installed(module: str | None) -> bool:
         return False
 
 
-def _plant_parameters(entry_point, module) -> set[str] | None:
-    """Keyword names the Plant's ``__init__`` accepts, without importing a simulator: the signature of a
-    class, else the ``def __init__`` of the entry module's source (None: cannot be read, not checked).
+def _plant_parameters(entry_point, module) -> dict | None:
+    """``{keyword name: default}`` of the Plant's ``__init__`` (``_NO_DEFAULT`` where there is none or it
+    is not a literal), without importing a simulator: the signature of a class, else the
+    ``def __init__`` of the entry module's source (None: cannot be read, not checked).
     A string entry whose module does not exist is an error when its simulator is installed."""
     import ast
     import inspect
@@ -172,7 +173,8 @@ def _plant_parameters(entry_point, module) -> set[str] | None:
         params = inspect.signature(entry_point.__init__).parameters.values()
         if any(p.kind is p.VAR_KEYWORD for p in params):
             return None
-        return {p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)} - {"self"}
+        return {p.name: (_NO_DEFAULT if p.default is p.empty else p.default) for p in params
+                if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and p.name != "self"}
     mod_name, _, attr = entry_point.partition(":")
     if not _module_installed(module):
         return None  # another distribution's plant whose simulator is missing: checked at make()
@@ -195,10 +197,47 @@ def _plant_parameters(entry_point, module) -> set[str] | None:
                 if isinstance(f, ast.FunctionDef) and f.name == "__init__":
                     if f.args.kwarg is not None:
                         return None
-                    return {a.arg for a in (*f.args.args, *f.args.kwonlyargs)} - {"self"}
+                    pos = f.args.args
+                    defaults = [None] * (len(pos) - len(f.args.defaults)) + list(f.args.defaults)
+                    pairs = [*zip(pos, defaults), *zip(f.args.kwonlyargs, f.args.kw_defaults)]
+                    return {a.arg: _literal(d) for a, d in pairs if a.arg != "self"}
             return None  # __init__ inherited: not read here
     raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' naming a class of the module",
                            f"no class {attr!r} in {spec_.origin}")
+
+
+_NO_DEFAULT = object()
+
+
+def _literal(node):
+    import ast
+
+    if node is None:
+        return _NO_DEFAULT
+    try:
+        return ast.literal_eval(node)
+    except (ValueError, TypeError, SyntaxError):
+        return _NO_DEFAULT
+
+
+def _check_value(key: str, value, default) -> None:
+    """A registered default option has the type of the plant's own default (bool, a real number, a str)."""
+    import math
+
+    if isinstance(default, bool):
+        ok, what = isinstance(value, bool), "True or False"
+    elif isinstance(default, (int, float)):
+        ok = (not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+              and (isinstance(value, int) or not isinstance(default, int)))
+        what = "an integer" if isinstance(default, int) else "a finite real number"
+    elif isinstance(default, str):
+        ok, what = isinstance(value, str), "a str"
+    else:
+        return  # None or a non-literal default: checked by the plant at make()
+    if not ok:
+        raise InvalidParameter(f"kwargs[{key!r}]", value, what, f"the plant's default is {default!r}")
+    if key == "profile":
+        _profiles.check(value)
 
 
 def _check_kwargs(name: str, entry_point, module, kwargs) -> dict:
@@ -212,10 +251,14 @@ def _check_kwargs(name: str, entry_point, module, kwargs) -> dict:
     if clash:
         raise InvalidParameter("kwargs", kwargs, "options other than robot, dt and contact (give those to "
                                "backends.make)", f"{', '.join(clash)} given")
-    unknown = sorted(set(kwargs) - known) if known is not None else []
+    if known is None:
+        return dict(kwargs)
+    unknown = sorted(set(kwargs) - set(known))
     if unknown:
         raise InvalidParameter("kwargs", kwargs, f"keyword names of {name!r}'s plant: "
-                               + ", ".join(sorted(known - set(_RESERVED))), f"unknown {', '.join(unknown)}")
+                               + ", ".join(sorted(set(known) - set(_RESERVED))), f"unknown {', '.join(unknown)}")
+    for k, v in kwargs.items():
+        _check_value(k, v, known[k])
     return dict(kwargs)
 
 

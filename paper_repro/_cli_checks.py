@@ -123,6 +123,11 @@ def refuse_shrinking(out: Path, planned: list[tuple[str, str, str]], force: bool
     if not force and out.is_dir() and any(out.iterdir()) and not (out / "run.json").is_file():
         raise CliError(f"--out {str(out)!r} is a non-empty directory that is not a results folder (no run.json); "
                        "the run would replace it as a whole: give a new or results directory, or --force")
+    nested = sorted(p.name + "/" for p in out.iterdir() if p.is_dir() and any(
+        (p / m).is_file() for m in ("run.json", "meta.json", "reading.json"))) if out.is_dir() else []
+    if nested and not force:  # another command's output set inside OUT (sweep/, best/, profiles/): never deleted
+        raise CliError(f"--out {str(out)!r} holds {', '.join(nested)}, written by another command (sweep, "
+                       "run --reading, profiles); the run would delete it: give another --out, or --force")
     have = coverage_of(out)
     lost = sorted(have - {"/".join(j) for j in planned})
     if lost and not force:

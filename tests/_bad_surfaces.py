@@ -391,14 +391,24 @@ def _run_reading_shrink(mp, tmp, cli):
     assert (tmp / "r" / "run.json").is_file()
 
 
-def _run_foreign_entry(mp, tmp, cli):
-    """A run whose folder holds an entry another command wrote (OUT/sweep/): refused at the swap, nothing lost."""
+def _run_nested_set(mp, tmp, cli):
+    """A run whose folder holds another command's output set (OUT/sweep/): refused up front, nothing lost."""
     (tmp / "r" / "sweep").mkdir(parents=True)
     (tmp / "r" / "sweep" / "meta.json").write_text("{}")
     (tmp / "r" / "run.json").write_text(json.dumps({"job_seconds": {"fig3/model/fig3": 0.2}}))
     cli(["run", "--figure", "fig3", "--out", "{tmp}/r", "--quiet"], 2,
-        r"would delete sweep/, which this command did not write; the new set is kept in")(mp, tmp)
+        r"holds sweep/, written by another command.*--force")(mp, tmp)
     assert (tmp / "r" / "sweep" / "meta.json").is_file()
+
+
+def _run_foreign_entry(mp, tmp, cli):
+    """A run whose folder holds a file it did not write (profiles.csv): refused at the swap, nothing lost."""
+    (tmp / "r").mkdir()
+    (tmp / "r" / "profiles.csv").write_text("claim_id\n")
+    (tmp / "r" / "run.json").write_text(json.dumps({"job_seconds": {"fig3/model/fig3": 0.2}}))
+    cli(["run", "--figure", "fig3", "--out", "{tmp}/r", "--quiet"], 2,
+        r"would delete profiles\.csv, which this command did not write; the new set is kept in")(mp, tmp)
+    assert (tmp / "r" / "profiles.csv").is_file()
 
 
 def _profiles_foreign(mp, tmp, cli):
@@ -579,8 +589,11 @@ def cases(Case, cli, raises) -> list:
              _stale_lock_taken_over),
         Case("cli-run-locked", "`run --out DIR` while another process writes DIR",
              "one line naming the writer's pid, exit 2", with_cli(_locked_run)),
-        Case("cli-run-foreign-entry", "`run --out DIR` where DIR holds DIR/sweep/ (written by `sweep`)",
-             "refused at the swap naming sweep/, which it did not write; nothing deleted; --force replaces",
+        Case("cli-run-nested-set", "`run --out DIR` where DIR holds DIR/sweep/ (written by `sweep`)",
+             "refused before any job naming sweep/ (it used to be deleted); --force replaces",
+             with_cli(_run_nested_set)),
+        Case("cli-run-foreign-entry", "`run --out DIR` where DIR holds DIR/profiles.csv (written by `profiles`)",
+             "refused at the swap naming profiles.csv; nothing deleted, the new set kept and named; --force",
              with_cli(_run_foreign_entry)),
         # ------------------------------------------------------------ run --reading
         Case("cli-reading-shrink", "`run --reading literal --figure fig3` into a --reading folder of every job",
@@ -634,6 +647,14 @@ def cases(Case, cli, raises) -> list:
              "InvalidParameter listing the plant's keyword names",
              raises(IP, r"keyword names of 'bad_plant'.*friction.*unknown frction",
                     _register("backends.reference.rigid6:ReferencePlant", kwargs={"frction": 1}))),
+        Case("register-kwargs-bad-value", "`backends.register(..., kwargs={'qd_max': 'x'})`",
+             "InvalidParameter: the type of the plant's own default (a finite real number)",
+             raises(IP, r"kwargs\['qd_max'\]='x': allowed a finite real number",
+                    _register("backends.reference.rigid6:ReferencePlant", kwargs={"qd_max": "x"}))),
+        Case("register-kwargs-bad-profile", "`backends.register(..., kwargs={'profile': 'nativ'})`",
+             "UnknownProfile with a hint", raises(IP, r"profile='nativ'.*did you mean 'native'",
+                                                  _register("backends.reference.rigid6:ReferencePlant",
+                                                            kwargs={"profile": "nativ"}))),
         Case("register-broken-keeps-available", "a registration whose module's package is missing",
              "`available()` still lists the others (it used to raise for every later call)",
              _broken_registration_keeps_available),
