@@ -4,7 +4,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
-python3 -m pip install -q -c constraints.txt tox
+python3 -m pip install -q -c constraints.txt tox tox-uv
+# tox-uv installs with uv, which does not read pip's configuration: hand it pip's find-links (where
+# this machine keeps the CPU build of torch; without it the torch pin resolves to the CUDA build).
+if [ -z "${UV_FIND_LINKS:-}" ]; then
+  links="${PIP_FIND_LINKS:-$(python3 -m pip config get global.find-links 2>/dev/null || true)}"
+  [ -n "$links" ] && export UV_FIND_LINKS="$links"
+fi
 # Each tox environment removes itself once its commands are done (scripts/tox_prune.py):
 # the peak disk use is the two environments running at once, not all eight.
 # HFPC_TOX_PRUNE=0 keeps them for local re-runs.
