@@ -195,6 +195,12 @@ def test_scripts_test_sh_runs_the_default_list():
     text = (ROOT / "scripts" / "test.sh").read_text()
     assert re.search(r"python3 -m tox -p 2\b", text)
     assert not re.search(r"tox[^\n]*\s-e\s", text)
+    # tox-uv installs the environments; it is pinned like tox, and uv gets pip's find-links
+    assert re.search(r"pip install -q -c constraints.txt tox tox-uv", text)
+    assert "UV_FIND_LINKS" in text
+    pins = (ROOT / "constraints.txt").read_text()
+    assert re.search(r"^tox-uv==", pins, re.M) and re.search(r"^uv==", pins, re.M)
+    assert "tox-uv" in (ROOT / "tox.ini").read_text().split("[testenv]")[0]
 
 
 # ----------------------------------------------------------------------------- settings
@@ -206,6 +212,13 @@ def test_workflows_honour_pins_and_tox_settings():
     for path in FILES:
         wf = _load(path)
         assert wf["env"]["PIP_EXTRA_INDEX_URL"] == CPU_INDEX, path.name
+        # tox-uv: uv reads its own index settings, and must take the best match across indexes
+        assert wf["env"]["UV_EXTRA_INDEX_URL"] == CPU_INDEX, path.name
+        assert wf["env"]["UV_INDEX_STRATEGY"] == "unsafe-best-match", path.name
+        for name, job in wf["jobs"].items():
+            for step in job.get("steps", []):
+                if "pip install" in step.get("run", "") and " tox" in step["run"]:
+                    assert "-c constraints.txt" in step["run"] and "tox-uv" in step["run"], (path.name, step)
         for name, job in wf["jobs"].items():
             for scope in (wf.get("env", {}), job.get("env", {}), *(s.get("env", {}) for s in job.get("steps", []))):
                 assert not set(scope) & set(TOX_OWNED), (path.name, name, scope)

@@ -21,6 +21,10 @@ env:
   # see tests.yml: the CPU build of the pinned torch==2.13.0
   PIP_EXTRA_INDEX_URL: https://download.pytorch.org/whl/cpu
   PIP_DISABLE_PIP_VERSION_CHECK: "1"
+  # tox-uv installs the environments with uv, which reads its own settings: the same CPU index,
+  # and pip's rule of taking the best version from any index (uv's default takes the first index).
+  UV_EXTRA_INDEX_URL: https://download.pytorch.org/whl/cpu
+  UV_INDEX_STRATEGY: unsafe-best-match
 
 jobs:
   modules:
@@ -54,8 +58,8 @@ jobs:
           cache-dependency-path: |
             constraints.txt
             pyproject.toml
-      - name: Install tox (pinned)
-        run: python -m pip install -c constraints.txt tox
+      - name: Install tox and tox-uv (pinned)
+        run: python -m pip install -c constraints.txt tox tox-uv
       - name: tox -e fuzz
         shell: bash
         env:

@@ -21,6 +21,10 @@ env:
   # The CPU wheel index offers 2.13.0+cpu, which satisfies the pin and sorts above it.
   PIP_EXTRA_INDEX_URL: https://download.pytorch.org/whl/cpu
   PIP_DISABLE_PIP_VERSION_CHECK: "1"
+  # tox-uv installs the environments with uv, which reads its own settings: the same CPU index,
+  # and pip's rule of taking the best version from any index (uv's default takes the first index).
+  UV_EXTRA_INDEX_URL: https://download.pytorch.org/whl/cpu
+  UV_INDEX_STRATEGY: unsafe-best-match
   # HFPC_REQUIRE_BACKENDS / HFPC_BACKENDS are set per environment in tox.ini (a missing
   # simulator fails mujoco, pybullet, dart, property and paper); nothing here overrides them.
 
@@ -49,8 +53,8 @@ jobs:
           cache-dependency-path: |
             constraints.txt
             pyproject.toml
-      - name: Install tox (pinned)
-        run: python -m pip install -c constraints.txt tox
+      - name: Install tox and tox-uv (pinned)
+        run: python -m pip install -c constraints.txt tox tox-uv
       - name: tox -e ${{ matrix.env }}
         env:
           HFPC_PAPER_OUT: ${{ github.workspace }}/paper-results
