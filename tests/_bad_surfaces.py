@@ -411,6 +411,12 @@ def _run_foreign_entry(mp, tmp, cli):
     assert (tmp / "r" / "profiles.csv").is_file()
 
 
+def _truncated_meta(mp, tmp):
+    (tmp / "w" / "sweep").mkdir(parents=True)
+    (tmp / "w" / "sweep" / "meta.json").write_text('{"best": "ab')
+    (tmp / "w" / "sweep" / "readings.csv").write_text("reading_id\nab\n")
+
+
 def _profiles_foreign(mp, tmp, cli):
     (tmp / "p" / "profiles").mkdir(parents=True)
     (tmp / "p" / "profiles" / "notes.txt").write_text("mine")
@@ -599,6 +605,10 @@ def cases(Case, cli, raises) -> list:
         Case("cli-reading-shrink", "`run --reading literal --figure fig3` into a --reading folder of every job",
              "refused before any job, naming the jobs it would lose (31 traces used to become 2); --force",
              with_cli(_run_reading_shrink)),
+        Case("cli-reading-meta-truncated", "`run --reading best` with a truncated SWEEP/sweep/meta.json",
+             "one line naming the file (was a JSONDecodeError traceback), exit 2",
+             cli(["run", "--reading", "best", "--sweep", "{tmp}/w", "--out", "{tmp}/r", "--quiet"], 2,
+                 r"meta\.json' is unreadable", setup=_truncated_meta)),
         Case("cli-reading-empty", "`run --reading ''`", "one line: give literal, best or a reading id (it used to "
              "start a full literal run), exit 2",
              cli(["run", "--reading", "", "--out", "{tmp}/r", "--quiet"], 2, r"--reading '': give 'literal'")),

@@ -50,12 +50,20 @@ def resolve(spec: str, sweep_dir, space: Space | None = None) -> tuple[Reading, 
     if not (meta_p.is_file() and rd_p.is_file()):
         raise ReadingError(f"--reading {spec}: no sweep output in {str(d)!r} (needs meta.json and readings.csv); "
                            f"run `python -m paper_repro sweep --out {sweep_dir}` first or give --sweep DIR")
-    meta = json.loads(meta_p.read_text())
+    try:
+        meta = json.loads(meta_p.read_text())
+        if not isinstance(meta, dict):
+            raise ValueError("not a JSON object")
+    except (OSError, ValueError) as exc:
+        raise ReadingError(f"--reading {spec}: {str(meta_p)!r} is unreadable ({exc}); rerun the sweep") from None
     rid = meta.get("best", "") if spec == "best" else spec
     if not rid:
         raise ReadingError(f"the sweep in {str(d)!r} chose no best reading (its calibration claims were not measured)")
     with open(rd_p, newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["reading_id"] == rid]
+        rd = csv.DictReader(f)
+        if "reading_id" not in (rd.fieldnames or []):
+            raise ReadingError(f"--reading {spec}: {str(rd_p)!r} has no reading_id column; rerun the sweep")
+        rows = [r for r in rd if r["reading_id"] == rid]
     if not rows:
         raise ReadingError(f"--reading {spec}: reading {rid!r} is not in {str(rd_p)!r}")
     row = rows[0]
