@@ -609,7 +609,8 @@ def test_case_ids_are_unique():
 
 def render() -> str:
     lines = ["# Bad inputs and what they give", "",
-             "Generated from `CASES` in `tests/test_bad_inputs.py` "
+             "Generated from `CASES` in `tests/test_bad_inputs.py` (issue 26's surfaces: `tests/_bad_surfaces.py`, "
+             "appended to it) "
              "(`PYTHONPATH=. python tests/test_bad_inputs.py` rewrites this file; "
              "`test_doc_table_is_generated_from_cases` fails when they drift apart). Each row is one "
              "parametrised case of `tests/test_bad_inputs.py::test_bad_input`, which feeds exactly that input and "

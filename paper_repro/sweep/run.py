@@ -13,6 +13,13 @@ axis it changes is set back to its literal option if that does not raise the cal
 objective (calibration cannot choose an axis that does not move its claims); the pruned
 reading is run on every job and becomes the best reading (design tag ``best``).
 
+Writing: every file goes into a temporary folder next to ``OUT/sweep/`` that is swapped in whole
+at the end (``core._io.staged``; the cache is carried over), so an interrupted sweep leaves the
+previous set; ``OUT/sweep/`` is locked against a second writer, and a design that would drop
+readings of the folder's sweep is refused unless ``force``.  Bounds: the design size is computed
+before it is enumerated and printed with a time estimate (the cache's measured run times); above
+:data:`MAX_READINGS` readings or :data:`MAX_RUNS` runs it is refused unless ``force``.
+
 Pre-registration: writing under a ``results`` folder of the repository refuses when
 ``space.toml`` or ``calibration_set.toml`` has uncommitted changes, unless
 ``exploratory=True`` (then meta.json and the report say *exploratory*).
