@@ -240,12 +240,14 @@ def _urdf_edit_misses(mp, tmp):
     from paper_repro.sweep.run import run_sweep
 
     lines = []
-    m1 = run_sweep(tmp / "s", announce=lines.append, **TINY)
-    assert m1["computed"] == 2 and m1["cached"] == 0
-    assert re.fullmatch(r"design oat: 2 readings, 2 distinct runs \(0 cached, 2 to compute\); estimated .* on "
+    one = {**TINY, "design": "random", "n": 1, "axes": None}  # the literal reading only: one 1-DOF run
+    m1 = run_sweep(tmp / "s", announce=lines.append, **one)
+    assert m1["computed"] == 1 and m1["cached"] == 0
+    assert re.fullmatch(r"design random: 1 readings, 1 distinct runs \(0 cached, 1 to compute\); estimated .* on "
                         r"1 worker\(s\) \(.*\)", lines[0]), lines
-    m2 = run_sweep(tmp / "s", announce=lines.append, **TINY)
-    assert m2["computed"] == 0 and m2["cached"] == 2  # same inputs: all from the cache
+    m2 = run_sweep(tmp / "s", announce=lines.append, **one)
+    assert m2["computed"] == 0 and m2["cached"] == 1  # same inputs: all from the cache
+    assert "measured run times of 1 cached runs" in lines[1]
     root = _copy_project(tmp)
     urdf = root / "core" / "robots" / "ur5_grinder.urdf"
     text = urdf.read_text()
@@ -253,8 +255,8 @@ def _urdf_edit_misses(mp, tmp):
     assert new != text
     urdf.write_text(new)
     mp.setattr(engine, "ROOT", root)
-    m3 = run_sweep(tmp / "s", announce=lines.append, **TINY)
-    assert m3["code_version"] != m1["code_version"] and m3["computed"] == 2 and m3["cached"] == 0
+    m3 = run_sweep(tmp / "s", announce=lines.append, **one)
+    assert m3["code_version"] != m1["code_version"] and m3["computed"] == 1 and m3["cached"] == 0
 
 
 # ------------------------------------------------------------------ the cluster
