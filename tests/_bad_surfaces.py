@@ -359,6 +359,7 @@ def _workers_gone(mp, tmp):
     with _scheduler(0) as cl:
         p = _start_worker(cl.scheduler_address, ROOT, ROOT)
         try:
+            cl.get_client().wait_for_workers(1, timeout=90)  # the worker's start-up is not the timeout under test
             ex = DaskExecutor(address=cl.scheduler_address, worker_timeout=3)
             try:
                 futs = [ex.submit(time.sleep, 120) for _ in range(2)]
