@@ -156,7 +156,9 @@ def write(rows: list[dict], out: str) -> tuple[str, str]:
 
     df = pd.DataFrame(rows, columns=COLUMNS)
     csv = os.path.join(out, "accuracy.csv")
-    df.to_csv(csv, index=False)
+    from core._io import write_with  # the one atomic writer: --out may be a published results folder
+
+    write_with(csv, lambda tmp: df.to_csv(tmp, index=False))
     fig, axes = plt.subplots(2, 2, figsize=(13, 8), constrained_layout=True)
     for i, case in enumerate(("free", "press")):
         sub = df[(df.case == case) & (df.status == "ok")]
@@ -174,7 +176,7 @@ def write(rows: list[dict], out: str) -> tuple[str, str]:
     axes[0, 1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False,
                       title="colour: engine; marker, line: profile", title_fontsize=7)
     png = os.path.join(out, "accuracy.png")
-    fig.savefig(png, dpi=120)
+    write_with(png, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)
     return csv, png
 
