@@ -12,7 +12,9 @@ import signal
 import tempfile
 from pathlib import Path
 
+import backends
 from core.errors import HfpcError
+from paper_repro.registry import load_claims
 
 __all__ = ["CliError", "positive_jobs", "check_backends", "check_out_dir", "check_report_dir", "coverage_of",
            "refuse_shrinking", "zero_job_plants", "missing_plants", "compare_to_baseline", "missing_claim_rows",
@@ -43,8 +45,6 @@ def check_backends(names) -> list[str] | None:
     (else ``BackendNotInstalled`` naming the pip extra).  Returns the list (duplicates removed) or None."""
     if not names:
         return None
-    import backends
-
     out = []
     for n in names:
         s = backends.spec(n)  # UnknownBackend with "Did you mean ...?"
@@ -161,8 +161,6 @@ def compare_to_baseline(rows, baseline, planned) -> list[str]:
     A row present in both whose verdict differs (in either direction) fails; a baseline row of a
     job this run ran (same scenario module and plant) that has no fresh row fails.  Returns messages.
     """
-    from paper_repro.registry import load_claims
-
     module_of = {c.claim_id: _module(c.scenario) for c in load_claims()}
     fresh = {_key(r): r for r in rows}
     ran = {(j[0], j[1]) for j in planned}
@@ -187,8 +185,6 @@ def _module(scenario: str) -> str:
 
 def missing_claim_rows(rows, planned) -> list[str]:
     """Registered simulable claims of the scenario modules this run ran that produced no row."""
-    from paper_repro.registry import load_claims
-
     mods = {j[0] for j in planned}
     have = {r["claim_id"] for r in rows}
     return [c.claim_id for c in load_claims()

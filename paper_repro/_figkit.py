@@ -8,6 +8,9 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from paper_repro.registry import parse_tolerance
+from paper_repro.verdict import tolerance_text
+
 __all__ = ["STYLE", "VERDICT_COLOR", "overlay", "paper_band", "window", "legend", "verdict_summary",
            "overlapping_texts", "plant_handles"]
 
@@ -82,8 +85,6 @@ def verdict_summary(rows, cid, variant="primary") -> tuple[str, str]:
 
 
 def _band(claim) -> tuple[float, float] | None:
-    from paper_repro.registry import parse_tolerance
-
     op, a = parse_tolerance(claim.tolerance)
     p = claim.paper_value
     if op == "rel":
@@ -108,8 +109,6 @@ def paper_band(ax, claims, rows, cid, what, unit="", variant="primary"):
     if band is not None:
         ax.axhspan(*band, color=color, alpha=0.12, lw=0)
     ax.axhline(c.paper_value, color=color, ls=(0, (4, 2)), lw=0.8)
-    from paper_repro.verdict import tolerance_text
-
     return Patch(facecolor=color, alpha=0.35, label=f"paper {what} {c.paper_value:g}{unit} ({tolerance_text(c)}): "
                                                       f"{text}")
 

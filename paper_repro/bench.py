@@ -19,7 +19,12 @@ import tempfile
 import time
 from pathlib import Path
 
+from backends.reference import force1d
+from core import runner
 from core._io import write_json
+from paper_repro import calibration, scenarios
+from paper_repro.measure import evaluate, trace_file, write_trace
+from paper_repro.pipeline import plan
 
 __all__ = ["bench_jobs", "startup", "main"]
 
@@ -27,12 +32,6 @@ TARGETS = {"trace_share_pct": 5.0, "run_reference_jobs1_s": 12.0, "run_all_jobs2
 
 
 def bench_jobs(figures=None, backend_names=None) -> list[dict]:
-    from backends.reference import force1d
-    from core import runner
-    from paper_repro import calibration, scenarios
-    from paper_repro.measure import evaluate, trace_file, write_trace
-    from paper_repro.pipeline import plan
-
     cal = calibration.load()
     out = []
     tmp = Path(tempfile.mkdtemp(prefix="paper_repro-bench-"))

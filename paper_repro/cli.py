@@ -13,6 +13,14 @@ import sys
 import time
 from pathlib import Path
 
+from core.errors import HfpcError
+from paper_repro import _cli_checks as chk
+from paper_repro._cli_checks import positive_jobs
+from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
+from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
+from paper_repro.registry import load_claims
+from paper_repro.sweep.cli import add_parser as _add_sweep  # issue 8: the reconstruction sweep
+
 __all__ = ["main"]
 
 
@@ -24,17 +32,16 @@ def _err(msg) -> int:
 def _run(a) -> int:
     if a.reading:  # issue 8 item 10: the whole run under one sweep reading
         return _run_reading(a)
-    from core.errors import HfpcError
-    from paper_repro import _cli_checks as chk
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro import calibration
+
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.pipeline import plan, run_all
 
     try:
         out = chk.check_out_dir(a.out)
         requested = chk.check_backends(a.backend)
         robot = _robot(a)  # --robot/--tool-frame: your own arm (paper_repro/robot_task.py); None otherwise
-        from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
-
         requested, notes = expand(requested, parse_profiles(a.profile) if a.profile else None)
         for n in notes:
             print(f"note: {n}")
@@ -83,8 +90,6 @@ def _run(a) -> int:
 
 def _robot(a):
     """The --robot block: a RobotSpec (validated, nothing simulated) or None; prints what is skipped."""
-    from paper_repro import _cli_checks as chk
-
     if a.robot is None and a.tool_frame is None and a.task_scale is None:
         return None
     if a.robot is None or a.tool_frame is None:
@@ -93,7 +98,10 @@ def _robot(a):
         raise chk.CliError("--check compares with the project arm's verdicts; it does not apply to --robot")
     if a.out == "results" or Path(a.out).resolve() == chk.REPO_RESULTS.resolve():
         raise chk.CliError("a --robot run does not write results/ (the project arm's results): pass --out DIR")
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.pipeline import robot_skipped
+
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.robot_task import load_robot
 
     spec = load_robot(a.robot, a.tool_frame, a.task_scale)
@@ -105,8 +113,7 @@ def _robot(a):
 
 def _run_reading(a) -> int:
     """``run --reading ID|best|literal [--sweep DIR]``: --out defaults to results/best; results/ itself is refused."""
-    from core.errors import HfpcError
-    from paper_repro import _cli_checks as chk
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.sweep.best_run import run_reading
 
     try:
@@ -142,8 +149,6 @@ def _run_reading(a) -> int:
 
 
 def _check(a, out, s, requested, todo, baseline, stale) -> int:
-    from paper_repro import _cli_checks as chk
-
     rows = chk.read_claims_csv(out / "claims.csv")
     fails = []
     for r in s["unexpected"]:
@@ -165,8 +170,8 @@ def _check(a, out, s, requested, todo, baseline, stale) -> int:
 
 
 def _list(a) -> int:
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.pipeline import plan
-    from paper_repro.registry import load_claims
 
     for c in load_claims():
         print(f"{c.claim_id:40s} {c.kind:14s} {c.scenario:10s} {c.backends:13s} paper={c.paper_value:g} {c.unit}"
@@ -176,8 +181,7 @@ def _list(a) -> int:
 
 
 def _report(a) -> int:
-    from core.errors import HfpcError
-    from paper_repro import _cli_checks as chk
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro import report
 
     try:
@@ -190,7 +194,7 @@ def _report(a) -> int:
 
 
 def _calibrate(a) -> int:
-    from core.errors import HfpcError
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro import calibration
 
     t0 = time.perf_counter()
@@ -272,9 +276,7 @@ def main(argv=None) -> int:
     c = sub.add_parser("calibrate", help="recompute data/calibration.json")
     c.add_argument("--dry-run", action="store_true", help="recompute and compare, do not write")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
-    from paper_repro.sweep.cli import add_parser as _add_sweep  # issue 8: the reconstruction sweep
     _add_sweep(sub)
-    from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
     _add_profiles(sub)
     a = p.parse_args(argv)
     if a.cmd in ("sweep", "profiles"):
@@ -283,8 +285,6 @@ def main(argv=None) -> int:
 
 
 def _jobs(text):
-    from paper_repro._cli_checks import positive_jobs
-
     return positive_jobs(text)
 
 

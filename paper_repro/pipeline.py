@@ -5,6 +5,7 @@ Everything a run writes goes into a temporary folder next to ``out`` that replac
 of its own, and an interrupted run leaves the previous ``out`` untouched."""
 from __future__ import annotations
 
+import difflib
 import math
 import os
 import shutil
@@ -13,18 +14,21 @@ import time
 import traceback
 from pathlib import Path
 
-from paper_repro import calibration, scenarios
+import backends
+from core.errors import InvalidParameter
+from paper_repro import calibration, report, scenarios
+from paper_repro import figures as figmod
 from paper_repro.executor import Executor, make_executor
 from paper_repro.measure import evaluate, trace_file, write_trace
 from paper_repro.registry import load_claims
+from paper_repro.robot_plan import on_robot, preflight, skipped, write_robot_outputs
+from paper_repro.scenarios.context import RunContext
 from paper_repro.verdict import judge, tolerance_text
 
 __all__ = ["plan", "run_all", "claim_rows", "coverage_errors", "figure_ids"]
 
 
 def backends6(requested=None) -> list[str]:
-    import backends
-
     av = backends.available()
     return [b for b in av if requested is None or b in requested] + [  # ENGINE@PROFILE plants (--profile)
         b for b in requested or () if "@" in b and b.partition("@")[0] in av]
@@ -37,16 +41,13 @@ def figure_ids() -> list[str]:
 
 def plan(figures=None, backend_names=None, robot=None) -> list[tuple[str, str, str]]:
     """Jobs ``(scenario, backend, part)``, slowest first.  ``robot`` (a ``--robot`` run): only the jobs
-    that run on another arm (``robot_task.ROBOT_SCENARIOS``); :func:`robot_skipped` says which not and why."""
+    that run on another arm (each scenario's ``@SUITE.add(robot=...)``); :func:`robot_skipped` says which not
+    and why."""
     figs = None if not figures else {f.lower().rstrip("abcd") if f.lower().startswith("fig10") else f.lower()
                                      for f in figures}
     if figs is not None:
         known = figure_ids()
         for f in sorted(figs - set(known)):
-            import difflib
-
-            from core.errors import InvalidParameter
-
             close = difflib.get_close_matches(f, known, n=1)
             hint = f"did you mean {close[0]!r}?" if close else ""
             raise InvalidParameter("figure", f, "one of " + ", ".join(known) + " (fig10a-d select fig10)", hint)
@@ -57,24 +58,15 @@ def plan(figures=None, backend_names=None, robot=None) -> list[tuple[str, str, s
         if figs is not None and not (set(spec.figures) & figs):
             continue
         for be, part in spec.jobs(b6):
-            if robot is not None and not _on_robot(name, be, part):
+            if robot is not None and not on_robot(name, be, part):
                 continue
             out.append((name, be, part))
     out.sort(key=lambda j: -reg[j[0]].cost_of(j[2]))  # slowest first (stable: registry order otherwise)
     return out
 
 
-def _on_robot(mod, be, part) -> bool:
-    from paper_repro.robot_task import ROBOT_SCENARIOS
-
-    parts = ROBOT_SCENARIOS.get(mod, ())
-    return be not in ("force1d", "model") and (parts is None or part in parts)
-
-
 def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
     """[(job, why)] of the planned jobs a ``--robot`` run skips (printed by the CLI, listed in REPORT.md)."""
-    from paper_repro.robot_task import skipped
-
     return skipped(plan(figures, backend_names), plan(figures, backend_names, robot=True))
 
 
@@ -82,7 +74,7 @@ def _worker(args):
     mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
     t0 = time.perf_counter()
     try:
-        ctx = extra[0] if extra else ({"cal": cal} if robot is None else {"cal": cal, "robot": robot})
+        ctx = extra[0] if extra else RunContext(cal=cal, robot=robot)
         res = scenarios.registry()[mod].run(be, part, ctx)
         meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
         stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
@@ -205,8 +197,6 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     todo = plan(figures, backend_names, robot) if planned is None else list(planned)
     skipped = []
     if robot is not None:  # every home pose solved (and every target checked for reach) before any job
-        from paper_repro.robot_task import preflight
-
         robot = preflight(robot, {j[0] for j in todo})
         skipped = robot_skipped(figures, backend_names)
     own = not isinstance(executor, Executor)
@@ -225,15 +215,10 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         results.sort(key=lambda r: r["job"])
         rows = claim_rows(results, robot=robot)
         results += coverage_errors(results)
-        from paper_repro import figures as figmod
-        from paper_repro import report
-
         figmod.make_all(tmp, rows)
         wall = time.perf_counter() - t_start
         summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs)
         if robot is not None:
-            from paper_repro.robot_task import write_robot_outputs
-
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
         # swap the finished folder in (never leaves a half-written results/)

@@ -25,7 +25,11 @@ import math
 import sys
 from pathlib import Path
 
-from backends._profiles import PROFILES, SEP, check, plant_name
+import backends
+from backends._profiles import PROFILES, SEP, UnknownProfile, check, plant_name
+from core.errors import HfpcError
+from paper_repro import _cli_checks as chk
+from paper_repro._cli_checks import positive_jobs
 
 __all__ = ["add_parser", "parse_profiles", "expand", "profile_table", "write_table", "section", "main_profiles",
            "PROFILE_FIGURES", "TABLE_COLUMNS"]
@@ -46,8 +50,6 @@ def parse_profiles(text) -> list[str]:
             if p and check(p) not in out:
                 out.append(p)
     if not out:
-        from backends._profiles import UnknownProfile
-
         raise UnknownProfile("--profile", text, "one or more of " + ", ".join(PROFILES) + " (comma-separated)")
     return out
 
@@ -56,8 +58,6 @@ def expand(engines, profiles) -> tuple[list[str] | None, list[str]]:
     """(plant names to run, notes).  ``engines`` None = every installed plant.
 
     ``profiles == ["normalised"]`` (or None) returns ``engines`` unchanged (the default run)."""
-    import backends
-
     if not profiles or list(profiles) == ["normalised"]:
         return engines, []
     names, notes = [], []
@@ -89,8 +89,6 @@ def _f(v) -> float:
 
 def profile_table(rows, cross=None, errors=()) -> list[dict]:
     """Per (claim, variant) over the 6-DOF plants x profiles of claims.csv rows (see module doc)."""
-    import backends
-
     six = set(backends.registered())
     groups: dict = {}
     for r in rows:
@@ -183,8 +181,6 @@ def _sens(r) -> str:
 
 def add_parser(sub) -> None:
     """The ``profiles`` subcommand of ``python -m paper_repro``."""
-    from paper_repro._cli_checks import positive_jobs
-
     pp = sub.add_parser("profiles", help="the claims across engines x profiles into OUT/profiles.csv (+ OUT/profiles/)",
                         description="Run the 6-DOF scenarios on every installed engine under every engine profile "
                                     "into OUT/profiles/ and write the profile table OUT/profiles.csv and .md; "
@@ -202,8 +198,7 @@ def main_profiles(a) -> int:
     """``python -m paper_repro profiles``."""
     import time
 
-    from core.errors import HfpcError
-    from paper_repro import _cli_checks as chk
+    # why: the CLI imports this module to build its parser; the pipeline (numba kernels) loads only for a run
     from paper_repro.pipeline import run_all
 
     t0 = time.perf_counter()
@@ -212,8 +207,6 @@ def main_profiles(a) -> int:
         engines = chk.check_backends(a.backend)
         names, notes = expand(engines, profiles)
         if names is None:
-            import backends
-
             names = backends.available()
         out = Path(a.out)
         if out.exists() and not out.is_dir():
@@ -248,6 +241,7 @@ def main_profiles(a) -> int:
     wall = time.perf_counter() - t0
     write_table(out, profile_table(rows, cross, errors), wall, notes, profiles)
     if (out / "REPORT.md").is_file() and (out / "run.json").is_file():
+        # why: the CLI imports this module to build its parser; the pipeline (numba kernels) loads only for a run
         from paper_repro import report
 
         report.rewrite(out)

@@ -36,25 +36,26 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
+from core._urdf import build_model, frame_names
 from core.errors import InvalidParameter, TaskOutOfReach
+from core.model import SENSOR_FRAME, RobotModel
 
-__all__ = ["RobotSpec", "load_robot", "solve_ik", "pose_home", "task_home", "preflight", "ROBOT_SCENARIOS",
-           "skipped", "IK_EPS", "DOF"]
+__all__ = ["RobotSpec", "load_robot", "solve_ik", "pose_home", "task_home", "IK_EPS", "DOF", "ROBOT_COLUMNS",
+           "report_lines", "label_frame", "sweep_note"]
 
 DOF = 6
 #: CLIK settings (Pinocchio's inverse-kinematics example: eps 1e-4, DT 0.1, damp 1e-12, 1000 iterations;
 #: a tighter eps, since the home pose is the task's start, and more iterations for the clamped steps)
 IK_EPS, IK_DT, IK_DAMP, IK_ITERS, IK_RANDOM_SEEDS = 1e-9, 0.5, 1e-6, 2000, 16
 
-#: scenario -> parts that run on another arm (None: every 6-DOF part)
-ROBOT_SCENARIOS = {"fig8_9": None, "fig10": ("press",), "grinding": None}
+#: the columns every output row of a ``--robot`` run gains
+ROBOT_COLUMNS = ("robot_urdf", "tool_frame", "robot_dof")
 
 
 def _chain_reach(model, frame_id: int) -> tuple[float, np.ndarray]:
     """(reach from the first joint to the frame, the first joint's origin in world) of a Pinocchio model."""
-    import pinocchio as pin
-
     fr = model.frames[frame_id]
     chain = []
     j = fr.parentJoint if hasattr(fr, "parentJoint") else fr.parent
@@ -99,9 +100,6 @@ class RobotSpec:
         return np.asarray(self.shoulder) + self.scale * (p - np.asarray(self.project_shoulder))
 
     def model(self):
-        from core._urdf import frame_names
-        from core.model import SENSOR_FRAME, RobotModel
-
         sensor = SENSOR_FRAME if SENSOR_FRAME in frame_names(self.urdf) else None
         return RobotModel(self.urdf, tool_frame=self.tool_frame, sensor_frame=sensor)
 
@@ -124,9 +122,6 @@ def load_robot(path, tool_frame, task_scale: float | None = None) -> RobotSpec:
 
     Raises :class:`InvalidParameter`: a missing file, a frame the URDF does not have (listing its
     frames, with a "did you mean" hint), a robot without exactly 6 joints, a bad scale."""
-    from core._urdf import build_model
-    from core.model import RobotModel
-
     if not isinstance(path, (str, os.PathLike)) or not str(path):
         raise InvalidParameter("robot", path, "a path to a URDF file")
     p = Path(path).expanduser()
@@ -161,8 +156,6 @@ def solve_ik(spec: RobotSpec, model, p_target, R_target, seeds=(), margin: float
     Pinocchio's CLIK (see the module doc) from each seed in turn: the given ``seeds`` (those of the
     right length), zero, the middle of the limits, then ``IK_RANDOM_SEEDS``
     configurations drawn with seed 0.  The first converged solution is returned."""
-    import pinocchio as pin
-
     p_target = np.asarray(p_target, dtype=float)
     dist = float(np.linalg.norm(p_target - np.asarray(spec.shoulder)))
     if dist > spec.reach:
@@ -210,8 +203,6 @@ def solve_ik(spec: RobotSpec, model, p_target, R_target, seeds=(), margin: float
 
 def pose_home(spec: RobotSpec, model, q_project, margin: float = 0.0, what: str = "home"):
     """The robot's joint angles for the project arm's tool pose at ``q_project`` (placed as in the module doc)."""
-    from core.model import RobotModel
-
     p, R = RobotModel().fk(np.asarray(q_project, dtype=float))
     return solve_ik(spec, model, spec.place(p), R, seeds=(q_project,), margin=margin, what=what)
 
@@ -221,75 +212,6 @@ def task_home(spec: RobotSpec, model, task, what: str = "task start"):
     (what ``GrindingTask.initial_configuration`` does on the project arm)."""
     p0 = task.path.points[0] - task.standoff * task.normal
     return solve_ik(spec, model, p0, task.orientation, seeds=((0.0, -1.57, 1.57, -1.57, -1.57, 0.0),), what=what)
-
-
-def preflight(spec: RobotSpec, modules) -> RobotSpec:
-    """Every home pose the planned scenarios ``modules`` need, solved now (before any simulation).
-
-    A target out of reach raises :class:`TaskOutOfReach`.  Returns ``spec`` with ``homes`` filled."""
-    from paper_repro.scenarios.common import robot_home_targets
-
-    model = spec.model()
-    homes = {}
-    for key, fn in robot_home_targets(modules).items():
-        homes[key] = tuple(map(float, fn(spec, model)))
-    return RobotSpec(**{**{f: getattr(spec, f) for f in spec.__dataclass_fields__}, "homes": homes})
-
-
-def skipped(plan_all, planned) -> list[tuple[str, str]]:
-    """[(scenario job, why)] of the jobs a ``--robot`` run does not run (never silently)."""
-    from paper_repro import scenarios
-
-    reg = scenarios.registry()
-    ran = set(planned)
-    out = {}
-    for mod, be, part in plan_all:
-        if (mod, be, part) in ran:
-            continue
-        if be in ("force1d", "model"):
-            why = (f"runs on the {'1-DOF force plant' if be == 'force1d' else 'closed forms / 1-DOF model'} "
-                   f"({be!r}), not on an arm: its numbers do not depend on the robot")
-        elif mod not in ROBOT_SCENARIOS:
-            why = ("the paper's own-arm figure (" + ", ".join(reg[mod].figures) + "): not declared runnable on "
-                   "another arm (paper_repro.robot_task.ROBOT_SCENARIOS)")
-        else:
-            why = f"part {part!r} is not one of the parts that run on another arm {ROBOT_SCENARIOS[mod]}"
-        out.setdefault(f"{mod}/{be}/{part}" if be in ("force1d", "model") else f"{mod}/{part}", why)
-    return sorted(out.items())
-
-
-ROBOT_COLUMNS = ("robot_urdf", "tool_frame", "robot_dof")
-
-
-def write_robot_outputs(out, rows, spec: RobotSpec, skipped_jobs) -> None:
-    """Name the robot in every output of a ``--robot`` run written to ``out`` (the run's temporary folder):
-    claims.csv and cross_sim.csv gain ``robot_urdf, tool_frame, robot_dof`` columns, run.json a ``robot``
-    entry (placement, homes) and the skipped jobs, REPORT.md its robot section (``report_lines``).
-    The traces carry the same three keys as parquet metadata (``hfpc.robot``, ``hfpc.tool_frame``, ``hfpc.dof``)."""
-    import csv
-    import json
-
-    from paper_repro import report
-
-    out = Path(out)
-    extra = {"robot_urdf": spec.urdf, "tool_frame": spec.tool_frame, "robot_dof": spec.dof}
-    (out / "claims.csv").write_text(report._csv(rows, (*report.CLAIM_COLUMNS, *ROBOT_COLUMNS)))
-    cs = out / "cross_sim.csv"
-    if cs.is_file():
-        with open(cs, newline="") as f:
-            rd = csv.DictReader(f)
-            cols, crow = list(rd.fieldnames or []), [{**r, **extra} for r in rd]
-        cs.write_text(report._csv(crow, (*cols, *ROBOT_COLUMNS)))
-    md = out / "cross_sim.md"
-    if md.is_file():
-        text = md.read_text().split("\n", 1)
-        md.write_text(text[0] + f"\n\nRobot: {spec.label()} (a `--robot` run, not the project arm).\n"
-                      + (text[1] if len(text) > 1 else ""))
-    run = json.loads((out / "run.json").read_text())
-    run["robot"] = spec.as_dict()
-    run["skipped"] = [list(s) for s in skipped_jobs]
-    (out / "run.json").write_text(json.dumps(run, indent=2, sort_keys=True) + "\n")
-    report.rewrite(out)
 
 
 def report_lines(run: dict) -> list[str]:
@@ -324,24 +246,6 @@ def report_lines(run: dict) -> list[str]:
 
 
 # ------------------------------------------------------------------ the sweep (python -m paper_repro sweep --robot)
-def sweep_jobs(job_list, job_parts) -> tuple[list[str], list[tuple[str, str]]]:
-    """(the jobs of ``job_list`` that run on another arm, [(job, why)] of the others)."""
-    keep, skip = [], []
-    for job in job_list:
-        mod, be, part = job_parts[job]
-        parts = ROBOT_SCENARIOS.get(mod, ())
-        if be in ("force1d", "model"):
-            skip.append((job, f"runs on the {'1-DOF force plant' if be == 'force1d' else 'closed forms'} ({be!r}), "
-                              "not on an arm: its numbers do not depend on the robot"))
-        elif mod not in ROBOT_SCENARIOS:
-            skip.append((job, "the paper's own-arm figure: not declared runnable on another arm"))
-        elif parts is not None and part is not None and part not in parts:
-            skip.append((job, f"part {part!r} does not run on another arm"))
-        else:
-            keep.append(job)
-    return keep, skip
-
-
 _PLAIN = ("", "calibration", "not-simulable", "not-run", "nan")
 
 

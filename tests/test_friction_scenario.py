@@ -11,10 +11,11 @@ import numpy as np
 from paper_repro.scenarios import fig8_9 as f89
 from paper_repro.scenarios import friction as fr
 from paper_repro.scenarios import grinding as gr
+from paper_repro.scenarios.context import RunContext
 
 
 def test_nominal_fig8_9_runs_are_the_fig8_9_scenario_runs():
-    trace = f89.run("reference", "fig8_9", {}).traces["fig8_9_reference"]
+    trace = f89.run("reference", "fig8_9", RunContext()).traces["fig8_9_reference"]
     for ctrl, _ in fr.F89_CTRLS:
         got = fr.fig8_9_emax(fr.run_fig8_9("reference", ctrl, "nominal"))
         np.testing.assert_array_equal(got, trace[f"emax_{ctrl}"].to_numpy(),
@@ -23,7 +24,7 @@ def test_nominal_fig8_9_runs_are_the_fig8_9_scenario_runs():
 
 def test_nominal_grinding_run_is_the_grinding_scenario_avic_run():
     got = fr.run_grinding("reference", "nominal")
-    ref, _ = gr._run("reference", "avic", gr.T_LONG, {})
+    ref, _ = gr._run("reference", "avic", gr.T_LONG, RunContext())
     cols = ["t"] + [f"q{j}" for j in range(1, 7)] + [f"e{j}" for j in range(1, 7)] + ["f_n"]
     np.testing.assert_array_equal(got[cols].to_numpy(), ref[cols].to_numpy(),
                                   err_msg="friction.run_grinding no longer mirrors grinding._run (AVIC)")

@@ -6,13 +6,17 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+import backends
 from core.force.controllers import make_force_controller
 from core.force.params import RNNParams
+from core.model import RobotModel
 from paper_repro import calibration
 from paper_repro.measure import Measurement
+from paper_repro.robot_task import pose_home, task_home
+from paper_repro.scenarios.context import RunContext, Seeds, as_context
 from paper_repro.scenarios.suite import check_claim_id
 
-__all__ = ["Result", "force_controller", "CHOICES", "M"]
+__all__ = ["Result", "force_controller", "CHOICES", "M", "RunContext", "Seeds", "as_context"]
 
 #: scenario choices stated in REPORT.md
 CHOICES: dict[str, str] = {}
@@ -75,21 +79,17 @@ def rnn_table(cal: dict | None = None) -> dict:
 # ------------------------------------------------------------------ your own arm (--robot; paper_repro.robot_task)
 def robot_spec(ctx):
     """The ``--robot`` run's :class:`paper_repro.robot_task.RobotSpec`, or None (the project arm)."""
-    return (ctx or {}).get("robot")
+    return as_context(ctx).robot
 
 
 def robot_model(ctx):
     """The Pinocchio model of the run's robot (the project arm without ``--robot``)."""
-    from core.model import RobotModel
-
     spec = robot_spec(ctx)
     return RobotModel() if spec is None else spec.model()
 
 
 def make_plant(backend, ctx, **options):
     """``backends.make(backend, **options)`` on the run's robot (and its tool frame)."""
-    import backends
-
     spec = robot_spec(ctx)
     if spec is None:
         return backends.make(backend, **options)
@@ -107,8 +107,6 @@ def initial_configuration(task, model, ctx) -> np.ndarray:
     spec = robot_spec(ctx)
     if spec is None:
         return task.initial_configuration(model)
-    from paper_repro.robot_task import task_home
-
     return task_home(spec, model, task)
 
 
@@ -118,27 +116,4 @@ def joint_home(ctx, q_home, margin: float, model=None) -> np.ndarray:
     spec = robot_spec(ctx)
     if spec is None:
         return np.asarray(q_home, dtype=float)
-    from paper_repro.robot_task import pose_home
-
     return pose_home(spec, spec.model() if model is None else model, q_home, margin, what="Fig. 8 home")
-
-
-def robot_home_targets(modules) -> dict:
-    """{scenario: fn(spec, model) -> q} of the home poses the scenarios ``modules`` solve on another arm
-    (what ``robot_task.preflight`` checks before any simulation: the same calls the scenarios make)."""
-    out = {}
-    if "fig8_9" in modules:
-        from paper_repro.scenarios import fig8_9 as f8
-
-        out["fig8_9"] = lambda spec, model: joint_home({"robot": spec}, f8.Q_HOME, f8.A + f8.OFFSET, model)
-    if "fig10" in modules:
-        from paper_repro.scenarios import fig10 as f10
-
-        out["fig10"] = lambda spec, model: initial_configuration(f10.press_task({"robot": spec}), model,
-                                                                 {"robot": spec})
-    if "grinding" in modules:
-        from paper_repro.scenarios import grinding_setup as gs
-
-        out["grinding"] = lambda spec, model: initial_configuration(gs.task("straight", {"robot": spec}), model,
-                                                                    {"robot": spec})
-    return out

@@ -12,9 +12,9 @@ with the tool starting on the surface, 1 kHz (the 6-DOF plants' rate; 0.2 ms wou
 5x slower), ideal sensor, friction ur5_like; inverse convention; events as 0.2 s ramps
 (k_e and x_e changed by moving/stiffening the plant's contact each step; f_d ramp as
 1 ms steps).  Calibrated impedance/estimates from data/calibration.json.
-Readings of the sweep (absent keys: the defaults above): ``ctx["press_dt"]`` the control and
-plant step (``control_rate_6dof``: 1e-3 or 2e-4 s; the f_d ramp then moves once per step),
-``ctx["dob_beta"]`` the observer gain from bounds (``dob_gain``, as in Figs. 8-9: sigma =
+Readings of the sweep (:class:`Fig10Reading`, ``ctx.reading``; its defaults are the above):
+``press_dt`` the control and plant step (``control_rate_6dof``: 1e-3 or 2e-4 s; the f_d ramp then
+moves once per step), ``dob_beta`` the observer gain from bounds (``dob_gain``, as in Figs. 8-9: sigma =
 lambda_max(M(q0)), zeta_M = 0 for the static press reference).
 
 Native-contact variant (``variant=native``, MuJoCo, PyBullet, DART): case (a) again with
@@ -25,15 +25,36 @@ shows how far the engines' own contact models move the reported numbers.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, run_force_1d
+import backends
+from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, SensorModel, ServoModel, run_force_1d
+from core.errors import InvalidParameter
+from core.force.contact import InclinedPlane
 from core.force.params import ContactParams
+from core.hybrid import GrindingTask, HybridController
+from core.params import DOBParams, NFTSMCParams
+from core.plant_models import FrictionParams, SensorParams
+from core.runner import run_closed_loop
+from paper_repro import figures_paper as fp
 from paper_repro.scenarios import _fig10_theory
-from paper_repro.scenarios.common import Result, force_controller, initial_configuration, make_plant, place, robot_model
-from paper_repro.scenarios.suite import SUITE
+from paper_repro.scenarios.common import (
+    Result,
+    RunContext,
+    as_context,
+    force_controller,
+    initial_configuration,
+    make_plant,
+    place,
+    robot_model,
+)
+from paper_repro.scenarios.fig8_9 import dob_params
+from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob
+from paper_repro.sweep.apply import dob_beta, force_setup, nftsmc_overrides
 
 FIGURES = ("fig10",)
 # every claim id measured below (checked against claims.csv at import)
@@ -52,6 +73,66 @@ VARIANTS_1D = {("inverse", "step"): "primary", ("inverse", "ramp"): "inverse/ram
                ("direct", "step"): "direct/step", ("direct", "ramp"): "direct/ramp"}
 
 
+@dataclass(frozen=True)
+class Fig10Reading:
+    """The Fig. 10 reading (defaults: the literal run above).  1-DOF: ``shapes`` (event shapes run),
+    ``ramp`` (the ramp's duration), ``variant`` (the rows' variant; None: by convention and shape).
+    Press: ``press_dt``, ``press_ramp``, ``press_convention``, ``dob_beta``, ``nftsmc`` (overrides of
+    ``NFTSMCParams.paper_fig8``)."""
+
+    shapes: tuple[str, ...] = ("step", "ramp")
+    ramp: float = RAMP
+    variant: str | None = None
+    press_dt: float = 1e-3
+    press_ramp: float = RAMP
+    press_convention: str = "inverse"
+    dob_beta: float | None = None
+    nftsmc: Mapping = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "shapes", tuple(self.shapes))
+        if not self.shapes or any(x not in ("step", "ramp") for x in self.shapes):
+            raise InvalidParameter("shapes", self.shapes, "a non-empty tuple of 'step' / 'ramp'")
+        for name in ("ramp", "press_ramp", "press_dt"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0) or (name == "press_dt" and v <= 0):
+                raise InvalidParameter(name, v, "a finite time in s, >= 0 (press_dt > 0)")
+        if self.press_convention not in ("inverse", "direct"):
+            raise InvalidParameter("press_convention", self.press_convention, "'inverse' or 'direct'")
+        object.__setattr__(self, "nftsmc", dict(self.nftsmc))
+
+
+def _ramp_of(shape: str) -> float:
+    return 0.0 if shape == "step" else float(shape.split("_", 1)[1])
+
+
+def sweep_reading(reading, cal, backend, part, *, full_run=False) -> tuple:
+    """(part, RunContext) of this scenario on ``backend`` under the sweep reading ``reading``
+    (``@SUITE.add(reading=...)``).
+
+    1-DOF: one run per case and controller with the reading's convention and event shape
+    (``shapes=("ramp",)`` with the reading's duration, or ``("step",)``); the rows carry
+    variant ``primary`` (each reading is its own primary run).  Press: the same
+    controller factory and event ramp."""
+    r = reading.as_dict()
+    setup = force_setup(reading, cal)
+    ramp = _ramp_of(r["event_shape"])
+    if backend == "force1d":
+        plant = {"clamp": r["contact_clamp"] == "clamped"}
+        if r["fig10_sensor"] == "quantised":
+            plant["sensor"] = SensorModel(resolution=0.05, delay_steps=1)
+        if r["fig10_servo"] == "servo_50hz":
+            plant["servo"] = ServoModel("servo")
+        rd = Fig10Reading(shapes=("ramp",) if ramp > 0 else ("step",), ramp=ramp, variant="primary")
+        return setup.conv, RunContext(cal=cal, force_controller=setup, plant_options=plant, reading=rd)
+    if setup.stiffness_entry:
+        raise ValueError("xd_entry=stiffness cannot run on the 6-DOF press (declared in space.toml)")
+    rd = Fig10Reading(variant="primary", press_ramp=ramp, press_convention=setup.conv,
+                      nftsmc=nftsmc_overrides(reading), dob_beta=dob_beta(reading),
+                      press_dt={"1kHz": 1e-3, "5kHz": 2e-4}[r["control_rate_6dof"]])  # axes-6dof
+    return "press", RunContext(cal=cal, force_controller=setup, reading=rd)
+
+
 def jobs(backends6):
     return [("force1d", "inverse"), ("force1d", "direct")] + [(b, "press") for b in backends6]
 
@@ -60,8 +141,9 @@ def _final_fd(case):
     return FD2 if case == "d" else FD
 
 
-def _run_1d(case, kind, conv, shape, ctx):
-    ramp = float(ctx.get("ramp", RAMP)) if shape == "ramp" else 0.0
+def _run_1d(case, kind, conv, shape, ctx: RunContext):
+    rd = ctx.reading_of(Fig10Reading)
+    ramp = float(rd.ramp) if shape == "ramp" else 0.0
     events, fd = (), Ramp(FD)
     if case == "b":
         events = (EnvironmentEvent(T_EV, ramp, k_e=KE2),)
@@ -70,44 +152,34 @@ def _run_1d(case, kind, conv, shape, ctx):
     elif case == "d":
         fd = Ramp(FD, ((T_EV, ramp, FD2),))
     plant = ForcePlant1D(contact=ContactParams(k_e=KE, b_e=0.0, x_e=XE), events=events,
-                         **ctx.get("plant_options", {}))
+                         **ctx.plant_options)
     dt = 2e-4
     df = run_force_1d(_controller(ctx, kind, dt, conv), plant, fd, T, dt)
     return df["t"].to_numpy(), df["f_e"].to_numpy(), df
 
 
-def _controller(ctx, kind, dt, conv):
-    """The force controller of this run: ``ctx["force_controller"](kind, dt, conv)`` if the caller
-    (e.g. the reconstruction sweep) gives one, else the calibrated defaults of ``ctx["cal"]``."""
-    make = ctx.get("force_controller")
-    if make is not None:
-        return make(kind, dt, conv)
-    return force_controller(kind, dt, conv, ctx.get("cal"))
+def _controller(ctx: RunContext, kind, dt, conv):
+    """The force controller of this run: ``ctx.force_controller(kind, dt, conv)`` if the caller
+    (e.g. the reconstruction sweep) gives one, else the calibrated defaults of ``ctx.cal``."""
+    if ctx.force_controller is not None:
+        return ctx.force_controller(kind, dt, conv)
+    return force_controller(kind, dt, conv, ctx.cal, rnn_seed=ctx.seeds.rnn)
 
 
 def press_task(ctx, f_d=FD):
     """The press: a horizontal plane through PRESS_CENTRE (placed for a --robot run), tool starting on it."""
-    from core.force.contact import InclinedPlane
-    from core.hybrid import GrindingTask
-
     centre = place(ctx, PRESS_CENTRE)
     return GrindingTask.press(InclinedPlane(centre, 0.0, "y"), centre, f_d=f_d, duration=T, standoff=0.0)
 
 
-def _press_run(backend, case, kind, ctx, native=False):
-    import backends
-    from core.force.contact import InclinedPlane
-    from core.hybrid import HybridController
-    from core.params import DOBParams, NFTSMCParams
-    from core.plant_models import FrictionParams, SensorParams
-    from core.runner import run_closed_loop
-    from paper_repro.scenarios.fig8_9 import dob_params
-
-    dt = float(ctx.get("press_dt", 1e-3))
+def _press_run(backend, case, kind, ctx: RunContext, native=False):
+    ctx = as_context(ctx)
+    rd = ctx.reading_of(Fig10Reading)
+    dt = float(rd.press_dt)
     centre = place(ctx, PRESS_CENTRE)
     surf = InclinedPlane(centre, 0.0, "y")
     n = surf.normal()
-    ramp = float(ctx.get("press_ramp", RAMP))
+    ramp = float(rd.press_ramp)
     if case == "d":
         k = max(1, int(round(ramp / dt)))
         sched = [(0.0, FD)] + [(T_EV + (i + 1) * dt, FD + (FD2 - FD) * (i + 1) / k) for i in range(k)]
@@ -116,11 +188,11 @@ def _press_run(backend, case, kind, ctx, native=False):
     task = press_task(ctx, sched)
     model = robot_model(ctx)
     q0 = initial_configuration(task, model, ctx)
-    fc = _controller(ctx, kind, dt, ctx.get("press_convention", "inverse"))
-    beta = ctx.get("dob_beta")
+    fc = _controller(ctx, kind, dt, rd.press_convention)
+    beta = rd.dob_beta
     z6 = np.zeros(6)
     dob = DOBParams() if beta is None else dob_params(model, lambda t: (q0, z6, z6), 0.0, beta)
-    ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(**ctx.get("nftsmc", {})), dob, dt=dt)
+    ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(**rd.nftsmc), dob, dt=dt)
     contact = backends.Contact(surf, KE, 0.0, mode="native" if native else "analytic")
     plant = make_plant(backend, ctx, dt=dt, contact=contact, sensor=SensorParams.ideal(),
                        friction=FrictionParams.ur5_like())
@@ -181,12 +253,26 @@ def _measure_case(r, backend, variant, case, tr, t, scen):
                   combine="diff", target=FD, window=0.2, **kw)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost={"inverse": 6.0, "direct": 6.0, "press": 7.0})
-def run(backend, part, ctx) -> Result:
+def _robot_home(spec, model):
+    """The press's start pose on another arm (``--robot``): the call ``_press_run`` makes."""
+    ctx = RunContext(robot=spec)
+    return initial_configuration(press_task(ctx), model, ctx)
+
+
+@SUITE.add(figures={"fig10": fp.fig10}, jobs=jobs, claims=CLAIMS, cost={"inverse": 6.0, "direct": 6.0, "press": 7.0},
+           sweep={"fig10/force1d": SweepJob("force1d", None, cost=0.3),
+                  "fig10/reference": SweepJob("reference", None, cost=10.0)}, reading=sweep_reading,
+           robot=RobotParts(home=_robot_home, parts=("press",)),
+           windows={"run": (0.0, T), "after_event": (T_EV, T)}, events={"event": T_EV},
+           outputs=Outputs(traces=("fig10{case}_{backend}", "fig10all_{backend}", "fig10_sserr_{backend}",
+                                   "fig10a_native_{backend}"), figures=("fig10",)))
+def run(backend, part, ctx: RunContext) -> Result:
     r = Result()
+    ctx = as_context(ctx)
+    rd = ctx.reading_of(Fig10Reading)
     if backend == "force1d":
         conv = part
-        shapes = tuple(ctx.get("shapes", ("step", "ramp")))
+        shapes = rd.shapes
         runs = {}
         for shape in shapes:
             for case in CASES:
@@ -199,7 +285,7 @@ def run(backend, part, ctx) -> Result:
                     d[kind] = (t, f, df)
                 runs[(case, shape)] = d
         for shape in shapes:
-            variant = ctx.get("variant") or VARIANTS_1D[(conv, shape)]
+            variant = rd.variant or VARIANTS_1D[(conv, shape)]
             _emit(r, "force1d", variant, f"{conv}_{shape}", {c: runs[(c, shape)] for c in CASES}, "fig10_1d")
         return r
     d = {}

@@ -9,8 +9,9 @@ import numpy as np
 import pandas as pd
 
 from core import switching
+from paper_repro import figures_paper as fp
 from paper_repro.scenarios.common import Result
-from paper_repro.scenarios.suite import SUITE
+from paper_repro.scenarios.suite import SUITE, Outputs, SweepJob
 
 FIGURES = ("fig3",)
 CLAIMS = ("fig3.switching.approach_one", "fig3.fal.continuous", "fig3.sgn.discontinuous")
@@ -22,7 +23,9 @@ def jobs(backends6):
     return [("model", "fig3")]
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.3)
+@SUITE.add(figures={"fig3": fp.fig3}, jobs=jobs, claims=CLAIMS, cost=0.3,
+           sweep={"fig3/model": SweepJob("model", "fig3")},
+           outputs=Outputs(traces=("fig3_switching",), figures=("fig3",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     s = np.round(np.linspace(-1.0, 1.0, 20001), 12)

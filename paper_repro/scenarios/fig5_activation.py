@@ -22,8 +22,9 @@ import pandas as pd
 
 from core.force.rnn_init import init_theta
 from core.force.rnn_kernels import rnn_config, rnn_forward
-from paper_repro.scenarios.common import Result, force_controller
-from paper_repro.scenarios.suite import SUITE
+from paper_repro import figure_fig5
+from paper_repro.scenarios.common import Result, RunContext, as_context, force_controller
+from paper_repro.scenarios.suite import SUITE, Outputs
 
 FIGURES = ("fig5",)
 CLAIMS = ("fig5.activation.inverse_trend",)
@@ -52,11 +53,13 @@ def activation_curves(p, dt: float) -> pd.DataFrame:
     return pd.DataFrame({"t": x_grid, **{f"h_{i}": H[:, i] for i in range(p.n1)}})
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.5)
-def run(backend, part, ctx) -> Result:
+@SUITE.add(figures={"fig5": figure_fig5.draw}, jobs=jobs, claims=CLAIMS, cost=0.5,
+           outputs=Outputs(traces=("fig5_activation",), figures=("fig5",)))
+def run(backend, part, ctx: RunContext) -> Result:
+    ctx = as_context(ctx)
     r = Result()
     dt = 2e-4  # the Fig. 10 step; the curves do not depend on it
-    p = force_controller("avic", dt, "inverse", ctx.get("cal")).rnn
+    p = force_controller("avic", dt, "inverse", ctx.cal, rnn_seed=ctx.seeds.rnn).rnn
     df = activation_curves(p, dt)
     tr = r.add_trace("fig5_activation", df)
     units = tuple(c for c in df.columns if c != "t")

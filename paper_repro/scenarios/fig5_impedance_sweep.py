@@ -19,8 +19,9 @@ import pandas as pd
 from backends.reference.force1d import ForcePlant1D, run_force_1d
 from core.force.controllers import BasicImpedanceController
 from core.force.params import ContactParams, ImpedanceParams
+from paper_repro import figures_paper as fp
 from paper_repro.scenarios.common import Result
-from paper_repro.scenarios.suite import SUITE
+from paper_repro.scenarios.suite import SUITE, Outputs, SweepJob
 
 FIGURES = ("fig5_impedance_sweep",)
 CLAIMS = ("fig5.force_error_vs_stiffness", "fig5.force_error_vs_damping")
@@ -36,7 +37,9 @@ def _run(b, k, xd):
     return run_force_1d(ctrl, ForcePlant1D(contact=ContactParams(k_e=KE, b_e=0.0, x_e=XE)), FD, T, DT)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.6)
+@SUITE.add(figures={"fig5_impedance_sweep": fp.fig5_impedance_sweep}, jobs=jobs, claims=CLAIMS, cost=0.6,
+           sweep={"fig5/force1d": SweepJob("force1d", "impedance_sweep")},
+           outputs=Outputs(traces=("fig5_impedance_sweep_force1d",), figures=("fig5_impedance_sweep",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     ideal = XE + FD / KE

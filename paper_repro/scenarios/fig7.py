@@ -11,8 +11,9 @@ import pandas as pd
 
 from core.params import NFTSMCParams
 from core.position.surfaces import KINDS, simulate_surface
+from paper_repro import figures_paper as fp
 from paper_repro.scenarios.common import Result
-from paper_repro.scenarios.suite import SUITE
+from paper_repro.scenarios.suite import SUITE, Outputs, SweepJob
 
 FIGURES = ("fig7",)
 CLAIMS = ("fig7.nftsmc.fastest", "fig7.nftsmc.steepest", "abstract.no_singularity")
@@ -23,7 +24,9 @@ def jobs(backends6):
     return [("model", "fig7")]
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=4.0)
+@SUITE.add(figures={"fig7": fp.fig7}, jobs=jobs, claims=CLAIMS, cost=4.0,
+           sweep={"fig7/model": SweepJob("model", "fig7")},
+           outputs=Outputs(traces=("fig7_surfaces_literal", "fig7_surfaces_reciprocal"), figures=("fig7",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     for conv, variant in (("literal", "primary"), ("reciprocal", "reciprocal")):

@@ -10,31 +10,44 @@ sgn (the "sign" variant of Fig. 9), PID, SMC; NFTSMC gain convention literal (pr
 and reciprocal (variant).  Convergence time: time after which max_j |e_j| < 0.4 deg (the abstract's bound),
 within [0, 4) s.
 
-Readings of the reconstruction sweep (``ctx``, see ``paper_repro/space.toml``; absent keys give
-the defaults above, so a run without them is unchanged):
+Readings of the reconstruction sweep (:class:`Fig8Reading`, ``ctx.reading``; see
+``paper_repro/space.toml``; its defaults are the literal reading above, so a run without one is unchanged):
 
-* ``ctx["fig8_metric"]`` (what "40 % faster" measures; the three Fig. 8 convergence claims):
+* ``metric`` (what "40 % faster" measures; the three Fig. 8 convergence claims):
   ``initial_convergence`` (default: the time above, from t = 0 within [0, 4) s), ``recovery``
   (the time from the disturbance onset at 4 s after which max_j |e_j| stays below 0.4 deg until
   the end of the run, measured on the trace ``fig8_9_<plant>_recovery``, the run from 4 s on with
   t counted from the onset; 0 if the bound is never left), ``rms`` (the RMS over time of the
   joint-RMS error, whole run, like the two RMS claims);
-* ``ctx["fig8_trajectory"]``: ``sinusoid`` (default, above), ``regulation`` (q_d = q_home,
+* ``trajectory``: ``sinusoid`` (default, above), ``regulation`` (q_d = q_home,
   constant), ``grinding_path`` (the spoke tool path of ``GrindingTask.spoke`` at the experiment's
   timing, started at t = 0: the tool 2 mm above the path, its axis along the face normal, through
   warm-started DLS IK every 10 ms and a cubic spline in time per joint, tabulated at 1 kHz);
   the 0.05 rad initial offset applies to every trajectory;
-* ``ctx["dob_beta"]``: the observer gain ``DOBParams.from_bounds(sigma, zeta_M, beta)``
+* ``dob_beta``: the observer gain ``DOBParams.from_bounds(sigma, zeta_M, beta)``
   (Mohammadi et al.), sigma = max lambda_max(M(q_d)) and zeta_M = max ||Mdot(q_d, qd_d)||_2 along
   the run's reference sampled every 10 ms; absent or ``None``: Y = 20 I.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
 import numpy as np
 import pandas as pd
+from scipy.interpolate import CubicSpline
 
-from paper_repro.scenarios.common import Result, joint_home, make_plant, robot_model
-from paper_repro.scenarios.suite import SUITE
+from core.errors import InvalidParameter
+from core.params import DOBParams, NFTSMCParams, PIDParams, SMCParams
+from core.plant_models import FrictionParams
+from core.position.controller import DOBTrackingController
+from core.position.fast import TabulatedReference
+from core.runner import Disturbance, run_closed_loop
+from core.task import GrindingTask
+from paper_repro import figures_paper as fp
+from paper_repro.scenarios.common import Result, RunContext, as_context, joint_home, make_plant, robot_model
+from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob
+from paper_repro.sweep.apply import dob_beta, nftsmc_overrides
 
 FIGURES = ("fig8", "fig9")
 CLAIMS = ("fig8.nftsmc.fastest", "fig8.nftsmc_vs_smc.faster_pct", "abstract.convergence_vs_smc",
@@ -48,6 +61,35 @@ CTRLS = ("nftsmc", "nftsmc_sgn", "nftsmc_rec", "pid", "smc")
 METRICS = ("initial_convergence", "recovery", "rms")
 TRAJECTORIES = ("sinusoid", "regulation", "grinding_path")
 BOUNDS_STEP = 0.01  # s: grid of the DOB bounds and of the grinding-path IK samples
+SMC_LITERAL = {"c": 5.0, "h": 6.0}
+
+
+@dataclass(frozen=True)
+class Fig8Reading:
+    """The Figs. 8-9 reading (defaults: the literal reading; see the module doc)."""
+
+    nftsmc: Mapping = field(default_factory=dict)  # NFTSMCParams.paper_fig8 overrides
+    smc: Mapping = field(default_factory=lambda: dict(SMC_LITERAL))  # SMCParams (c, h)
+    metric: str = "initial_convergence"
+    trajectory: str = "sinusoid"
+    dob_beta: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.metric not in METRICS:
+            raise InvalidParameter("fig8_metric", self.metric, "one of " + ", ".join(METRICS))
+        if self.trajectory not in TRAJECTORIES:
+            raise InvalidParameter("fig8_trajectory", self.trajectory, "one of " + ", ".join(TRAJECTORIES))
+        object.__setattr__(self, "nftsmc", dict(self.nftsmc))
+        object.__setattr__(self, "smc", dict(self.smc))
+
+
+def sweep_reading(reading, cal, backend, part, *, full_run=False) -> tuple:
+    """(part, RunContext) under the sweep reading ``reading``: NFTSMC overrides, the SMC baseline's (c, h),
+    the Fig. 8 metric and trajectory, and the DOB gain's beta (``@SUITE.add(reading=...)``)."""
+    smc = {"switching_gain": {"c": 5.0, "h": 6.0}, "slope": {"c": 6.0, "h": 0.5}}[reading["smc_baseline"]]
+    return part, RunContext(cal=cal, reading=Fig8Reading(
+        nftsmc=nftsmc_overrides(reading), smc=smc, metric=reading["fig8_metric"],
+        trajectory=reading["fig8_trajectory"], dob_beta=dob_beta(reading)))
 
 
 def jobs(backends6):
@@ -66,12 +108,6 @@ def regulation(t):
 
 def grinding_reference(model, T_end=T, dt=DT):
     """Joint reference of the spoke tool path (see the module docstring), a TabulatedReference."""
-    from scipy.interpolate import CubicSpline
-
-    from core.errors import InvalidParameter
-    from core.position.fast import TabulatedReference
-    from core.task import GrindingTask
-
     task = GrindingTask.spoke(t_approach=0.0)
     ts = np.arange(0.0, T_end + BOUNDS_STEP / 2, BOUNDS_STEP)
     q = task.initial_configuration(model)
@@ -87,12 +123,10 @@ def grinding_reference(model, T_end=T, dt=DT):
     return TabulatedReference(0.0, dt, sp(tt), sp(tt, 1), sp(tt, 2))
 
 
-def reference_of(ctx, model):
-    """The joint reference ``t -> (q_d, qd_d, qdd_d)`` of ``ctx["fig8_trajectory"]`` (default sinusoid)."""
-    from core.errors import InvalidParameter
-
-    name = (ctx or {}).get("fig8_trajectory", "sinusoid")
-    home = (ctx or {}).get("q_home", Q_HOME)  # another arm's IK home (--robot), else Q_HOME
+def reference_of(rd: Fig8Reading, model, home=Q_HOME):
+    """The joint reference ``t -> (q_d, qd_d, qdd_d)`` of the reading's trajectory (default sinusoid) about
+    ``home`` (another arm's IK home under --robot, else Q_HOME)."""
+    name = rd.trajectory
     if name == "sinusoid":
         return reference if home is Q_HOME else (lambda t: reference(t, home))
     if name == "regulation":
@@ -105,8 +139,6 @@ def reference_of(ctx, model):
 def dob_params(model, ref, T_end, beta):
     """``DOBParams()`` (Y = 20 I) if ``beta`` is None, else ``DOBParams.from_bounds`` with the bounds of
     M(q) and Mdot along ``ref`` over [0, T_end] (sampled every BOUNDS_STEP)."""
-    from core.params import DOBParams
-
     if beta is None:
         return DOBParams()
     sigma = zeta = 0.0
@@ -117,11 +149,9 @@ def dob_params(model, ref, T_end, beta):
     return DOBParams.from_bounds(sigma, zeta, float(beta))
 
 
-def _controller(name, model, ctx=None, ref=None, dob=None):
-    from core.params import DOBParams, NFTSMCParams, PIDParams, SMCParams
-    from core.position.controller import DOBTrackingController
-
-    nf = dict((ctx or {}).get("nftsmc", {}))  # a reading's NFTSMC overrides (the reconstruction sweep)
+def _controller(name, model, rd: Fig8Reading | None = None, ref=None, dob=None, home=Q_HOME):
+    rd = Fig8Reading() if rd is None else rd
+    nf = dict(rd.nftsmc)  # a reading's NFTSMC overrides (the reconstruction sweep)
     if name == "nftsmc":
         law, p = "nftsmc", NFTSMCParams.paper_fig8(**nf)
     elif name == "nftsmc_sgn":
@@ -131,34 +161,39 @@ def _controller(name, model, ctx=None, ref=None, dob=None):
     elif name == "pid":
         law, p = "pid", PIDParams.paper_fig8()
     else:
-        law, p = "smc", SMCParams(**(ctx or {}).get("smc", {"c": 5.0, "h": 6.0}))
-    if ref is None:  # the sinusoid about ctx's home (another arm's IK home under --robot, else Q_HOME)
-        home = (ctx or {}).get("q_home", Q_HOME)
+        law, p = "smc", SMCParams(**rd.smc)
+    if ref is None:  # the sinusoid about home (another arm's IK home under --robot, else Q_HOME)
         ref = reference if home is Q_HOME else (lambda t: reference(t, home))
     return DOBTrackingController(model, law, p, DOBParams() if dob is None else dob, ref)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=8.0)
-def run(backend, part, ctx) -> Result:
-    from core.errors import InvalidParameter
-    from core.plant_models import FrictionParams
-    from core.runner import Disturbance, run_closed_loop
+def _robot_home(spec, model):
+    """The home on another arm (``--robot``): the IK pose of Q_HOME's tool pose, inside the limits by the
+    trajectory's amplitude plus its start offset (the call ``run`` makes)."""
+    return joint_home(RunContext(robot=spec), Q_HOME, A + OFFSET, model)
 
+
+@SUITE.add(figures={"fig8": fp.fig8, "fig9": fp.fig9}, jobs=jobs, claims=CLAIMS, cost=8.0,
+           sweep={"fig8_9/reference": SweepJob("reference", "fig8_9", cost=3.0)}, reading=sweep_reading,
+           robot=RobotParts(home=_robot_home),
+           windows={"convergence": (0.0, T_DIST), "disturbance": (T_DIST, T_DIST + D_DIST),
+                    "peak_error": (T_DIST, T_DIST + D_DIST + 1.0), "run": (0.0, T)},
+           events={"disturbance": T_DIST},
+           outputs=Outputs(traces=("fig8_9_{backend}", "fig8_9_{backend}_recovery"), figures=("fig8", "fig9")))
+def run(backend, part, ctx: RunContext) -> Result:
     r = Result()
-    ctx = ctx or {}
-    metric = ctx.get("fig8_metric", "initial_convergence")
-    if metric not in METRICS:
-        raise InvalidParameter("fig8_metric", metric, "one of " + ", ".join(METRICS))
+    ctx = as_context(ctx)
+    rd = ctx.reading_of(Fig8Reading)
+    metric = rd.metric
     model = robot_model(ctx)
     home = joint_home(ctx, Q_HOME, A + OFFSET, model)  # Q_HOME itself on the project arm
-    ctx = {**ctx, "q_home": home}
-    ref = reference_of(ctx, model)
-    dob = dob_params(model, ref, T, ctx.get("dob_beta"))
+    ref = reference_of(rd, model, home)
+    dob = dob_params(model, ref, T, rd.dob_beta)
     q0 = ref(0.0)[0] + OFFSET
     cols = {}
     for name in CTRLS:
         with make_plant(backend, ctx, dt=DT, friction=FrictionParams.ur5_like()) as plant:  # closed on error too
-            df = run_closed_loop(plant, _controller(name, model, ctx, ref, dob), T, q0,
+            df = run_closed_loop(plant, _controller(name, model, rd, ref, dob, home), T, q0,
                                  disturbances=[Disturbance(T_DIST, D_DIST, tau=TAU_DIST)])
         t = df["t"].to_numpy()
         qd = np.array([ref(x)[0] for x in t])

@@ -21,10 +21,15 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+import backends
+from core.model import RobotModel
+from core.plant_models import FrictionParams, StribeckFriction, friction_torque, stribeck_torque
+from core.runner import Disturbance, run_closed_loop
 from paper_repro.scenarios import fig8_9 as f89
 from paper_repro.scenarios import grinding as gr
-from paper_repro.scenarios.common import Result
-from paper_repro.scenarios.suite import SUITE
+from paper_repro.scenarios import grinding_setup as gs
+from paper_repro.scenarios.common import Result, RunContext, as_context
+from paper_repro.scenarios.suite import SUITE, Outputs
 
 FIGURES = ("friction",)
 CLAIMS = ("friction.unmodelled.tracking",)
@@ -41,15 +46,11 @@ def jobs(backends6):
 
 def plant_friction(kind: str):
     """The plant friction of a run: ``nominal`` (2) as in every other scenario, or the ``mismatch``."""
-    from core.plant_models import FrictionParams, StribeckFriction
-
     return FrictionParams.ur5_like() if kind == "nominal" else StribeckFriction.mismatch_ur5()
 
 
 def unmodelled_torque(t, qd) -> np.ndarray:
     """max_j |F_mismatch(qd_j, t) - F_(2)(qd_j)| per sample (the torque the model (2) misses)."""
-    from core.plant_models import FrictionParams, StribeckFriction, friction_torque, stribeck_torque
-
     nom, mm = FrictionParams.ur5_like(), StribeckFriction.mismatch_ur5()
     return np.array([float(np.max(np.abs(stribeck_torque(v, x, mm) - friction_torque(v, nom))))
                      for x, v in zip(t, qd)])
@@ -61,24 +62,18 @@ def _qd(df) -> np.ndarray:
 
 def run_fig8_9(backend, ctrl: str, friction: str, ctx=None) -> pd.DataFrame:
     """The Figs. 8-9 closed loop of controller ``ctrl`` on ``backend`` with the plant friction ``friction``."""
-    import backends
-    from core.model import RobotModel
-    from core.runner import Disturbance, run_closed_loop
-
     model = RobotModel()
     q0 = f89.reference(0.0)[0] + f89.OFFSET
     with backends.make(backend, dt=f89.DT, friction=plant_friction(friction)) as plant:
-        return run_closed_loop(plant, f89._controller(ctrl, model, ctx), f89.T, q0,
+        return run_closed_loop(plant, f89._controller(ctrl, model), f89.T, q0,
                                disturbances=[Disturbance(f89.T_DIST, f89.D_DIST, tau=f89.TAU_DIST)])
 
 
 def run_grinding(backend, friction: str, ctx=None) -> pd.DataFrame:
     """The grinding scenario's 30 s AVIC run on ``backend`` (its literal reading: primary path, the
     normal pull) with the plant friction ``friction``: ``grinding_setup.run_one`` itself."""
-    from paper_repro.scenarios import grinding_setup as gs
-
-    rd = gs.reading({"cal": (ctx or {}).get("cal")})
-    return gs.run_one(backend, "avic", rd, friction=plant_friction(friction))[0]
+    c = as_context(ctx)
+    return gs.run_one(backend, "avic", RunContext(cal=c.cal, seeds=c.seeds), friction=plant_friction(friction))[0]
 
 
 def _emax_deg(e_rad) -> np.ndarray:
@@ -91,8 +86,9 @@ def fig8_9_emax(df) -> np.ndarray:
     return _emax_deg(df[[f"q{j + 1}" for j in range(6)]].to_numpy() - qd_ref)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0)
-def run(backend, part, ctx) -> Result:
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0,
+           outputs=Outputs(traces=("friction_fig8_9_{backend}", "friction_grinding_{backend}")))
+def run(backend, part, ctx: RunContext) -> Result:
     r = Result()
     cols: dict = {}
     for ctrl, _ in F89_CTRLS:

@@ -26,12 +26,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from paper_repro import removal
+from backends._profiles import split
+from paper_repro import figures_paper as fp
+from paper_repro import removal, removal_report
 from paper_repro.scenarios import grinding_metrics as gm
 from paper_repro.scenarios import grinding_setup as gs
-from paper_repro.scenarios.common import Result
+from paper_repro.scenarios.common import Result, RunContext, initial_configuration, robot_model
 from paper_repro.scenarios.grinding_setup import D1, D1_LEN, D2, D2_LEN, DT, FD, KE, T_APPROACH, T_LONG
-from paper_repro.scenarios.suite import SUITE
+from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob
 
 __all__ = ["run", "jobs", "D1", "D1_LEN", "D2", "D2_LEN", "T_LONG", "QUIET", "DOMAIN_EXCLUDE"]
 
@@ -63,9 +65,15 @@ def _task(path="straight"):
     return gs.task(path)
 
 
-def _run(backend, kind, T, ctx, **kw):
+def _run(backend, kind, T, ctx: RunContext, **kw):
     """One grinding run (compatibility wrapper of grinding_setup.run_one): (DataFrame, latencies or None)."""
-    return gs.run_one(backend, kind, gs.reading(ctx), T=T, latency=(kind == "avic"), **kw)
+    return gs.run_one(backend, kind, ctx, T=T, latency=(kind == "avic"), **kw)
+
+
+def _robot_home(spec, model):
+    """The start pose on another arm (``--robot``): the straight path's start, as the run solves it."""
+    ctx = RunContext(robot=spec)
+    return initial_configuration(gs.task("straight", ctx), model, ctx)
 
 
 def _emax(df):
@@ -73,26 +81,33 @@ def _emax(df):
     return e, np.max(np.abs(e), axis=1), np.sqrt(np.mean(e * e, axis=1))
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0)
-def run(backend, part, ctx) -> Result:
-    from paper_repro.scenarios.common import robot_model
-
+@SUITE.add(figures={"fig15": fp.fig15, "fig16_17": fp.fig16_17, "grinding_joint_error": fp.grinding_joint_error,
+                     "removal": removal_report.draw}, selected_by=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0,
+           sweep={"grinding/reference": SweepJob("reference", "grinding", cost=30.0)}, reading=gs.sweep_reading,
+           robot=RobotParts(home=_robot_home),
+           windows={"quiet": QUIET, "disturbance_1": (D1, D1 + D1_LEN), "disturbance_2": (D2, D2 + D2_LEN),
+                    "exclude_approach": DOMAIN_EXCLUDE[0], "exclude_disturbance_1": DOMAIN_EXCLUDE[1],
+                    "exclude_disturbance_2": DOMAIN_EXCLUDE[2]},
+           events={"approach_end": T_APPROACH, "end": T_LONG},
+           outputs=Outputs(traces=("grinding_first_contact_{backend}", "grinding_avic_{backend}",
+                                   "grinding_controllers_{backend}", "grinding_variants_{backend}", "latency_{backend}",
+                                   "removal_basic_{backend}", "removal_aic_{backend}", "removal_avic_{backend}"),
+                           figures=("fig15", "fig16_17", "grinding_joint_error", "removal"),
+                           sections=("removal",)))
+def run(backend, part, ctx: RunContext) -> Result:
     rd = gs.reading(ctx)
-    rctx = {"robot": rd["robot"]}
-    model = robot_model(rctx)
-    variant_path = "spline_bulge" if rd["path"] == "straight" else "straight"
+    model = robot_model(ctx)
+    variant_path = "spline_bulge" if rd.path == "straight" else "straight"
     runs, lat = {}, None
-    from backends._profiles import split
-
     # native contact (profiles native / defaults) supports planes only: the curved-face run is not run there
     native = split(backend)[1] in ("native", "defaults")
     for name, kind, path, joint in RUNS:
-        if path == "spline_bulge" and not rd["variants"]:
+        if path == "spline_bulge" and not rd.variants:
             continue
         if path == "curved" and native:
             continue
         p = variant_path if path == "spline_bulge" else path
-        df, lt = gs.run_one(backend, kind, rd, path=p, joint=joint, latency=(name == "avic"),
+        df, lt = gs.run_one(backend, kind, ctx, path=p, joint=joint, latency=(name == "avic"),
                             disturbed=(name != "avic_undisturbed"))
         runs[name] = df
         lat = lt if lt is not None else lat
@@ -111,7 +126,7 @@ def run(backend, part, ctx) -> Result:
         full[f"q{j + 1}"] = dfa[f"q{j + 1}"].to_numpy()[sl]
         full[f"e{j + 1}_deg"] = e[sl, j]
     full["emax_deg"] = emax[sl]
-    for c, v in gm.derived(dfa, gs.task(rd["path"], rctx), model, KE, runs["avic_undisturbed"]).items():
+    for c, v in gm.derived(dfa, gs.task(rd.path, ctx), model, KE, runs["avic_undisturbed"]).items():
         full[c] = v[sl]
     tr2 = r.add_trace(f"grinding_avic_{backend}", pd.DataFrame(full))
     ctl = {"t": full["t"]}
@@ -165,9 +180,9 @@ def run(backend, part, ctx) -> Result:
               label="controller step [ms]")
     gm.measure_issue15(r, backend, tr_ctl=tr_ctl, tr_avic=tr2, tr_var=tr_var, dom=dom,
                        windows=[w for w in DOMAIN_EXCLUDE[1:]],
-                       d_ends=((D1 + D1_LEN, D2 - DT), (D2 + D2_LEN, T_LONG)), variants=rd["variants"],
+                       d_ends=((D1 + D1_LEN, D2 - DT), (D2 + D2_LEN, T_LONG)), variants=rd.variants,
                        variant=variant_path, curved="curved" in runs)
     r.info["choices"] = {"grinding": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
-    removal.add_outputs(r, backend, {k: runs[k] for k in ("basic", "aic", "avic")}, gs.task(rd["path"], rctx), model,
+    removal.add_outputs(r, backend, {k: runs[k] for k in ("basic", "aic", "avic")}, gs.task(rd.path, ctx), model,
                         quiet_start=QUIET[0], windows=((D1, D1_LEN), (D2, D2_LEN)))
     return r

@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from paper_repro.removal import path_frame, tool_positions
+
 __all__ = ["derived", "REPEATABILITY_MM", "F_VIB", "SENSOR_RESOLUTION", "measure_issue15"]
 
 REPEATABILITY_MM = 0.05  # "position repeatability better than +-0.05 mm"
@@ -41,8 +43,6 @@ RECOVERY_BOUND = 1.5  # s: the shorter disturbance duration ("lasting 2 s and 1.
 
 def derived(df, tk, model, k_e: float, df_undisturbed=None) -> dict:
     """``dev_mm``, ``f_true_n`` (and ``dev_rel_mm`` against ``df_undisturbed``) of one run, at the log's rate."""
-    from paper_repro.removal import path_frame, tool_positions
-
     t = df["t"].to_numpy()
     q = df[[f"q{j + 1}" for j in range(model.dof)]].to_numpy()
     p_tool = tool_positions(model, q)

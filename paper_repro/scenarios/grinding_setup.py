@@ -14,13 +14,14 @@ Path variants (``grinding_path`` axis of paper_repro/space.toml, plus the curved
   ``core.force.contact.SplineSurface`` height field; the path runs through seven points ON
   that surface (the compiled step follows the local normal through ``task.frame_table``).
 
-ctx keys read by :func:`run_one` (every key optional; a bad value is ``InvalidParameter``):
-``cal`` (calibration), ``grinding_disturbance`` (``normal`` | ``tangential`` | ``tool_moment``
-| ``joint_torque``), ``grinding_path`` (``straight`` | ``spline_bulge``), ``process`` (a
-``core.process.ProcessDisturbance`` or None), ``nftsmc`` (overrides of
-``NFTSMCParams.paper_fig8``: the ``conv13`` and ``nftsmc_fig8`` readings), ``variants`` (bool,
-default True: also run the other path's AVIC run, whose rows are variants; the sweep,
-which keeps primary rows only, sets it False).
+The reading (:class:`GrindingReading`, ``ctx.reading`` of the :class:`RunContext`; None: the
+literal reading; a bad value is ``InvalidParameter``, an unknown field a ``TypeError``):
+``disturbance`` (``normal`` | ``tangential`` | ``tool_moment`` | ``joint_torque``), ``path``
+(``straight`` | ``spline_bulge``), ``process`` (a ``core.process.ProcessDisturbance`` or None),
+``nftsmc`` (overrides of ``NFTSMCParams.paper_fig8``: the ``conv13`` and ``nftsmc_fig8``
+readings), ``variants`` (bool, default True: also run the other path's AVIC run, whose rows are
+variants; the sweep, which keeps primary rows only, sets it False).  The calibration, the robot
+and the sensor-noise seed come from the context (``ctx.cal``, ``ctx.robot``, ``ctx.seeds.sensor``).
 
 Disturbance directions (``grinding_disturbance``; magnitudes ours, the paper prints only the
 times): ``normal`` a 20 N pull at the tool along the outward normal; ``tangential`` a 20 N push
@@ -32,13 +33,34 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+import backends
 from core.errors import InvalidParameter
+from core.force.contact import SplineSurface
+from core.hybrid import HybridController
+from core.params import DOBParams, NFTSMCParams, PIDParams
+from core.plant_models import FrictionParams, SensorParams
+from core.process import ProcessDisturbance, Spindle
+from core.runner import Disturbance, run_closed_loop
+from core.task import CubicPath, GrindingTask
+from paper_repro import removal
+from paper_repro.scenarios.common import (
+    RunContext,
+    as_context,
+    force_controller,
+    initial_configuration,
+    make_plant,
+    place,
+    robot_model,
+    robot_spec,
+)
 
 __all__ = ["PATHS", "DISTURBANCES", "task", "reading", "disturbances", "run_one", "R_CURVED", "sweep_ctx",
-           "SWEEP_AXES"]
+           "SWEEP_AXES", "GrindingReading", "sweep_reading"]
 
 DT, FD, KE = 1e-3, 25.0, 3500.0
 T_LONG = 30.0
@@ -53,9 +75,6 @@ ANGLE_DEG, LENGTH, CENTRE = 15.0, 0.20, (0.50, 0.11, 0.20)
 
 
 def _curved_task(centre=CENTRE, **kw):
-    from core.force.contact import SplineSurface
-    from core.task import CubicPath, GrindingTask
-
     a = math.radians(ANGLE_DEG)
     cx, cy, cz = (float(v) for v in centre)
 
@@ -78,9 +97,6 @@ _TASKS: dict = {}
 
 def task(path: str = "straight", ctx=None):
     """The grinding task of ``path`` (cached: tasks are immutable), placed for a ``--robot`` run's arm."""
-    from core.task import GrindingTask
-    from paper_repro.scenarios.common import place, robot_spec
-
     if path not in PATHS:
         raise InvalidParameter("grinding_path", path, f"one of {PATHS}")
     spec = robot_spec(ctx)
@@ -95,32 +111,37 @@ def task(path: str = "straight", ctx=None):
     return _TASKS[key]
 
 
-_KEYS = ("cal", "grinding_disturbance", "grinding_path", "process", "nftsmc", "variants", "robot")
+@dataclass(frozen=True)
+class GrindingReading:
+    """The grinding scenario's reading (defaults: the literal reading; see the module doc)."""
+
+    disturbance: str = "normal"
+    path: str = "straight"
+    process: ProcessDisturbance | None = None
+    nftsmc: Mapping = field(default_factory=dict)
+    variants: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.variants, bool):
+            raise InvalidParameter("variants", self.variants, "True or False (run the other-path variant runs)")
+        if self.disturbance not in DISTURBANCES:
+            raise InvalidParameter("grinding_disturbance", self.disturbance, f"one of {DISTURBANCES}")
+        if self.path not in PATHS[:2]:
+            raise InvalidParameter("grinding_path", self.path, f"one of {PATHS[:2]} (the primary path)")
+        if self.process is not None and not isinstance(self.process, ProcessDisturbance):
+            raise InvalidParameter("process", self.process, "None or a core.process.ProcessDisturbance")
+        if not isinstance(self.nftsmc, Mapping):
+            raise InvalidParameter("nftsmc", self.nftsmc, "a mapping of NFTSMCParams.paper_fig8 overrides")
+        object.__setattr__(self, "nftsmc", dict(self.nftsmc))
 
 
-def reading(ctx) -> dict:
-    """The validated grinding reading of ``ctx`` (defaults: the literal reading)."""
-    ctx = dict(ctx or {})
-    unknown = sorted(k for k in ctx if k not in _KEYS)
-    if unknown:
-        raise InvalidParameter("ctx", unknown, f"keys among {_KEYS}")
-    out = {"cal": ctx.get("cal"), "disturbance": ctx.get("grinding_disturbance", "normal"),
-           "path": ctx.get("grinding_path", "straight"), "process": ctx.get("process"),
-           "nftsmc": dict(ctx.get("nftsmc") or {}), "variants": ctx.get("variants", True),
-           "robot": ctx.get("robot")}  # --robot: paper_repro.robot_task.RobotSpec (None: the project arm)
-    if not isinstance(out["variants"], bool):
-        raise InvalidParameter("variants", out["variants"], "True or False (run the other-path variant runs)")
-    if out["disturbance"] not in DISTURBANCES:
-        raise InvalidParameter("grinding_disturbance", out["disturbance"], f"one of {DISTURBANCES}")
-    if out["path"] not in PATHS[:2]:
-        raise InvalidParameter("grinding_path", out["path"], f"one of {PATHS[:2]} (the primary path)")
-    return out
+def reading(ctx) -> GrindingReading:
+    """The grinding reading of ``ctx`` (a :class:`RunContext`; its ``reading`` None: the literal reading)."""
+    return as_context(ctx).reading_of(GrindingReading)
 
 
 def disturbances(tk, direction: str):
     """The two disturbance windows of the paper (7 s for 2 s, 26.5 s for 1.5 s) in ``direction``."""
-    from core.runner import Disturbance
-
     n = np.asarray(tk.normal, dtype=float)
     lat = np.cross(n, tk.tangent)
     lat /= np.linalg.norm(lat)
@@ -138,7 +159,7 @@ def disturbances(tk, direction: str):
     return [Disturbance(D1, D1_LEN, **kw), Disturbance(D2, D2_LEN, **kw)]
 
 
-def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, disturbed=True, latency=False,
+def run_one(backend, kind, ctx: RunContext, *, path=None, joint="nftsmc", T=T_LONG, disturbed=True, latency=False,
             friction=None):
     """One grinding run: (closed-loop DataFrame at 1 kHz, controller step times [ms] or None).
 
@@ -147,31 +168,25 @@ def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, dis
     :data:`PATHS` entry (default: the reading's primary path); ``friction``: the plant's friction
     (default ``FrictionParams.ur5_like()``, the model (2); the friction scenario passes its mismatch).
     """
-    import backends
-    from core.hybrid import HybridController
-    from core.params import DOBParams, NFTSMCParams, PIDParams
-    from core.plant_models import FrictionParams, SensorParams
-    from core.runner import run_closed_loop
-    from paper_repro import removal
-    from paper_repro.scenarios.common import force_controller, initial_configuration, make_plant, robot_model
-
-    rctx = {"robot": rd.get("robot")}
-    tk = task(rd["path"] if path is None else path, rctx)
-    model = robot_model(rctx)
-    q0 = initial_configuration(tk, model, rctx)
+    ctx = as_context(ctx)
+    rd = reading(ctx)
+    tk = task(rd.path if path is None else path, ctx)
+    model = robot_model(ctx)
+    q0 = initial_configuration(tk, model, ctx)
     if joint == "nftsmc":
-        jp = NFTSMCParams.paper_fig8(**rd["nftsmc"])
+        jp = NFTSMCParams.paper_fig8(**rd.nftsmc)
     elif joint == "pid":
         jp = PIDParams.paper_fig8()
     else:
         raise InvalidParameter("joint", joint, "'nftsmc' or 'pid'")
-    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", rd["cal"]), jp, DOBParams(), dt=DT)
-    surface, on_step = removal.process_surface(tk, rd["process"], DT)  # process disturbances (opt-in)
-    plant = make_plant(backend, rctx, dt=DT, contact=backends.Contact(surface, KE, 0.0),
-                       sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
+    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", ctx.cal, ctx.seeds.rnn), jp,
+                            DOBParams(), dt=DT)
+    surface, on_step = removal.process_surface(tk, rd.process, DT)  # process disturbances (opt-in)
+    plant = make_plant(backend, ctx, dt=DT, contact=backends.Contact(surface, KE, 0.0),
+                       sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=ctx.seeds.sensor),
                        friction=FrictionParams.ur5_like() if friction is None else friction)
     try:
-        dist = disturbances(tk, rd["disturbance"]) if (disturbed and T > D1) else []
+        dist = disturbances(tk, rd.disturbance) if (disturbed and T > D1) else []
         df = run_closed_loop(plant, ctrl, T, q0, disturbances=dist, on_step=on_step)
         lat = None
         if latency:
@@ -208,7 +223,7 @@ def _level(axis: str, option: str, unit: str, scale: float) -> float:
     return v
 
 
-def sweep_ctx(options: dict, cal) -> dict:
+def sweep_ctx(options: dict, cal) -> RunContext:
     """ctx of this scenario under a reconstruction-space reading (axis -> option; absent axes: literal).
 
     ``process_spindle`` ``<F>N``: :class:`core.process.Spindle` at 10,000 rpm, first harmonic
@@ -216,8 +231,6 @@ def sweep_ctx(options: dict, cal) -> dict:
     wavelength; ``process_stiffness`` ``<d>pct``: k_e (1 + d/100 sin(2 pi s / 2 mm)); ``conv13``,
     ``nftsmc_fig8``: the NFTSMC overrides of the Figs. 8-9 scenario (``paper_repro.sweep.apply``).
     """
-    from core.process import Spindle
-
     r = {k: options.get(k, v) for k, v in SWEEP_AXES.items()}
     f_v = _level("process_spindle", r["process_spindle"], "N", 1.0)
     a_w = _level("process_waviness", r["process_waviness"], "um", 1e-6)
@@ -234,7 +247,15 @@ def sweep_ctx(options: dict, cal) -> dict:
         nf.update(m=1.0, n=1.0, h=0.1)
     elif r["nftsmc_fig8"] != "m5_n5_h0.5":
         raise InvalidParameter("nftsmc_fig8", r["nftsmc_fig8"], "'m5_n5_h0.5' or 'm1_n1_h0.1'")
-    ctx = {"cal": cal, "grinding_disturbance": r["grinding_disturbance"], "grinding_path": r["grinding_path"],
-           "process": proc if proc.active else None, "nftsmc": nf, "variants": False}
-    reading(ctx)  # validates the direction and the path
-    return ctx
+    return RunContext(cal=cal, reading=GrindingReading(  # validates the direction and the path
+        disturbance=r["grinding_disturbance"], path=r["grinding_path"], process=proc if proc.active else None,
+        nftsmc=nf, variants=False))
+
+
+def sweep_reading(rd, cal, backend, part, *, full_run=False) -> tuple:
+    """(part, RunContext) of this scenario under the sweep reading ``rd`` (``@SUITE.add(reading=...)``);
+    ``full_run`` (``run --reading``): the other-path variant runs too (the sweep skips them)."""
+    ctx = sweep_ctx(rd.as_dict(), cal)
+    if full_run:
+        ctx = ctx.replace(reading=replace(ctx.reading, variants=True))
+    return part, ctx

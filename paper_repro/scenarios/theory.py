@@ -41,7 +41,7 @@ from core.position import dob_init, dob_update
 from core.position._kernels import make_scratch, nftsmc_kernel
 from core.theory import layer_step_gain, nftsmc_reaching_time, sliding_time, surface_gain
 from paper_repro.scenarios.common import Result
-from paper_repro.scenarios.suite import SUITE
+from paper_repro.scenarios.suite import SUITE, Outputs
 
 FIGURES = ("theory",)
 CLAIMS = ("theory.reaching_time_35", "theory.sliding_time_37", "theory.observer_finite_time",
@@ -199,7 +199,9 @@ def _estimator(r, convention, variant):
         "mean_abs_e_f_last_1s": float(np.mean(np.abs(ef[t >= EST_T - 1.0])))}
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=4.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=4.0,
+           outputs=Outputs(traces=("theory_reaching", "theory_sliding", "theory_observer", "theory_gas",
+                                   "theory_estimator_inverse", "theory_estimator_direct")))
 def run(backend, part, ctx) -> Result:
     r = Result()
     _reaching(r)

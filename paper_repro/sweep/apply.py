@@ -1,4 +1,7 @@
-"""Apply a reading: reading -> scenario inputs (ctx, calibration, parameters) of one sweep job.
+"""Apply a reading: reading -> scenario inputs (calibration, force-law factory, parameters) of one sweep job.
+
+Each scenario turns a reading into its typed context itself (``@SUITE.add(reading=...)``, e.g.
+``paper_repro.scenarios.fig10.sweep_reading``); this module holds the pieces they share.
 
 The mapping, option by option (every number comes from the calibration file or from a
 declared option of ``space.toml``; nothing here is fitted):
@@ -55,7 +58,6 @@ import math
 from dataclasses import dataclass
 from decimal import Decimal
 
-from backends.reference.force1d import SensorModel, ServoModel
 from core.errors import InvalidParameter
 from core.force.avic_dampmap import DampingMapParams
 from core.force.avic_lookahead import LookaheadParams
@@ -63,10 +65,10 @@ from core.force.avic_net import N_IN, AVICNetParams
 from core.force.avic_refmodel import RefModelParams
 from core.force.controllers import make_force_controller
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
+from paper_repro.sweep.laws import StiffnessEntry
 from paper_repro.sweep.space import Reading
 
-__all__ = ["ForceSetup", "force_setup", "fig10_ctx", "fig8_ctx", "nftsmc_overrides", "dob_beta", "TS_PAPER",
-           "AVIC_LOSS_LAWS"]
+__all__ = ["ForceSetup", "force_setup", "nftsmc_overrides", "dob_beta", "TS_PAPER", "AVIC_LOSS_LAWS"]
 
 TS_PAPER = 2e-4  # the paper's simulation step (Fig. 10 set-up)
 #: avic_start option -> (RNNParams.damping_floor, RNNParams.floor_reference)
@@ -157,8 +159,6 @@ class ForceSetup:
             ctrl = make_force_controller(kind, dt, impedance=ImpedanceParams(m=self.m, b=self.b, k=self.k),
                                          estimator=est)
         if self.stiffness_entry:
-            from paper_repro.sweep.laws import StiffnessEntry
-
             ctrl = StiffnessEntry(ctrl)
         return ctrl
 
@@ -185,37 +185,6 @@ def force_setup(reading: Reading, cal: dict) -> ForceSetup:
                       outputs=r["avic_outputs"])
 
 
-def _ramp(shape: str) -> float:
-    return 0.0 if shape == "step" else float(shape.split("_", 1)[1])
-
-
-def fig10_ctx(reading: Reading, cal: dict, backend: str) -> tuple[str, dict]:
-    """(part, ctx) of the Fig. 10 scenario on ``backend`` under ``reading``.
-
-    1-DOF: one run per case and controller with the reading's convention and event shape
-    (``shapes=("ramp",)`` with the reading's duration, or ``("step",)``); the rows carry
-    variant ``primary`` (each reading is its own primary run).  Press: the same
-    controller factory and event ramp.
-    """
-    r = reading.as_dict()
-    setup = force_setup(reading, cal)
-    ramp = _ramp(r["event_shape"])
-    ctx = {"cal": cal, "force_controller": setup, "variant": "primary"}
-    if backend == "force1d":
-        plant = {"clamp": r["contact_clamp"] == "clamped"}
-        if r["fig10_sensor"] == "quantised":
-            plant["sensor"] = SensorModel(resolution=0.05, delay_steps=1)
-        if r["fig10_servo"] == "servo_50hz":
-            plant["servo"] = ServoModel("servo")
-        ctx.update(shapes=("ramp",) if ramp > 0 else ("step",), ramp=ramp, plant_options=plant)
-        return setup.conv, ctx
-    if setup.stiffness_entry:
-        raise ValueError("xd_entry=stiffness cannot run on the 6-DOF press (declared in space.toml)")
-    ctx.update(press_ramp=ramp, press_convention=setup.conv, nftsmc=nftsmc_overrides(reading))
-    ctx.update(press_dt={"1kHz": 1e-3, "5kHz": 2e-4}[r["control_rate_6dof"]], dob_beta=dob_beta(reading))  # axes-6dof
-    return "press", ctx
-
-
 def nftsmc_overrides(reading: Reading) -> dict:
     """Keyword overrides of ``NFTSMCParams.paper_fig8`` under ``reading`` (empty for the literal reading)."""
     r = reading.as_dict()
@@ -231,11 +200,3 @@ def dob_beta(reading: Reading):
     """The decay rate beta of ``DOBParams.from_bounds`` under ``reading`` (None: the literal Y = 20 I)."""
     opt = reading["dob_gain"]
     return None if opt == "Y20" else float(opt[len("beta"):])
-
-
-def fig8_ctx(reading: Reading, cal: dict) -> dict:
-    """ctx of the Figs. 8-9 scenario: NFTSMC overrides, the SMC baseline's (c, h), the Fig. 8 metric and
-    trajectory, and the DOB gain's beta."""
-    smc = {"switching_gain": {"c": 5.0, "h": 6.0}, "slope": {"c": 6.0, "h": 0.5}}[reading["smc_baseline"]]
-    return {"cal": cal, "nftsmc": nftsmc_overrides(reading), "smc": smc, "fig8_metric": reading["fig8_metric"],
-            "fig8_trajectory": reading["fig8_trajectory"], "dob_beta": dob_beta(reading)}

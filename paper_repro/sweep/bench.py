@@ -17,13 +17,16 @@ import tempfile
 import time
 from pathlib import Path
 
+from paper_repro import calibration
+from paper_repro.sweep import engine
+from paper_repro.sweep.executor import DaskExecutor
+from paper_repro.sweep.run import design_readings
+from paper_repro.sweep.space import load_space
+
 __all__ = ["main"]
 
 
 def _rate(n_workers: int, tasks, cal) -> tuple[float, float]:
-    from paper_repro.sweep import engine
-    from paper_repro.sweep.executor import DaskExecutor
-
     ex = DaskExecutor(jobs=n_workers)
     try:
         ex.prepare(_worker_ready)  # worker start-up (imports, numba cache loads) is not part of the rate
@@ -39,8 +42,6 @@ def _rate(n_workers: int, tasks, cal) -> tuple[float, float]:
 
 
 def _worker_ready() -> None:
-    from paper_repro.sweep import engine
-
     engine.warm(["fig10/force1d"])
 
 
@@ -59,11 +60,6 @@ def main(argv=None) -> int:
     ap.add_argument("--readings", type=int, default=8, help="readings of the 1-DOF job per measurement")
     ap.add_argument("--default-out", type=Path, help="folder of a finished default sweep (for its wall time)")
     a = ap.parse_args(argv)
-    from paper_repro import calibration
-    from paper_repro.sweep import engine
-    from paper_repro.sweep.run import design_readings
-    from paper_repro.sweep.space import load_space
-
     space = load_space()
     cal = calibration.load()
     job = "fig10/force1d"

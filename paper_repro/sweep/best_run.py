@@ -2,12 +2,12 @@
 
 The reading comes from a sweep's output (``SWEEP_DIR/sweep/readings.csv``; ``best`` is the
 calibrated best reading of ``SWEEP_DIR/sweep/meta.json``); ``literal`` needs no sweep.  Every job
-of the normal run (every figure, every requested plant) runs with the ctx the sweep gives that
-scenario (:func:`paper_repro.sweep.engine.job_ctx`).  A 6-DOF plant takes the options declared for
-the reference plant's job (``fig10/reference`` holds for the press on MuJoCo, PyBullet and DART
-too).  An option that cannot apply to a job of a scenario its axis names (the axis is declared for
-other plants only, e.g. ``fig10_servo`` on the press, or the option is declared-not-run there, e.g.
-``dob_gain`` on the grinding run) is not applied there, and each such case is listed in
+of the normal run (every figure, every requested plant) runs with the context the sweep gives that
+scenario (:func:`paper_repro.sweep.engine.job_ctx`: the scenario's declared ``reading``).  A 6-DOF
+plant takes the options declared for the reference plant's job (``fig10/reference`` holds for the
+press on MuJoCo, PyBullet and DART too).  An option that cannot apply to a job of a scenario its axis
+names (the axis is declared for other plants only, e.g. ``fig10_servo`` on the press, or the option is
+declared-not-run there, e.g. ``dob_gain`` on the grinding run) is not applied there, and each such case is listed in
 ``reading.json`` and REPORT.md: nothing is dropped silently.  On the 1-DOF plant Fig. 10 runs once,
 under the reading's convention and event shape (variant ``primary``), instead of the literal run's
 four convention x event variants.
@@ -28,7 +28,10 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import HfpcError
+from paper_repro import calibration, report
+from paper_repro.pipeline import plan, run_all
 from paper_repro.sweep import engine
+from paper_repro.sweep.reading_section import reading_section
 from paper_repro.sweep.space import Reading, Space, load_space
 
 __all__ = ["ReadingError", "resolve", "plan_reading", "run_reading", "reading_section", "job_key"]
@@ -100,15 +103,14 @@ def plan_reading(todo, reading: Reading, cal: dict, space: Space | None = None) 
                 why = a.why_not(opt, key)
             elif mod not in engine.READING_MODULES:
                 raise ReadingError(f"axis {axis}={opt} is declared runnable on {key}, but scenario {mod!r} takes "
-                                   "no reading through ctx (paper_repro.sweep.engine.job_ctx)")
+                                   "no reading (its @SUITE.add declares no reading=...)")
             else:
                 rows.append({"axis": axis, "option": opt, "job": f"{mod}/{be}", "applied": True, "reason": ""})
                 continue
             eff = eff.replace(**{axis: lit[axis]})
             rows.append({"axis": axis, "option": opt, "job": f"{mod}/{be}", "applied": False, "reason": why})
-        new_part, ctx = engine.job_ctx(mod, be, part, eff, cal)  # {"cal": cal} for a module without readings
-        if mod == "grinding":  # a full run: the other-path variant runs too (the sweep skips them)
-            ctx = {**ctx, "variants": True}
+        # RunContext(cal=cal) for a scenario without readings; a full run (the scenario's variant runs too)
+        new_part, ctx = engine.job_ctx(mod, be, part, eff, cal, full_run=True)
         if (mod, be, new_part) in seen:  # fig10 on force1d: one job (the reading's convention), not two
             continue
         seen.add((mod, be, new_part))
@@ -122,9 +124,6 @@ def plan_reading(todo, reading: Reading, cal: dict, space: Space | None = None) 
 
 def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, jobs: int = 1, progress=True) -> dict:
     """Run the reproduction under the reading ``spec`` into ``out`` (swapped in whole); the run's summary."""
-    from paper_repro import calibration, report
-    from paper_repro.pipeline import plan, run_all
-
     space = load_space()
     reading, source = resolve(spec, sweep_dir, space)
     cal = calibration.load()
@@ -196,42 +195,3 @@ def _add_reading_column(path: Path, rid: str) -> None:
         w = csv.DictWriter(f, fieldnames=cols + ["reading"])
         w.writeheader()
         w.writerows({**r, "reading": rid} for r in rows)
-
-
-def reading_section(out) -> str:
-    """REPORT.md's section on the reading a ``run --reading`` folder ran ('' for a normal run)."""
-    p = Path(out) / "reading.json"
-    if not p.is_file():
-        return ""
-    info = json.loads(p.read_text())
-    src = info["source"]
-    dev = info["deviations"]
-    what = {"best": "the calibrated best reading", "literal": "the literal reading"}.get(src["spec"], "reading")
-    head = "This run is **not** the literal reproduction: every" if dev else "Every"
-    lines = ["## Sweep reading of this run", "",
-             f"{head} scenario ran under {what} `{info['reading_id']}`"
-             + (f" of the sweep in `{src['sweep']}`" if src.get("sweep") else "") + ": "
-             + (", ".join(f"`{k}={v}`" for k, v in sorted(dev.items())) or "every axis at its literal option") + ".",
-             "Its verdicts are judged with the same tolerances; the `reading` column of `claims.csv` repeats the id, "
-             "and `reading.json` holds the whole reading."]
-    if src.get("axes_filled_literal"):
-        lines.append("Axes the sweep did not have (set to their literal option): "
-                     + ", ".join(f"`{a}`" for a in src["axes_filled_literal"]) + ".")
-    if src.get("sweep_code_version") and src["sweep_code_version"] != info["code_version"]:
-        lines.append(f"The sweep ran on code version `{src['sweep_code_version']}`, this run on "
-                     f"`{info['code_version']}`: its numbers can differ from the sweep's.")
-    if src.get("sweep_exploratory"):
-        lines.append("The sweep was exploratory (pre-registration not enforced).")
-    na = [r for r in info["applicability"] if not r["applied"]]
-    ap = [r for r in info["applicability"] if r["applied"]]
-    if ap:
-        lines += ["", "Applied: " + "; ".join(f"`{r['axis']}={r['option']}` on {r['job']}" for r in ap) + "."]
-    if na:
-        lines += ["", "Options of this reading that could **not** apply (those jobs ran with the axis at its literal "
-                  "option):", "", "| axis | option | job | why |", "|---|---|---|---|"]
-        lines += [f"| {r['axis']} | {r['option']} | {r['job']} | {r['reason']} |" for r in na]
-    if "fig10/force1d" in {"/".join(j.split("/")[:2]) for j in info["jobs"]}:
-        lines += ["", "On the 1-DOF plant, Fig. 10 ran once under the reading's gain convention and event shape "
-                  "(variant `primary`), not as the literal run's four variants."]
-    lines.append("")
-    return "\n".join(lines) + "\n"

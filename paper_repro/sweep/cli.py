@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import sys
 
+from core.errors import HfpcError
+from paper_repro._cli_checks import CliError
+
 __all__ = ["add_parser", "main"]
 
 
@@ -37,13 +40,13 @@ def add_parser(sub) -> None:
 
 
 def main(a) -> int:
-    from core.errors import HfpcError
+    # why: `python -m paper_repro --help` builds this parser; the sweep (dask, numba) loads only to run
     from paper_repro.sweep.run import run_sweep
 
     try:
         robot = None
         if a.robot is not None or a.tool_frame is not None or a.task_scale is not None:  # your own arm
-            from paper_repro._cli_checks import CliError
+            # why: `python -m paper_repro --help` builds this parser; the sweep (dask, numba) loads only to run
             from paper_repro.robot_task import load_robot
 
             if a.robot is None or a.tool_frame is None:

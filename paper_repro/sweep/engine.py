@@ -30,29 +30,50 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
+from backends.reference.force1d import ForcePlant1D, run_force_1d
 from core.errors import SimulationDiverged
+from paper_repro import calibration, scenarios
+from paper_repro.measure import evaluate
+from paper_repro.scenarios import fig8_9, fig10
+from paper_repro.scenarios.common import RunContext, force_controller
 from paper_repro.sweep.executor import ROOT
 from paper_repro.sweep.space import Reading, Space, digest
 
-__all__ = ["JOB_PARTS", "jobs_for", "code_version", "run_task", "job_ctx", "READING_MODULES", "Task", "plan_tasks",
-           "compute", "warm"]
+__all__ = ["job_parts", "jobs_for", "code_version", "run_task", "job_ctx", "Task", "plan_tasks", "compute", "warm"]
 
-#: job -> (scenario module, plant, part of the full run)
-JOB_PARTS = {"fig3/model": ("fig3", "model", "fig3"), "fig7/model": ("fig7", "model", "fig7"),
-             "fig5/force1d": ("fig5_impedance_sweep", "force1d", "impedance_sweep"),
-             "fig10/force1d": ("fig10", "force1d", None),
-             "fig10/reference": ("fig10", "reference", None), "fig8_9/reference": ("fig8_9", "reference", "fig8_9"),
-             "grinding/reference": ("grinding", "reference", "grinding")}
 CAL_JOB = "fig10/force1d"  # where the calibration claims are measured (verdicts.CAL_PLANT)
-_COST = {"grinding/reference": 30.0, "fig10/reference": 10.0, "fig8_9/reference": 3.0, "fig10/force1d": 0.3}
+
+
+def job_parts() -> dict[str, tuple[str, str, str | None]]:
+    """{job: (scenario, plant, part of the full run)} of every sweep job the scenarios declare
+    (``@SUITE.add(sweep={job: SweepJob(plant, part, cost)})``)."""
+    return {job: (name, sj.plant, sj.part) for job, (name, sj) in scenarios.registry().sweep_jobs().items()}
+
+
+def _cost(job: str) -> float:
+    sj = scenarios.registry().sweep_jobs().get(job)
+    return 1.0 if sj is None else sj[1].cost
+
+
+def __getattr__(name: str):
+    if name == "JOB_PARTS":  # derived from the scenario registry
+        return job_parts()
+    if name == "READING_MODULES":  # the scenarios that take a sweep reading (@SUITE.add(reading=...))
+        return tuple(n for n, s in scenarios.registry().items() if s.reading is not None)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+_PLANT_ORDER = {"model": 0, "force1d": 1}
 
 
 def jobs_for(backends, with_literal_only=True) -> list[str]:
     """Jobs on the requested plants (``force1d``, ``reference``); the model-only figures ride along."""
     out = []
-    for job, (_, be, _) in JOB_PARTS.items():
+    parts = job_parts()
+    for job in sorted(parts, key=lambda j: (_PLANT_ORDER.get(parts[j][1], 2), j)):
+        be = parts[job][1]
         if be in backends or (be == "model" and with_literal_only):
-            if with_literal_only or job.startswith("fig10/"):
+            if with_literal_only or parts[job][0] == parts[CAL_JOB][0]:  # the calibration scenario's jobs
                 out.append(job)
     return out
 
@@ -85,38 +106,26 @@ class Task:
         return digest(self.job + "|" + self.reading.rid)
 
 
-#: scenario modules that take a reading through ctx (job_ctx); the others run with {"cal": cal} only
-READING_MODULES = ("fig10", "fig8_9", "grinding")
-
-
-def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict) -> tuple:
-    """(part, ctx) of scenario ``mod`` on plant ``be`` under ``reading`` (the sweep and ``run --reading``)."""
-    from paper_repro.sweep.apply import fig8_ctx, fig10_ctx
-
-    if mod == "fig10":
-        return fig10_ctx(reading, cal, be)
-    if mod == "fig8_9":
-        return part, fig8_ctx(reading, cal)
-    if mod == "grinding":  # the grinding readings (paper_repro/scenarios/grinding_setup.py)
-        from paper_repro.scenarios.grinding_setup import sweep_ctx
-
-        return part, sweep_ctx(reading.as_dict(), cal)
-    return part, {"cal": cal}
+def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict, full_run: bool = False) -> tuple:
+    """(part, RunContext) of scenario ``mod`` on plant ``be`` under ``reading`` (the sweep and ``run --reading``):
+    the scenario's declared ``reading`` function, or ``RunContext(cal=cal)`` for a scenario that takes none.
+    ``full_run`` (``run --reading``): a full run, not a sweep job (the scenario may run its variant runs)."""
+    spec = scenarios.registry()[mod]
+    if spec.reading is None:
+        return part, RunContext(cal=cal)
+    return spec.reading(reading, cal, be, part, full_run=full_run)
 
 
 def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
     """Compute one job under one (projected) reading; returns metric rows (no traces).
-    ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's ctx."""
-    from paper_repro import scenarios
-    from paper_repro.measure import evaluate
-
+    ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's context."""
     t0 = time.perf_counter()
-    mod, be, part = JOB_PARTS[job]
+    mod, be, part = job_parts()[job]
     try:
         part, ctx = job_ctx(mod, be, part, Reading(items), cal)
         if robot is not None:
-            ctx = {**ctx, "robot": robot}
-        res = scenarios.module(mod).run(be, part, ctx)
+            ctx = ctx.replace(robot=robot)
+        res = scenarios.registry()[mod].run(be, part, ctx)
         rows = []
         for m in res.measurements:
             if m.claim_id and m.variant == "primary":
@@ -171,7 +180,7 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
                 results[key] = json.load(f)
         else:
             todo.append(t)
-    todo.sort(key=lambda t: -_COST.get(t.job, 1.0))
+    todo.sort(key=lambda t: -_cost(t.job))
     stats = {"tasks": len(uniq), "cached": len(results), "computed": len(todo), "errors": [], "pids": set()}
     futs = {}
     for t in todo:
@@ -203,23 +212,16 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
 def warm(jobs) -> None:
     """Compile (or load) every numba kernel the jobs use, in this process, before workers start:
     concurrent ``cache=True`` writes race.  Runs each kernel for a few steps."""
-    from backends.reference.force1d import ForcePlant1D, run_force_1d
-    from paper_repro import calibration
-    from paper_repro.scenarios import fig10
-    from paper_repro.scenarios.common import force_controller
-
     cal = calibration.load()
     for kind in ("aic", "avic", "basic"):
         run_force_1d(force_controller(kind, 2e-4, "inverse", cal), ForcePlant1D(), 15.0, 2e-3, 2e-4)
     if any(j.endswith("/reference") for j in jobs):
-        from paper_repro.scenarios import fig8_9
-
         saved = fig10.T, fig8_9.T
         try:
             fig10.T, fig8_9.T = 0.003, 0.003
             for kind in ("aic", "avic"):
-                fig10._press_run("reference", "a", kind, {"cal": cal})
+                fig10._press_run("reference", "a", kind, RunContext(cal=cal))
             if "fig8_9/reference" in jobs:
-                fig8_9.run("reference", "fig8_9", {"cal": cal})
+                fig8_9.run("reference", "fig8_9", RunContext(cal=cal))
         finally:
             fig10.T, fig8_9.T = saved

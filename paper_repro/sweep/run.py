@@ -27,8 +27,12 @@ from pathlib import Path
 import pandas as pd
 
 from core.errors import InvalidParameter
+from paper_repro import calibration
+from paper_repro.robot_plan import preflight, sweep_jobs
+from paper_repro.robot_task import label_frame, sweep_note  # --robot: name the robot, label "other-robot:"
 from paper_repro.sweep import engine, verdicts
 from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
+from paper_repro.sweep.report import sweep_section
 from paper_repro.sweep.space import (
     AVIC_AXES,
     CALSET_FILE,
@@ -119,13 +123,9 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     job_list = engine.jobs_for(plants, with_literal_only)
     skipped = []
     if robot is not None:  # --robot: only the jobs that run on another arm; homes solved now (robot_task.py)
-        from paper_repro.robot_task import preflight, sweep_jobs
-
         job_list, skipped = sweep_jobs(job_list, engine.JOB_PARTS)
         robot = preflight(robot, {engine.JOB_PARTS[j][0] for j in job_list})
     per_reading, not_run = engine.plan_tasks(space, readings, job_list)
-    from paper_repro import calibration
-
     cal = calibration.load()
     version = engine.code_version()
     cache = out / "sweep" / "cache" / (version if robot is None else f"{version}-{robot.key()}")
@@ -174,7 +174,6 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
                      "not_run_on": ";".join(sorted(blocked.get(r.rid, ())))})
     _csv(pd.DataFrame(rows, columns=["reading_id", *space.names, "design", "n_axes_changed", "not_run_on"]),
          d / "readings.csv")
-    from paper_repro.robot_task import label_frame  # --robot: name the robot, label the verdicts "other-robot:"
 
     _csv(label_frame(cbr, robot), d / "claims_by_reading.csv")
     _csv(label_frame(rob, robot), d / "robust.csv")
@@ -201,12 +200,9 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     meta["history"] = history + [{k: meta[k] for k in ("design", "n_readings", "tasks", "cached", "computed",
                                                        "workers", "seconds_total", "code_version")}]
     _write_json(d / "meta.json", meta)
-    from paper_repro.sweep.report import sweep_section
 
     text = sweep_section(out)
     if robot is not None:
-        from paper_repro.robot_task import sweep_note
-
         text = sweep_note(meta) + text
     tmp = d / f".SWEEP.md.tmp{os.getpid()}"
     tmp.write_text(text)

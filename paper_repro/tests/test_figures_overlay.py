@@ -54,7 +54,10 @@ ROWS = [  # the pairs of paper values that used to collide (10b: 17.82 / 17.5; 1
                          ("fig10c.avic.min", "reference", "reproduced", "10.5"))]
 
 
-@pytest.mark.parametrize("name", [n for n, _ in figures.BUILDERS if n not in ("fig3", "fig5_impedance_sweep", "fig7")])
+NO_SYNTHETIC_TRACE = ("fig3", "fig5_impedance_sweep", "fig7", "fig5", "removal")
+
+
+@pytest.mark.parametrize("name", [n for n, _ in figures.BUILDERS if n not in NO_SYNTHETIC_TRACE])
 def test_no_two_labels_overlap(folder, name):
     fig = figures.build(name, folder, ROWS)
     try:

@@ -8,6 +8,7 @@ from core.errors import InvalidParameter
 from core.process import ProcessDisturbance
 from paper_repro.scenarios import grinding_metrics as gm
 from paper_repro.scenarios import grinding_setup as gs
+from paper_repro.scenarios.context import RunContext
 
 
 def _points(path):
@@ -54,31 +55,32 @@ def test_disturbance_directions():
 
 
 def test_reading_rejects_bad_ctx():
-    assert gs.reading({})["path"] == "straight" and gs.reading({})["disturbance"] == "normal"
-    with pytest.raises(InvalidParameter, match="ctx"):
-        gs.reading({"grinding_dist": "normal"})
+    assert gs.reading(RunContext()).path == "straight" and gs.reading(None).disturbance == "normal"
+    with pytest.raises(TypeError, match="grinding_dist"):
+        gs.GrindingReading(grinding_dist="normal")
+    with pytest.raises(TypeError, match="RunContext"):
+        gs.reading({"grinding_path": "straight"})  # an untyped dict is not a context
     with pytest.raises(InvalidParameter, match="grinding_path"):
-        gs.reading({"grinding_path": "curved"})  # a variant, not a primary path option
+        gs.GrindingReading(path="curved")  # a variant, not a primary path option
     with pytest.raises(InvalidParameter, match="variants"):
-        gs.reading({"variants": "no"})
+        gs.GrindingReading(variants="no")
     with pytest.raises(InvalidParameter, match="grinding_path"):
         gs.task("zigzag")
 
 
 def test_sweep_ctx_maps_every_grinding_axis():
     lit = gs.sweep_ctx({}, None)
-    assert lit == {"cal": None, "grinding_disturbance": "normal", "grinding_path": "straight", "process": None,
-                   "nftsmc": {}, "variants": False}
+    assert lit == RunContext(reading=gs.GrindingReading(variants=False))
     c = gs.sweep_ctx({"process_spindle": "0.36N", "process_waviness": "10um", "process_stiffness": "5pct",
                       "conv13": "reciprocal", "nftsmc_fig8": "m1_n1_h0.1", "grinding_disturbance": "joint_torque",
                       "grinding_path": "spline_bulge", "avic_eta": "ignored here"}, None)
-    p = c["process"]
+    p = c.reading.process
     assert isinstance(p, ProcessDisturbance)
     assert p.spindle_frequency == pytest.approx(10_000 / 60) and p.spindle_force == 0.36
     assert p.waviness_amplitude == pytest.approx(1e-5) and p.waviness_wavelength == gs.PROCESS_WAVELENGTH
     assert p.stiffness_variation == pytest.approx(0.05) and p.stiffness_wavelength == gs.PROCESS_WAVELENGTH
-    assert c["nftsmc"] == {"convention": "reciprocal", "m": 1.0, "n": 1.0, "h": 0.1}
-    assert (c["grinding_disturbance"], c["grinding_path"]) == ("joint_torque", "spline_bulge")
+    assert c.reading.nftsmc == {"convention": "reciprocal", "m": 1.0, "n": 1.0, "h": 0.1}
+    assert (c.reading.disturbance, c.reading.path) == ("joint_torque", "spline_bulge")
     for axis, bad in (("process_spindle", "0.36"), ("process_waviness", "tenum"), ("conv13", "inverse"),
                       ("nftsmc_fig8", "m2"), ("grinding_disturbance", "up"), ("process_spindle", "99N")):
         with pytest.raises(InvalidParameter):
@@ -99,7 +101,7 @@ def test_sweep_ctx_axes_are_the_declared_ones():
 def test_pid_run_and_curved_run_differ_and_the_undisturbed_reference_is_zero():
     from core.model import RobotModel
 
-    rd = gs.reading({})
+    rd = RunContext()
     a, _ = gs.run_one("reference", "avic", rd, T=1.6)
     b, _ = gs.run_one("reference", "avic", rd, T=1.6, joint="pid")
     c, _ = gs.run_one("reference", "avic", rd, T=1.6, path="curved")

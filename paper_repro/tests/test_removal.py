@@ -7,15 +7,16 @@ import pytest
 from core.errors import InvalidParameter
 from core.model import RobotModel
 from core.process import PrestonParams, ProcessDisturbance, removed_volume
-from paper_repro import removal
+from paper_repro import removal, removal_report
 from paper_repro.scenarios import grinding
+from paper_repro.scenarios.context import RunContext
 
 T = 1.5  # s: first contact and 0.5 s of path
 
 
 @pytest.fixture(scope="module")
 def run():
-    return grinding._run("reference", "basic", T, {})[0]
+    return grinding._run("reference", "basic", T, RunContext())[0]
 
 
 def test_path_frame_is_the_task_path():
@@ -81,13 +82,13 @@ def test_process_surface_option(run):
 
 
 def test_roughness_hook_from_the_environment(monkeypatch):
-    monkeypatch.setenv(removal.HOOK_ENV, "numpy:ptp")
-    assert removal.roughness_hook() is np.ptp
-    monkeypatch.setenv(removal.HOOK_ENV, "no_such_module_x:f")
-    with pytest.raises(InvalidParameter, match=removal.HOOK_ENV):
-        removal.roughness_hook()
-    monkeypatch.delenv(removal.HOOK_ENV)
-    assert removal.roughness_hook() is None
+    monkeypatch.setenv(removal_report.HOOK_ENV, "numpy:ptp")
+    assert removal_report.roughness_hook() is np.ptp
+    monkeypatch.setenv(removal_report.HOOK_ENV, "no_such_module_x:f")
+    with pytest.raises(InvalidParameter, match=removal_report.HOOK_ENV):
+        removal_report.roughness_hook()
+    monkeypatch.delenv(removal_report.HOOK_ENV)
+    assert removal_report.roughness_hook() is None
 
 
 def toy_ra(s, depth):
@@ -104,14 +105,14 @@ def test_roughness_hook_reaches_the_removal_table(tmp_path, monkeypatch):
     import pandas as pd
 
     pd.DataFrame(tr).to_csv(tmp_path / "traces" / "removal_avic_reference.csv", index=False)
-    monkeypatch.delenv(removal.HOOK_ENV, raising=False)
-    rows = removal.summary(tmp_path)
+    monkeypatch.delenv(removal_report.HOOK_ENV, raising=False)
+    rows = removal_report.summary(tmp_path)
     assert len(rows) == 1 and "Ra (user roughness model) [um]" not in rows[0]
-    assert not any("USER" in line for line in removal.report_lines(rows))
-    monkeypatch.setenv(removal.HOOK_ENV, "paper_repro.tests.test_removal:toy_ra")
-    rows = removal.summary(tmp_path)
+    assert not any("USER" in line for line in removal_report.report_lines(rows))
+    monkeypatch.setenv(removal_report.HOOK_ENV, "paper_repro.tests.test_removal:toy_ra")
+    rows = removal_report.summary(tmp_path)
     ra = rows[0]["Ra (user roughness model) [um]"]
     assert ra == pytest.approx(2 / 10 / np.tan(np.pi / 10), rel=1e-9)  # 1 um x sampled mean |sin|, N = 10
-    text = "\n".join(removal.report_lines(rows))
+    text = "\n".join(removal_report.report_lines(rows))
     assert "USER's model" in text and "experiment.roughness <= 0.4: no" in text
     assert rows[0]["over-grinding length [mm]"] == pytest.approx(0.0)  # +-1 % stays inside the 4 % band

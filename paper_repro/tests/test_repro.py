@@ -13,6 +13,7 @@ from paper_repro.audit import audit
 from paper_repro.measure import Measurement, evaluate, read_trace, write_trace
 from paper_repro.pipeline import claim_rows
 from paper_repro.registry import load_claims
+from paper_repro.scenarios.context import RunContext
 from paper_repro.verdict import judge
 
 #: the results folder under test: the fresh run given by ``--results``/``HFPC_RESULTS`` (see conftest.py),
@@ -55,8 +56,8 @@ def test_audit_finds_the_known_inconsistencies():
 def test_determinism_and_exact_roundtrip(tmp_path):
     """Same inputs -> bitwise-identical traces; the stored trace is what the measurement used."""
     mod = scenarios.module("fig5_impedance_sweep")
-    r1 = mod.run("force1d", "impedance_sweep", {})
-    r2 = mod.run("force1d", "impedance_sweep", {})
+    r1 = mod.run("force1d", "impedance_sweep", RunContext())
+    r2 = mod.run("force1d", "impedance_sweep", RunContext())
     stored = {}
     for k in r1.traces:
         assert r1.traces[k].equals(r2.traces[k])
@@ -75,7 +76,7 @@ def test_model_claims_expected_verdicts():
     for name in ("fig3", "fig5_activation", "fig5_impedance_sweep"):
         mod = scenarios.module(name)
         for be, part in mod.jobs([]):
-            r = mod.run(be, part, {})
+            r = mod.run(be, part, RunContext())
             res.append({"rows": [{"m": m, "value": evaluate(r.traces[m.trace], m)} for m in r.measurements]})
     rows = claim_rows(res)
     bad = [r for r in rows if r["expected"] in ("reproduced", "deviates") and r["verdict"] != r["expected"]]

@@ -18,7 +18,8 @@ import pytest
 from core.errors import InvalidParameter, TaskOutOfReach
 from core.model import RobotModel, default_urdf
 from paper_repro.cli import main
-from paper_repro.robot_task import load_robot, preflight
+from paper_repro.robot_plan import preflight
+from paper_repro.robot_task import load_robot
 
 REQUIRE = os.environ.get("HFPC_REQUIRE_ROBOTS", "").strip() == "1"
 
@@ -208,7 +209,8 @@ def test_cli_refuses_the_project_results_folder_for_another_robot(capsys):
 def test_sweep_runs_only_the_arm_jobs_and_labels_its_verdicts():
     import pandas as pd
 
-    from paper_repro.robot_task import label_frame, sweep_jobs
+    from paper_repro.robot_plan import sweep_jobs
+    from paper_repro.robot_task import label_frame
     from paper_repro.sweep import engine
 
     keep, skip = sweep_jobs(engine.jobs_for(("force1d", "reference")), engine.JOB_PARTS)

@@ -13,7 +13,8 @@ from core.model import RobotModel
 from core.params import DOBParams
 from paper_repro import calibration
 from paper_repro.scenarios import fig8_9, fig10
-from paper_repro.sweep import apply, engine
+from paper_repro.scenarios.context import RunContext
+from paper_repro.sweep import engine
 from paper_repro.sweep.space import load_space, oat
 
 NEW_AXES = ("fig8_metric", "fig8_trajectory", "dob_gain", "control_rate_6dof")
@@ -43,25 +44,31 @@ def test_new_axes_are_implemented_with_their_declared_options(space):
 def test_fig8_ctx_maps_every_option(space):
     lit = space.literal()
     cal = {"marker": 1}
-    base = apply.fig8_ctx(lit, cal)
-    assert (base["fig8_metric"], base["fig8_trajectory"], base["dob_beta"]) == ("initial_convergence", "sinusoid", None)
+    def rd(r):
+        part, ctx = fig8_9.sweep_reading(r, cal, "reference", "fig8_9")
+        assert part == "fig8_9" and ctx.cal is cal
+        return ctx.reading
+
+    base = rd(lit)
+    assert (base.metric, base.trajectory, base.dob_beta) == ("initial_convergence", "sinusoid", None)
     for m in ("recovery", "rms"):
-        assert apply.fig8_ctx(lit.replace(fig8_metric=m), cal)["fig8_metric"] == m
+        assert rd(lit.replace(fig8_metric=m)).metric == m
     for tr in ("regulation", "grinding_path"):
-        assert apply.fig8_ctx(lit.replace(fig8_trajectory=tr), cal)["fig8_trajectory"] == tr
+        assert rd(lit.replace(fig8_trajectory=tr)).trajectory == tr
     for opt, beta in (("beta5", 5.0), ("beta20", 20.0), ("beta50", 50.0)):
-        assert apply.fig8_ctx(lit.replace(dob_gain=opt), cal)["dob_beta"] == beta
+        assert rd(lit.replace(dob_gain=opt)).dob_beta == beta
 
 
 def test_fig10_ctx_press_rate_and_dob(space):
     lit = space.literal()
     cal = calibration.load()
-    _, ctx = apply.fig10_ctx(lit, cal, "reference")
-    assert ctx["press_dt"] == 1e-3 and ctx["dob_beta"] is None
-    _, ctx = apply.fig10_ctx(lit.replace(control_rate_6dof="5kHz", dob_gain="beta20"), cal, "reference")
-    assert ctx["press_dt"] == 2e-4 and ctx["dob_beta"] == 20.0
-    part, ctx1 = apply.fig10_ctx(lit.replace(control_rate_6dof="5kHz"), cal, "force1d")
-    assert "press_dt" not in ctx1  # the 1-DOF plant runs at the paper's 0.2 ms whatever the 6-DOF rate
+    _, ctx = fig10.sweep_reading(lit, cal, "reference", None)
+    assert ctx.reading.press_dt == 1e-3 and ctx.reading.dob_beta is None
+    _, ctx = fig10.sweep_reading(lit.replace(control_rate_6dof="5kHz", dob_gain="beta20"), cal, "reference", None)
+    assert ctx.reading.press_dt == 2e-4 and ctx.reading.dob_beta == 20.0
+    part, ctx1 = fig10.sweep_reading(lit.replace(control_rate_6dof="5kHz"), cal, "force1d", None)
+    # the 1-DOF plant runs at the paper's 0.2 ms whatever the 6-DOF rate (the press fields stay at their default)
+    assert ctx1.reading.press_dt == fig10.Fig10Reading().press_dt
 
 
 def test_trajectories_differ_and_grinding_path_is_the_spoke_path(model):
@@ -99,16 +106,20 @@ def short_fig8(monkeypatch):
     monkeypatch.setattr(fig8_9, "D_DIST", 0.005)
 
 
+def _f8(cal, **reading):
+    return RunContext(cal=cal, reading=fig8_9.Fig8Reading(**reading))
+
+
 def _conv_measurements(res):
     return [m for m in res.measurements if m.claim_id in CONV_CLAIMS]
 
 
 def test_fig8_metric_changes_the_recipe(short_fig8):
     cal = calibration.load()
-    lit = _conv_measurements(fig8_9.run("reference", "fig8_9", {"cal": cal}))
+    lit = _conv_measurements(fig8_9.run("reference", "fig8_9", RunContext(cal=cal)))
     assert {m.metric for m in lit} == {"time_to_reach_window"} and all(m.signals[0].startswith("emax_") for m in lit)
     assert all(m.trace == "fig8_9_reference" for m in lit)
-    res = fig8_9.run("reference", "fig8_9", {"cal": cal, "fig8_metric": "recovery"})
+    res = fig8_9.run("reference", "fig8_9", _f8(cal, metric="recovery"))
     rec = _conv_measurements(res)
     assert all(m.trace == "fig8_9_reference_recovery" for m in rec)
     seg = res.traces["fig8_9_reference_recovery"]
@@ -116,10 +127,10 @@ def test_fig8_metric_changes_the_recipe(short_fig8):
     assert seg["t"].iloc[0] == pytest.approx(0.0, abs=1e-9)
     np.testing.assert_array_equal(seg["emax_smc"].to_numpy(), full["emax_smc"].to_numpy()[-len(seg):])
     assert len(seg) < len(full)
-    rms = _conv_measurements(fig8_9.run("reference", "fig8_9", {"cal": cal, "fig8_metric": "rms"}))
+    rms = _conv_measurements(fig8_9.run("reference", "fig8_9", _f8(cal, metric="rms")))
     assert {m.metric for m in rms} == {"rms_error"} and all(m.signals[0].startswith("erms_") for m in rms)
     with pytest.raises(InvalidParameter, match="fig8_metric"):
-        fig8_9.run("reference", "fig8_9", {"cal": cal, "fig8_metric": "peak"})
+        fig8_9.run("reference", "fig8_9", _f8(cal, metric="peak"))
 
 
 def test_fig8_trajectory_and_dob_reach_the_controllers(short_fig8, monkeypatch):
@@ -132,13 +143,13 @@ def test_fig8_trajectory_and_dob_reach_the_controllers(short_fig8, monkeypatch):
         seen.append((law, dob.Y[0, 0], reference))
         return real(model, law, params, dob, reference, **kw)
 
-    monkeypatch.setattr(pc, "DOBTrackingController", spy)
+    monkeypatch.setattr(fig8_9, "DOBTrackingController", spy)
     cal = calibration.load()
-    fig8_9.run("reference", "fig8_9", {"cal": cal, "fig8_trajectory": "regulation", "dob_beta": 5.0})
+    fig8_9.run("reference", "fig8_9", _f8(cal, trajectory="regulation", dob_beta=5.0))
     assert len(seen) == len(fig8_9.CTRLS) and all(r is fig8_9.regulation for _, _, r in seen)
     assert {y for _, y, _ in seen} != {20.0}
     seen.clear()
-    fig8_9.run("reference", "fig8_9", {"cal": cal})
+    fig8_9.run("reference", "fig8_9", RunContext(cal=cal))
     assert all(r is fig8_9.reference and y == 20.0 for _, y, r in seen)
 
 
@@ -153,12 +164,13 @@ def test_press_rate_and_dob_reach_the_hybrid_controller(monkeypatch):
         seen.append((dt, fc.dt, dob.Y[0, 0]))
         return real(model, task, fc, joint, dob, dt=dt)
 
-    monkeypatch.setattr(hy, "HybridController", spy)
+    monkeypatch.setattr(fig10, "HybridController", spy)
     cal = calibration.load()
-    t, _, _ = fig10._press_run("reference", "a", "aic", {"cal": cal, "press_dt": 2e-4, "dob_beta": 5.0})
+    rd = fig10.Fig10Reading(press_dt=2e-4, dob_beta=5.0)
+    t, _, _ = fig10._press_run("reference", "a", "aic", RunContext(cal=cal, reading=rd))
     assert seen[-1][:2] == (2e-4, 2e-4) and seen[-1][2] != 20.0
     assert np.diff(t)[:3] == pytest.approx([2e-4] * 3)
-    fig10._press_run("reference", "a", "aic", {"cal": cal})
+    fig10._press_run("reference", "a", "aic", RunContext(cal=cal))
     assert seen[-1] == (1e-3, 1e-3, 20.0)
 
 

@@ -12,6 +12,7 @@ import pytest
 from paper_repro import calibration
 from paper_repro.cli import main
 from paper_repro.pipeline import _worker
+from paper_repro.scenarios.context import RunContext
 from paper_repro.sweep import best_run
 from paper_repro.sweep.report import best_run_note
 from paper_repro.sweep.space import load_space
@@ -66,14 +67,14 @@ def test_plan_reading_applies_per_plant_and_reports_the_rest(space):
     by = {(m, b): (p, c) for m, b, p, c in jobs}
     assert [(m, b) for m, b, _, _ in jobs].count(("fig10", "force1d")) == 1  # one convention: the reading's
     part, ctx = by[("fig10", "force1d")]
-    assert part == "direct" and "servo" in ctx["plant_options"] and ctx["shapes"] == ("step",)
+    assert part == "direct" and "servo" in ctx.plant_options and ctx.reading.shapes == ("step",)
     for be in ("reference", "mujoco"):
-        assert by[("fig10", be)][1]["dob_beta"] == 5.0 and by[("fig10", be)][1]["press_convention"] == "direct"
-    assert by[("fig8_9", "dart")][1]["dob_beta"] == 5.0
-    g = by[("grinding", "reference")][1]  # the grinding reading at its literal options, variant runs included
-    assert (g["grinding_disturbance"], g["grinding_path"], g["process"], g["nftsmc"], g["variants"]) == \
-        ("normal", "straight", None, {}, True)
-    assert by[("fig3", "model")][1] == {"cal": cal}
+        rd = by[("fig10", be)][1].reading
+        assert rd.dob_beta == 5.0 and rd.press_convention == "direct"
+    assert by[("fig8_9", "dart")][1].reading.dob_beta == 5.0
+    g = by[("grinding", "reference")][1].reading  # the grinding reading at its literal options, variant runs included
+    assert (g.disturbance, g.path, g.process, g.nftsmc, g.variants) == ("normal", "straight", None, {}, True)
+    assert by[("fig3", "model")][1] == RunContext(cal=cal)
     na = {(a["axis"], a["job"]): a["reason"] for a in app if not a["applied"]}
     assert set(na) == {("fig10_servo", "fig10/reference"), ("fig10_servo", "fig10/mujoco"),
                        ("dob_gain", "grinding/reference"), ("dob_gain", "fig10/force1d")}  # 1-DOF: no observer
@@ -93,7 +94,7 @@ def test_literal_reading_traces_are_bit_identical_to_the_plain_run(tmp_path, spa
         monkeypatch.setattr(fig8_9, k, v)
     cal = calibration.load()
     (job,), app = best_run.plan_reading([("fig8_9", "reference", "fig8_9")], space.literal(), cal, space)
-    assert app == [] and set(job[3]) > {"cal"}  # the literal reading's ctx is not empty: it is really exercised
+    assert app == [] and job[3].reading is not None  # the literal reading's ctx is not empty: really exercised
     plain, via = tmp_path / "plain", tmp_path / "via"
     plain.mkdir()
     via.mkdir()

@@ -13,6 +13,7 @@ from paper_repro.measure import evaluate
 from paper_repro.registry import load_claims
 from paper_repro.scenarios import fig10
 from paper_repro.scenarios.common import Result
+from paper_repro.scenarios.context import RunContext
 from paper_repro.verdict import judge
 
 
@@ -45,7 +46,7 @@ def test_press_run_uses_its_ctx_not_a_module_global(monkeypatch):
     seen = []
     monkeypatch.setattr(fig10, "T", 0.004)  # four control steps are enough to build and step everything
 
-    def fake(kind, dt, conv, cal):
+    def fake(kind, dt, conv, cal, rnn_seed=0):
         seen.append((kind, dt, conv, cal["marker"]))
         return real(kind, dt, conv, {k: v for k, v in cal.items() if k != "marker"})
 
@@ -53,9 +54,9 @@ def test_press_run_uses_its_ctx_not_a_module_global(monkeypatch):
     monkeypatch.setattr(fig10, "force_controller", fake)
     cal = copy.deepcopy(calibration.load())
     cal["marker"] = "ctx-a"
-    fig10._press_run("reference", "a", "aic", {"cal": cal})
+    fig10._press_run("reference", "a", "aic", RunContext(cal=cal))
     cal2 = dict(cal, marker="ctx-b")
-    fig10._press_run("reference", "a", "avic", {"cal": cal2})
+    fig10._press_run("reference", "a", "avic", RunContext(cal=cal2))
     assert seen == [("aic", 1e-3, "inverse", "ctx-a"), ("avic", 1e-3, "inverse", "ctx-b")]
     assert not hasattr(fig10, "_CAL")
 
@@ -68,6 +69,6 @@ def test_press_run_takes_a_controller_factory_from_ctx(monkeypatch):
         calls.append((kind, dt, conv))
         return fig10.force_controller(kind, dt, conv, calibration.load())
 
-    fig10._press_run("reference", "b", "aic", {"force_controller": make, "press_convention": "direct",
-                                               "press_ramp": 0.0})
+    fig10._press_run("reference", "b", "aic", RunContext(force_controller=make, reading=fig10.Fig10Reading(
+        press_convention="direct", press_ramp=0.0)))
     assert calls == [("aic", 1e-3, "direct")]

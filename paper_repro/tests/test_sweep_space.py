@@ -15,7 +15,7 @@ from core.force.controllers import make_force_controller
 from core.force.params import ImpedanceParams
 from paper_repro import calibration
 from paper_repro.registry import load_claims
-from paper_repro.sweep.apply import TS_PAPER, fig10_ctx, force_setup
+from paper_repro.sweep.apply import TS_PAPER, force_setup
 from paper_repro.sweep.laws import StiffnessEntry
 from paper_repro.sweep.space import AVIC_AXES, Reading, factorial, load_space, oat, random_design
 
@@ -121,10 +121,13 @@ def test_mapping_of_parameters():
     assert (r.damping_floor, r.floor_reference, r.rate_basis, r.eta) == ("impedance", "absolute", "per_step", 1e-5)
     with pytest.raises(ValueError, match="convention"):
         lit("aic", TS_PAPER, "direct")
-    part, ctx = fig10_ctx(SPACE.literal().replace(event_shape="ramp_0.05", gain57="direct"), cal, "force1d")
-    assert part == "direct" and ctx["shapes"] == ("ramp",) and ctx["ramp"] == 0.05
-    part, ctx = fig10_ctx(SPACE.literal(), cal, "reference")
-    assert part == "press" and ctx["press_ramp"] == 0.0
+    from paper_repro.scenarios import fig10
+
+    part, ctx = fig10.sweep_reading(SPACE.literal().replace(event_shape="ramp_0.05", gain57="direct"), cal,
+                                    "force1d", None)
+    assert part == "direct" and ctx.reading.shapes == ("ramp",) and ctx.reading.ramp == 0.05
+    part, ctx = fig10.sweep_reading(SPACE.literal(), cal, "reference", None)
+    assert part == "press" and ctx.reading.press_ramp == 0.0
 
 
 def test_stiffness_entry_equals_feedthrough_for_constant_xd():
@@ -154,8 +157,10 @@ def test_stiffness_entry_filters_an_fd_step():
 
 
 def test_position_loop_readings_reach_fig8_and_the_press(monkeypatch):
-    from paper_repro.scenarios import fig8_9
-    from paper_repro.sweep.apply import fig8_ctx
+    from paper_repro.scenarios import fig8_9, fig10
+
+    def fig8_ctx(r, cal):
+        return fig8_9.sweep_reading(r, cal, "reference", "fig8_9")[1]
 
     seen = []
     real = fig8_9._controller
@@ -172,10 +177,10 @@ def test_position_loop_readings_reach_fig8_and_the_press(monkeypatch):
     params = {name: c.params for name, c in seen}
     assert np.allclose(params["smc"].c, 6.0) and np.allclose(params["smc"].h, 0.5)
     assert params["nftsmc"].convention == "reciprocal" and np.allclose(params["nftsmc"].h, 0.1)
-    assert fig8_ctx(SPACE.literal(), {})["nftsmc"] == {} and fig8_ctx(SPACE.literal(), {})["smc"] == {"c": 5.0,
-                                                                                                      "h": 6.0}
-    _, ctx = fig10_ctx(r, calibration.load(), "reference")
-    assert ctx["nftsmc"] == {"convention": "reciprocal", "m": 1.0, "n": 1.0, "h": 0.1}
+    lit = fig8_ctx(SPACE.literal(), {}).reading
+    assert lit.nftsmc == {} and lit.smc == {"c": 5.0, "h": 6.0}
+    _, ctx = fig10.sweep_reading(r, calibration.load(), "reference", None)
+    assert ctx.reading.nftsmc == {"convention": "reciprocal", "m": 1.0, "n": 1.0, "h": 0.1}
 
 
 def test_incompatible_combinations_are_declared_not_run_and_match_force_setup():

@@ -17,6 +17,7 @@ from paper_repro import scenarios
 from paper_repro.measure import METRICS, Measurement, evaluate
 from paper_repro.registry import load_claims
 from paper_repro.scenarios import _fig10_theory, theory
+from paper_repro.scenarios.context import RunContext
 
 NEW = ("theory.reaching_time_35", "theory.sliding_time_37", "theory.observer_finite_time",
        "theory.global_asymptotic", "theory.estimator_asymptotic", "eq52.zero_ss_error",
@@ -77,7 +78,7 @@ def test_fig10_helper_measures_the_ss_error_of_each_case():
 
 @pytest.fixture(scope="module")
 def theory_run():
-    return scenarios.module("theory").run("model", "theory", {})
+    return scenarios.module("theory").run("model", "theory", RunContext())
 
 
 def test_theory_scenario_measures_every_claim_against_core_theory(theory_run):
@@ -114,7 +115,7 @@ def test_simulated_loop_is_the_compiled_law_stepped_by_hand():
 
 def test_fig5_activation_curve_is_the_network_in_use():
     mod = scenarios.module("fig5_activation")
-    r = mod.run("model", "fig5", {})
+    r = mod.run("model", "fig5", RunContext())
     df = r.traces["fig5_activation"]
     c = np.asarray(r.info["activation"]["centres"])
     b = np.asarray(r.info["activation"]["widths"])
