@@ -96,7 +96,10 @@ class Claim:
         return self.kind != "not-simulable"
 
 
-def load_claims(path: str | Path = CLAIMS_FILE) -> list[Claim]:
+def load_claims(path: str | Path | None = None) -> list[Claim]:
+    """The claims of ``path`` (default: :data:`CLAIMS_FILE`, read at call time: a test can point it at a
+    registry with extra rows)."""
+    path = CLAIMS_FILE if path is None else path
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     if not rows or tuple(rows[0]) != COLUMNS:
