@@ -20,6 +20,7 @@ from core.model import RobotModel, default_urdf
 from paper_repro.cli import main
 from paper_repro.robot_plan import preflight
 from paper_repro.robot_task import load_robot
+from paper_repro.scenarios.context import RunContext
 
 REQUIRE = os.environ.get("HFPC_REQUIRE_ROBOTS", "").strip() == "1"
 
@@ -114,7 +115,7 @@ def test_ur10_homes_put_the_tool_on_the_placed_targets_inside_the_limits():
     spec = preflight(load_robot(_robot(UR10), "tool0"), {"fig8_9", "fig10"})
     m = spec.model()
     q = np.array(spec.homes["fig10"])
-    task = fig10.press_task({"robot": spec})
+    task = fig10.press_task(RunContext(robot=spec))
     p, R = m.fk(q)
     # CLIK stops at |log6 error| < 1e-9: the pose agrees to that order (1e-8 leaves room for the rounding of fk)
     np.testing.assert_allclose(p, spec.place(fig10.PRESS_CENTRE), atol=1e-8)
@@ -139,7 +140,7 @@ def test_the_project_arm_as_robot_is_the_identity_placement():
     np.testing.assert_array_equal(spec.place([0.5, 0.11, 0.2]), [0.5, 0.11, 0.2])
     np.testing.assert_array_equal(spec.homes["fig8_9"], fig8_9.Q_HOME)
     model = RobotModel()
-    q_own = fig10.press_task({}).initial_configuration(model)
+    q_own = fig10.press_task(RunContext()).initial_configuration(model)
     # two IK iterations (ours and RobotModel.ik_dls) from the same seed onto the same pose: 1e-6 rad
     np.testing.assert_allclose(spec.homes["fig10"], q_own, atol=1e-6)
 

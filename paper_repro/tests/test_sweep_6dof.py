@@ -74,10 +74,10 @@ def test_fig10_ctx_press_rate_and_dob(space):
 def test_trajectories_differ_and_grinding_path_is_the_spoke_path(model):
     from core.task import GrindingTask
 
-    q_reg, qd_reg, _ = fig8_9.reference_of({"fig8_trajectory": "regulation"}, model)(2.3)
+    q_reg, qd_reg, _ = fig8_9.reference_of(fig8_9.Fig8Reading(trajectory="regulation"), model)(2.3)
     assert np.array_equal(q_reg, fig8_9.Q_HOME) and not qd_reg.any()
-    assert fig8_9.reference_of({}, model) is fig8_9.reference
-    ref = fig8_9.reference_of({"fig8_trajectory": "grinding_path"}, model)
+    assert fig8_9.reference_of(fig8_9.Fig8Reading(), model) is fig8_9.reference
+    ref = fig8_9.reference_of(fig8_9.Fig8Reading(trajectory="grinding_path"), model)
     task = GrindingTask.spoke(t_approach=0.0)
     for t in (0.0, 1.234, 4.2, 6.0):  # 1.234 s lies between two 10 ms IK knots
         p, _ = model.fk(ref(t)[0])
@@ -85,7 +85,7 @@ def test_trajectories_differ_and_grinding_path_is_the_spoke_path(model):
         assert np.linalg.norm(p - target) < 1e-6  # tool on the path: 1 um, against a 37 mm traverse
     assert np.abs(ref(3.0)[1]).max() > 0  # it moves
     with pytest.raises(InvalidParameter, match="fig8_trajectory"):
-        fig8_9.reference_of({"fig8_trajectory": "circle"}, model)
+        fig8_9.Fig8Reading(trajectory="circle")
 
 
 def test_dob_params_from_bounds_along_the_reference(model):
