@@ -10,6 +10,7 @@ from core.process import PrestonParams, ProcessDisturbance, removed_volume
 from paper_repro import removal, removal_report
 from paper_repro.scenarios import grinding
 from paper_repro.scenarios.context import RunContext
+from paper_repro.scenarios.grinding_setup import GrindingReading
 
 T = 1.5  # s: first contact and 0.5 s of path
 
@@ -73,8 +74,8 @@ def test_process_surface_option(run):
     assert removal.process_surface(task, ProcessDisturbance(), 1e-3) == (task.surface, None)
     with pytest.raises(InvalidParameter, match="process"):
         removal.process_surface(task, {"spindle_force": 1.0}, 1e-3)
-    vib = grinding._run("reference", "basic", T, {"process": ProcessDisturbance(spindle_frequency=167.0,
-                                                                               spindle_force=2.0)})[0]
+    vib = grinding._run("reference", "basic", T, RunContext(reading=GrindingReading(process=ProcessDisturbance(
+        spindle_frequency=167.0, spindle_force=2.0))))[0]
     quiet = run["t"] > 1.0
     # the 2 N spindle force reaches the true contact force (same run otherwise)
     d = (vib["fz_true"] - run["fz_true"])[quiet]
