@@ -264,7 +264,8 @@ def _robot_home(spec, model):
                   "fig10/reference": SweepJob("reference", None, cost=10.0)}, reading=sweep_reading,
            robot=RobotParts(home=_robot_home, parts=("press",)),
            windows={"run": (0.0, T), "after_event": (T_EV, T)}, events={"event": T_EV},
-           outputs=Outputs(traces=("fig10{case}_{backend}", "fig10all_{backend}", "fig10_sserr_{backend}",
+           # tag: the plant, or convention_shape on the 1-DOF plant
+           outputs=Outputs(traces=("fig10{case}_{tag}", "fig10all_{tag}", "fig10_sserr_{tag}",
                                    "fig10a_native_{backend}"), figures=("fig10",)))
 def run(backend, part, ctx: RunContext) -> Result:
     r = Result()

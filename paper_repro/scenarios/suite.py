@@ -34,6 +34,7 @@ from __future__ import annotations
 import difflib
 import functools
 import math
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -120,6 +121,11 @@ class Outputs:
             if not all(isinstance(x, str) and x for x in v):
                 raise InvalidParameter(f"outputs.{f}", getattr(self, f), "a tuple of non-empty strings")
             object.__setattr__(self, f, v)
+
+    def matches(self, trace: str) -> bool:
+        """Is ``trace`` (a trace name, no suffix) one of the declared traces (``{...}``: any text)?"""
+        return any(re.fullmatch(".+".join(re.escape(x) for x in re.split(r"\{\w+\}", pat)), trace)
+                   for pat in self.traces)
 
 
 def _windows(name, w) -> Mapping:

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import HfpcError
-from paper_repro import calibration, report
+from paper_repro import calibration, report, scenarios
 from paper_repro.pipeline import plan, run_all
 from paper_repro.sweep import engine
 from paper_repro.sweep.reading_section import reading_section
@@ -80,8 +80,13 @@ def resolve(spec: str, sweep_dir, space: Space | None = None) -> tuple[Reading, 
 
 
 def job_key(mod: str, be: str) -> str:
-    """The sweep job whose declared options hold for scenario ``mod`` on plant ``be``."""
-    return f"{mod}/{be if be in ('force1d', 'model') else 'reference'}"
+    """The sweep job whose declared options hold for scenario ``mod`` on plant ``be``: the scenario's declared
+    sweep job on that plant (a 6-DOF plant takes the reference plant's)."""
+    plant = be if be in ("force1d", "model") else "reference"
+    for job, sj in scenarios.registry()[mod].sweep.items():
+        if sj.plant == plant:
+            return job
+    return f"{mod}/{plant}"
 
 
 def plan_reading(todo, reading: Reading, cal: dict, space: Space | None = None) -> tuple[list, list]:
@@ -95,7 +100,7 @@ def plan_reading(todo, reading: Reading, cal: dict, space: Space | None = None) 
         eff = reading
         for axis, opt in sorted(dev.items()):
             a = space.axis(axis)
-            if not any(j.split("/")[0] == mod for j in a.jobs):
+            if not set(a.jobs) & set(scenarios.registry()[mod].sweep):
                 continue  # the axis does not concern this scenario at all
             if key not in a.jobs:
                 why = f"declared for {', '.join(a.jobs)} only"

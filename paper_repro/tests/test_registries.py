@@ -44,6 +44,26 @@ def test_every_scenario_module_registers_itself_with_a_cost():
             assert spec.cost_of(part) > 0
 
 
+def test_declared_outputs_cover_the_committed_traces_and_figures():
+    """Each trace of the committed results/ is a declared output of exactly one scenario, and each scenario
+    declares the figures it draws (the manifest of a results folder, @SUITE.add(outputs=...))."""
+    from pathlib import Path
+
+    from paper_repro import scenarios
+
+    reg = scenarios.registry()
+    traces = Path(__file__).resolve().parents[2] / "results" / "traces"
+    names = sorted(p.name[: -len(".parquet")] for p in traces.glob("*.parquet"))
+    if not names:
+        pytest.skip("the committed results/ hold no traces")
+    for n in names:
+        owners = [name for name, spec in reg.items() if spec.outputs.matches(n)]
+        assert len(owners) == 1, (n, owners)
+    for name, spec in reg.items():
+        assert spec.outputs.figures == tuple(spec.builders), name
+    assert not reg["fig3"].outputs.matches("fig3_switching_extra")
+
+
 def test_every_simulable_claim_is_declared_by_exactly_one_scenario():
     from paper_repro import scenarios
 
