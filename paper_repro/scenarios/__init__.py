@@ -1,10 +1,11 @@
 """Scenarios: one module per figure group, each registering itself in :data:`SUITE`.
 
-A scenario module decorates its ``run(backend, part, ctx) -> Result`` with
-``@SUITE.add(figures=..., jobs=..., claims=..., cost=...)`` (see
-:mod:`paper_repro.scenarios.suite`); it also keeps the module attributes
-``FIGURES``, ``jobs`` and ``run``.  :func:`registry` imports every module of this
-package (so a new scenario is one new file) and returns the filled suite.
+A scenario module decorates its ``run(backend, part, ctx: RunContext) -> Result`` with
+``@SUITE.add(figures=..., jobs=..., claims=..., cost=..., sweep=..., reading=..., robot=...,
+windows=..., events=..., outputs=...)`` (see :mod:`paper_repro.scenarios.suite`; the context is
+:mod:`paper_repro.scenarios.context`).  :func:`registry` imports every module of this package (so
+a new scenario is one new file) and returns the filled suite; every table of the suite (figures,
+sweep jobs, ``--robot`` plan) is derived from it.
 """
 from __future__ import annotations
 

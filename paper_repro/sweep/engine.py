@@ -12,9 +12,10 @@ Cache: ``DIR/sweep/cache/<code version>/<job>/<projection id>.json``, one file p
 computation, written atomically (temporary file + ``os.replace``) in the parent as each
 result arrives, so an interrupted or extended sweep resumes without recomputing.  The code
 version is a hash of every source file the measured numbers depend on: ``core/``,
-``backends/``, ``paper_repro/scenarios/``, ``measure.py``, ``calibration.py``, the calibration
-file, and the sweep's ``apply.py``, ``laws.py`` and this module (not the tests; verdicts are
-recomputed from the cached numbers on every run, so claims.csv is not part of it).
+``backends/``, ``paper_repro/scenarios/``, ``measure.py``, ``calibration.py``, ``removal.py``,
+``robot_task.py``, the calibration file, and the sweep's ``apply.py``, ``laws.py`` and this module
+(not the tests; verdicts are recomputed from the cached numbers on every run, so claims.csv is not
+part of it).
 
 Rows hold metric values only (computed on the in-memory traces; the full run's CSV traces
 are rounded to 10 significant digits, so the last digits can differ from ``results/``).
@@ -81,7 +82,7 @@ def jobs_for(backends, with_literal_only=True) -> list[str]:
 #: what the measured numbers depend on (the verdict side, claims.csv and the report code, is not cached)
 _CODE = ("core", "backends", "paper_repro/scenarios", "paper_repro/measure.py", "paper_repro/calibration.py",
          "paper_repro/data/calibration.json", "paper_repro/sweep/apply.py", "paper_repro/sweep/laws.py",
-         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py")
+         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py", "paper_repro/removal.py")
 
 
 def code_version(root: Path = ROOT) -> str:
