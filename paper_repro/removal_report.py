@@ -11,11 +11,10 @@ import math
 import os
 from pathlib import Path
 
-import pandas as pd
-
 import backends
 from core.errors import InvalidParameter
 from core.process import PROFILE_METRICS, apply_roughness_hook
+from paper_repro.measure import read_trace, trace_file
 from paper_repro.removal import BAND, CONTROLLERS, PARAMS, STATS, T_NOTE
 
 __all__ = ["PAPER_RA", "HOOK_ENV", "roughness_hook", "summary", "write_table", "report_lines", "draw"]
@@ -42,8 +41,13 @@ def roughness_hook():
 
 
 def _read(out, name):
-    p = Path(out) / "traces" / f"{name}.csv"
-    return pd.read_csv(p) if p.exists() else None
+    """The stored trace ``name`` (the run's parquet; a legacy CSV of older results), or None.
+    (Read only ``.csv`` until issue 23: the parquet traces were never found, so removal.csv, the figure and
+    the REPORT.md section were silently missing.)"""
+    for p in (Path(out) / "traces" / trace_file(name), Path(out) / "traces" / f"{name}.csv"):
+        if p.exists():
+            return read_trace(p)
+    return None
 
 
 def _runs(out):
