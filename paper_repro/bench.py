@@ -25,6 +25,7 @@ from core._io import write_json
 from paper_repro import calibration, scenarios
 from paper_repro.measure import evaluate, trace_file, write_trace
 from paper_repro.pipeline import plan
+from paper_repro.scenarios.context import RunContext
 
 __all__ = ["bench_jobs", "startup", "main"]
 
@@ -39,7 +40,7 @@ def bench_jobs(figures=None, backend_names=None) -> list[dict]:
         for mod, be, part in plan(figures, backend_names):
             s0 = runner.STATS["steps"], force1d.STATS["steps"]
             t0 = time.perf_counter()
-            res = scenarios.module(mod).run(be, part, {"cal": cal})
+            res = scenarios.registry()[mod].run(be, part, RunContext(cal=cal))
             t1 = time.perf_counter()
             stored = {name: write_trace(df, tmp / trace_file(name)) for name, df in res.traces.items()}
             t2 = time.perf_counter()
