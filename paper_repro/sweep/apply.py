@@ -45,11 +45,11 @@ xd_entry       ``stiffness``: :class:`paper_repro.sweep.laws.StiffnessEntry` (1-
 conv13         ``NFTSMCParams.convention`` of the NFTSMC (Figs. 8-9 and the 6-DOF press)
 nftsmc_fig8    ``NFTSMCParams`` m, n, h (Figs. 8-9 and the press)
 smc_baseline   ``SMCParams``: ``switching_gain`` c = 5, h = 6; ``slope`` c = 6, h = 0.5
-fig8_metric    ``ctx["fig8_metric"]`` of Figs. 8-9 (what the three convergence claims measure)
-fig8_trajectory ``ctx["fig8_trajectory"]`` of Figs. 8-9 (sinusoid, regulation, grinding path)
-dob_gain       ``Y20``: ``DOBParams()``; ``betaB``: ``ctx["dob_beta"] = B``, the scenario takes
+fig8_metric    ``Fig8Reading.metric`` of Figs. 8-9 (what the three convergence claims measure)
+fig8_trajectory ``Fig8Reading.trajectory`` of Figs. 8-9 (sinusoid, regulation, grinding path)
+dob_gain       ``Y20``: ``DOBParams()``; ``betaB``: the reading's ``dob_beta = B``, the scenario takes
                ``DOBParams.from_bounds`` along its own reference (Figs. 8-9 and the press)
-control_rate_6dof ``ctx["press_dt"]`` of the press: 1e-3 s (1kHz) or 2e-4 s (5kHz)
+control_rate_6dof ``Fig10Reading.press_dt`` of the press: 1e-3 s (1kHz) or 2e-4 s (5kHz)
 ============== ========================================================================
 """
 from __future__ import annotations
