@@ -25,7 +25,11 @@ import math
 import sys
 from pathlib import Path
 
-from backends._profiles import PROFILES, SEP, check, plant_name
+import backends
+from backends._profiles import PROFILES, SEP, UnknownProfile, check, plant_name
+from core.errors import HfpcError
+from paper_repro import _cli_checks as chk
+from paper_repro._cli_checks import positive_jobs
 
 __all__ = ["add_parser", "parse_profiles", "expand", "profile_table", "write_table", "section", "main_profiles",
            "PROFILE_FIGURES", "TABLE_COLUMNS"]
@@ -46,8 +50,6 @@ def parse_profiles(text) -> list[str]:
             if p and check(p) not in out:
                 out.append(p)
     if not out:
-        from backends._profiles import UnknownProfile
-
         raise UnknownProfile("--profile", text, "one or more of " + ", ".join(PROFILES) + " (comma-separated)")
     return out
 
@@ -56,8 +58,6 @@ def expand(engines, profiles) -> tuple[list[str] | None, list[str]]:
     """(plant names to run, notes).  ``engines`` None = every installed plant.
 
     ``profiles == ["normalised"]`` (or None) returns ``engines`` unchanged (the default run)."""
-    import backends
-
     if not profiles or list(profiles) == ["normalised"]:
         return engines, []
     names, notes = [], []
@@ -89,8 +89,6 @@ def _f(v) -> float:
 
 def profile_table(rows, cross=None, errors=()) -> list[dict]:
     """Per (claim, variant) over the 6-DOF plants x profiles of claims.csv rows (see module doc)."""
-    import backends
-
     six = set(backends.registered())
     groups: dict = {}
     for r in rows:
@@ -185,8 +183,6 @@ def _sens(r) -> str:
 
 def add_parser(sub) -> None:
     """The ``profiles`` subcommand of ``python -m paper_repro``."""
-    from paper_repro._cli_checks import positive_jobs
-
     pp = sub.add_parser("profiles", help="the claims across engines x profiles into OUT/profiles.csv (+ OUT/profiles/)",
                         description="Run the 6-DOF scenarios on every installed engine under every engine profile "
                                     "into OUT/profiles/ and write the profile table OUT/profiles.csv and .md; "
@@ -207,8 +203,6 @@ def main_profiles(a) -> int:
     import time
 
     from core._io import output_lock
-    from core.errors import HfpcError
-    from paper_repro import _cli_checks as chk
 
     t0 = time.perf_counter()
     try:
@@ -216,8 +210,6 @@ def main_profiles(a) -> int:
         engines = chk.check_backends(a.backend)
         names, notes = expand(engines, profiles)
         if names is None:
-            import backends
-
             names = backends.available()
         out = chk.check_out_dir(a.out)  # a file, or a path under a file: one line, before any job
         out.mkdir(parents=True, exist_ok=True)
@@ -241,7 +233,7 @@ def main_profiles(a) -> int:
 def _profiles(a, out, profiles, names, notes, reuse, run_names, main_rows, t0) -> int:
     import time
 
-    from paper_repro import _cli_checks as chk
+    # why: the CLI imports this module to build its parser; the pipeline (numba kernels) loads only for a run
     from paper_repro.pipeline import run_all
 
     if reuse:  # the main run's rows are the normalised profile: do not run them again
@@ -266,6 +258,7 @@ def _profiles(a, out, profiles, names, notes, reuse, run_names, main_rows, t0) -
     wall = time.perf_counter() - t0
     write_table(out, profile_table(rows, cross, errors), wall, notes, profiles)
     if (out / "REPORT.md").is_file() and (out / "run.json").is_file():
+        # why: the CLI imports this module to build its parser; the pipeline (numba kernels) loads only for a run
         from paper_repro import report
 
         report.rewrite(out)

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import sys
 
+from core.errors import HfpcError
+from paper_repro._cli_checks import CliError
+
 __all__ = ["add_parser", "main"]
 
 
@@ -51,7 +54,8 @@ def add_parser(sub) -> None:
 
 
 def main(a) -> int:
-    from core.errors import HfpcError, InvalidParameter
+    # why: `python -m paper_repro --help` builds this parser; the sweep (dask, numba) loads only to run
+    from core.errors import InvalidParameter
     from paper_repro._cli_checks import sigterm_as_interrupt
     from paper_repro.sweep.run import PLANTS, run_sweep
 
@@ -63,7 +67,6 @@ def main(a) -> int:
         if a.axes is not None and not _list(a.axes):
             raise InvalidParameter("axes", a.axes, "comma-separated axis names of paper_repro/space.toml")
         if a.robot is not None or a.tool_frame is not None or a.task_scale is not None:  # your own arm
-            from paper_repro._cli_checks import CliError
             from paper_repro.robot_task import load_robot
 
             if a.robot is None or a.tool_frame is None:

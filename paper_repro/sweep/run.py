@@ -35,9 +35,13 @@ import pandas as pd
 from core._io import WouldLose, staged, write_json
 from core._validate import check_int
 from core.errors import InvalidParameter
+from paper_repro import calibration
 from paper_repro.executor import _seconds, check_address
+from paper_repro.robot_plan import preflight, sweep_jobs
+from paper_repro.robot_task import label_frame, sweep_note  # --robot: name the robot, label "other-robot:"
 from paper_repro.sweep import engine, verdicts
 from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
+from paper_repro.sweep.report import sweep_section
 from paper_repro.sweep.space import (
     AVIC_AXES,
     CALSET_FILE,
@@ -120,7 +124,8 @@ def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0, f
 
 def estimate(cache_root: Path, todo, workers: int) -> tuple[float, str]:
     """(seconds, where the per-job costs come from) for the runs ``todo`` on ``workers`` workers: the mean
-    measured run time per job of every entry under the cache root (any code version), else engine._COST."""
+    measured run time per job of every entry under the cache root (any code version), else the declared
+    cost (``engine._cost``)."""
     from paper_repro.sweep.cache import entry_problem
 
     measured: dict = {}
@@ -135,7 +140,7 @@ def estimate(cache_root: Path, todo, workers: int) -> tuple[float, str]:
     total, n_measured = 0.0, 0
     for t in todo:
         c = measured.get(t.job)
-        total += sum(c) / len(c) if c else engine._COST.get(t.job, 1.0)
+        total += sum(c) / len(c) if c else engine._cost(t.job)
         n_measured += bool(c)
     src = (f"measured run times of {sum(len(v) for v in measured.values())} cached runs" if n_measured == len(todo)
            else f"measured run times for {n_measured} of {len(todo)} runs, declared costs for the others")
@@ -221,15 +226,11 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     job_list = engine.jobs_for(plants, with_literal_only)
     skipped = []
     if robot is not None:  # --robot: only the jobs that run on another arm; homes solved now (robot_task.py)
-        from paper_repro.robot_task import preflight, sweep_jobs
-
         job_list, skipped = sweep_jobs(job_list, engine.JOB_PARTS)
         robot = preflight(robot, {engine.JOB_PARTS[j][0] for j in job_list})
     per_reading, not_run = engine.plan_tasks(space, readings, job_list)
     d = out / "sweep"
     _refuse_shrink(d, readings, force)
-    from paper_repro import calibration
-
     cal = calibration.load()
     version = engine.code_version()
     with staged(d, force=force, what="paper_repro sweep", carry=("cache",)) as st:
@@ -295,8 +296,6 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
                          "not_run_on": ";".join(sorted(blocked.get(r.rid, ())))})
         _csv(pd.DataFrame(rows, columns=["reading_id", *space.names, "design", "n_axes_changed", "not_run_on"]),
              w / "readings.csv")
-        from paper_repro.robot_task import label_frame  # --robot: name the robot, label the verdicts "other-robot:"
-
         _csv(label_frame(cbr, robot), w / "claims_by_reading.csv")
         _csv(label_frame(rob, robot), w / "robust.csv")
         _csv(label_frame(sens, robot), w / "sensitivity.csv")
@@ -324,12 +323,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         meta["history"] = history + [{k: meta[k] for k in ("design", "n_readings", "tasks", "cached", "computed",
                                                            "workers", "seconds_total", "code_version")}]
         write_json(w / "meta.json", meta, default=str)
-        from paper_repro.sweep.report import sweep_section
-
         text = sweep_section(out, folder=w)
         if robot is not None:
-            from paper_repro.robot_task import sweep_note
-
             text = sweep_note(meta) + text
         (w / "SWEEP.md").write_text(text)
         st.commit()
