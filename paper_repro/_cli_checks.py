@@ -117,6 +117,14 @@ def coverage_of(out: Path) -> set[str]:
         return set()
 
 
+OWN_RESULTS = REPO_RESULTS.with_name("results-run")  # where a default run that cannot recompute results/ writes
+
+
+def would_shrink(out: Path, planned) -> bool:
+    """True when ``out`` holds results of jobs ``planned`` does not run (replacing it would lose them)."""
+    return bool(coverage_of(out) - {"/".join(j[:3]) for j in planned})
+
+
 def refuse_shrinking(out: Path, planned: list[tuple[str, str, str]], force: bool) -> None:
     """Refuse to replace a results folder that covers jobs this run does not run, unless ``--force``."""
     out = Path(out)

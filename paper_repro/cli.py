@@ -30,7 +30,8 @@ def _run(a) -> int:
     from paper_repro.pipeline import plan, run_all
 
     try:
-        out = chk.check_out_dir(a.out)
+        explicit = a.out is not None
+        out = chk.check_out_dir(a.out if explicit else "results")
         requested = chk.check_backends(a.backend)
         robot = _robot(a)  # --robot/--tool-frame: your own arm (paper_repro/robot_task.py); None otherwise
         from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
@@ -46,7 +47,14 @@ def _run(a) -> int:
         if not todo:
             raise chk.CliError("the selection plans no job" + (" that runs on another arm (the skipped jobs are "
                                                                "listed above)" if robot else ""))
+        if not explicit and not a.force and chk.would_shrink(out, todo):
+            # the default run never destroys the committed results: it writes a folder of its own
+            out = chk.check_out_dir(str(chk.OWN_RESULTS))
+            print(f"note: this run does not recompute everything {chk.REPO_RESULTS.name}/ holds (a base install or a "
+                  f"subset); writing {out}/ instead and comparing it with the committed results")
         chk.refuse_shrinking(out, todo, a.force)
+        committed = chk.REPO_RESULTS / "claims.csv"
+        compare = chk.read_claims_csv(committed) if committed.is_file() else None  # read now: may be replaced
         baseline = None
         if a.check:
             bpath = Path(a.baseline) if a.baseline else chk.REPO_RESULTS / "claims.csv"
@@ -62,7 +70,9 @@ def _run(a) -> int:
         print(f"WARNING: {calibration.CAL_FILE} is stale for the {conv!r} convention: {why}", file=sys.stderr)
     chk.sigterm_as_interrupt()
     try:
-        s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet, robot=robot)
+        s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet, robot=robot,
+                    baseline=None if robot is not None else (baseline if baseline is not None else compare),
+                    baseline_name=str(a.baseline or committed))
     except KeyboardInterrupt:
         print("interrupted: nothing written (the temporary folder was removed)", file=sys.stderr)
         return 130
@@ -72,6 +82,8 @@ def _run(a) -> int:
     print(f"wrote {out}/ : {s['counts']}")
     for e in s["errors"]:
         print("ERROR in", e[0], "\n", e[1], file=sys.stderr)
+    if s.get("compared_with"):
+        print(s["compared_with"]["line"] + (f" (listed in {out / 'CHANGES.csv'})" if s["changes"] else ""))
     print(f"wall time {s['wall']:.1f} s (jobs={a.jobs})")
     print(f"next: read {out / 'REPORT.md'} (verdicts and causes); every number is in {out / 'claims.csv'}")
     if s["errors"]:
@@ -91,7 +103,7 @@ def _robot(a):
         raise chk.CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
     if a.check:
         raise chk.CliError("--check compares with the project arm's verdicts; it does not apply to --robot")
-    if a.out == "results" or Path(a.out).resolve() == chk.REPO_RESULTS.resolve():
+    if a.out in (None, "results") or Path(a.out).resolve() == chk.REPO_RESULTS.resolve():
         raise chk.CliError("a --robot run does not write results/ (the project arm's results): pass --out DIR")
     from paper_repro.pipeline import robot_skipped
     from paper_repro.robot_task import load_robot
@@ -110,7 +122,7 @@ def _run_reading(a) -> int:
     from paper_repro.sweep.best_run import run_reading
 
     try:
-        out = chk.check_out_dir("results/best" if a.out == "results" else a.out)
+        out = chk.check_out_dir("results/best" if a.out in (None, "results") else a.out)
         if out.resolve() == chk.REPO_RESULTS.resolve():
             raise chk.CliError("--reading writes a run under one sweep reading; it never replaces the literal "
                                "results/ (give another --out; the default is results/best)")
@@ -152,7 +164,7 @@ def _check(a, out, s, requested, todo, baseline, stale) -> int:
     fails += [f"requested plant {b} produced no row" for b in chk.missing_plants(requested, rows)]
     fails += [f"{c}: registered simulable claim of a scenario that ran, but no row"
               for c in chk.missing_claim_rows(rows, todo)]
-    fails += chk.compare_to_baseline(rows, baseline, todo)
+    fails += [f"{c.what}: {c.key}: {c.a or '-'} -> {c.b or '-'} ({c.detail})" for c in s["changes"]]  # paper_repro diff
     fails += [f"calibration.json is stale ({conv})" for conv in stale]
     for f in fails:
         print(f"CHECK FAILED: {f}", file=sys.stderr)
@@ -238,9 +250,10 @@ def main(argv=None) -> int:
     r.add_argument("--backend", nargs="+", action="extend",
                    help="6-DOF backends, repeatable (default: every installed one); an unknown or "
                         "uninstalled one is an error")
-    r.add_argument("--out", default="results",
-                   help="results folder to write (default: results); replaced atomically when the run ends. "
-                        "A folder holding results of jobs this run does not run is refused unless --force")
+    r.add_argument("--out", default=None,
+                   help="results folder to write (default: results, or results-run/ when this run cannot recompute "
+                        "everything results/ holds); replaced atomically when the run ends. An explicit --out "
+                        "holding results of jobs this run does not run is refused unless --force")
     r.add_argument("--force", action="store_true",
                    help="replace --out even if it holds results of plants/figures this run does not run")
     r.add_argument("--jobs", type=_jobs, default=1, help="worker processes, an integer >= 1 (default: 1)")
@@ -276,7 +289,16 @@ def main(argv=None) -> int:
     _add_sweep(sub)
     from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
     _add_profiles(sub)
+    d = sub.add_parser("diff", help="compare two results folders row by row (exit 1 when anything differs)")
+    d.add_argument("a")
+    d.add_argument("b")
+    d.add_argument("--csv", metavar="FILE")
+    d.add_argument("--sweep", action="store_true", help="compare the sweep tables (claims_by_reading, robust)")
     a = p.parse_args(argv)
+    if a.cmd == "diff":
+        from paper_repro.diff import main as _diff
+
+        return _diff([a.a, a.b, *(["--csv", a.csv] if a.csv else []), *(["--sweep"] if a.sweep else [])])
     if a.cmd in ("sweep", "profiles"):
         return a.func(a)
     return {"run": _run, "list": _list, "report": _report, "calibrate": _calibrate}[a.cmd](a)

@@ -265,9 +265,12 @@ def write_trace(df: pd.DataFrame, path, metadata: dict | None = None) -> pd.Data
 
 
 def read_trace(path) -> pd.DataFrame:
-    """A stored trace (``.parquet``, or ``.csv`` / ``.csv.gz`` of older results)."""
+    """A stored trace (``.parquet``, float64 columns, delta traces decoded: paper_repro.trace_store.read; or
+    ``.csv`` / ``.csv.gz`` of older results)."""
     import os
 
     if os.fspath(path).endswith(".parquet"):
-        return pd.read_parquet(path)
+        from paper_repro.trace_store import read
+
+        return read(path)
     return pd.read_csv(path)

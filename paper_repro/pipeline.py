@@ -13,9 +13,10 @@ import time
 import traceback
 from pathlib import Path
 
-from paper_repro import calibration, scenarios
+from paper_repro import calibration, manifest, scenarios, trace_store
 from paper_repro.executor import Executor, make_executor
-from paper_repro.measure import evaluate, trace_file, write_trace
+from paper_repro.manifest import stride_of
+from paper_repro.measure import evaluate, trace_file
 from paper_repro.registry import load_claims
 from paper_repro.verdict import judge, tolerance_text
 
@@ -79,13 +80,14 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 
 def _worker(args):
-    mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
+    mod, be, part, tracedir, cal, robot, reading, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else ({"cal": cal} if robot is None else {"cal": cal, "robot": robot})
         res = scenarios.registry()[mod].run(be, part, ctx)
-        meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
-        stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
+        meta = trace_store.provenance(mod, be, part, ctx, reading)
+        stored = {name: trace_store.write(df, Path(tracedir) / trace_file(name), meta, stride_of(name, mod))
+                  for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
@@ -186,7 +188,8 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
-            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None) -> dict:
+            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
+            reading: str = "literal", baseline=None, baseline_name: str = "") -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -195,7 +198,9 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     remote cluster needs ``out``'s folder on a shared file system), or an
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
     ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
-    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
+    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading); ``reading``: its id, in
+    every trace's provenance.  Before the swap the folder is checked against the scenarios' manifest
+    (``paper_repro.manifest``): a missing promised output fails the run (``MissingOutput``).
     """
     out = Path(out)
     t_start = time.perf_counter()
@@ -215,7 +220,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
+    args = [(mod, be, part, str(tmp / "traces"), cal, robot, reading, *ctx) for mod, be, part, *ctx in todo]
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
@@ -223,6 +228,9 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
             if own:
                 ex.close()
         results.sort(key=lambda r: r["job"])
+        import backends as _backends
+
+        trace_store.delta_pass(tmp / "traces", [b for b in _backends.registered() if b != "reference"])
         rows = claim_rows(results, robot=robot)
         results += coverage_errors(results)
         from paper_repro import figures as figmod
@@ -230,12 +238,14 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
 
         figmod.make_all(tmp, rows)
         wall = time.perf_counter() - t_start
-        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs)
+        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs, baseline, baseline_name)
         if robot is not None:
             from paper_repro.robot_task import write_robot_outputs
 
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
+        if not summary["errors"]:  # a failed job already fails the run; its outputs are not promised
+            manifest.require(tmp)
         # swap the finished folder in (never leaves a half-written results/)
         old = None
         if out.exists():

@@ -233,8 +233,14 @@ def add_outputs(r, backend: str, runs: dict, task, model, *, quiet_start: float,
 
 
 def _read(out, name):
-    p = Path(out) / "traces" / f"{name}.csv"
-    return pd.read_csv(p) if p.exists() else None
+    """A stored profile trace through the project's one trace reader (any stored format), or None."""
+    from paper_repro.measure import read_trace, trace_file
+
+    for fname in (trace_file(name), f"{name}.csv"):  # the run's format first, then older results' CSV
+        p = Path(out) / "traces" / fname
+        if p.exists():
+            return read_trace(p)
+    return None
 
 
 def _runs(out):

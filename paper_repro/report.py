@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 
 from paper_repro import calibration, removal
-from paper_repro.audit import audit
 
 __all__ = ["write_all", "rewrite", "CLAIM_COLUMNS", "headline_counts", "distinct_rows"]
 
@@ -201,7 +200,22 @@ def _versions() -> dict:
     return v
 
 
-def write_all(out: Path, rows, results, cal, wall, jobs) -> dict:
+def changes_since(rows, baseline, ran=None) -> list:
+    """``paper_repro.diff`` changes from ``baseline`` (claims rows of the committed run) to ``rows``, over the
+    (scenario module, plant) pairs this run ran (``ran``; None: every row)."""
+    from paper_repro._cli_checks import _module
+    from paper_repro.diff import diff_rows
+    from paper_repro.registry import load_claims
+
+    if baseline is None:
+        return []
+    mod = {c.claim_id: _module(c.scenario) for c in load_claims()}
+    keep = (lambda r: True) if ran is None else (lambda r: (mod.get(r["claim_id"]), r["backend"]) in ran
+                                                 or r["backend"] == "none")
+    return diff_rows([r for r in baseline if keep(r)], [r for r in rows if keep(r)])
+
+
+def write_all(out: Path, rows, results, cal, wall, jobs, baseline=None, baseline_name="") -> dict:
     out = Path(out)
     _write(out / "claims.csv", _csv(rows, CLAIM_COLUMNS))
     cs = cross_sim(results, out)
@@ -236,11 +250,21 @@ def write_all(out: Path, rows, results, cal, wall, jobs) -> dict:
            "removal": removal.summary(out)}
     if unmeasured:
         run["not_measured"] = unmeasured
+    ran = {tuple(j.split("/")[:2]) for j in secs if not j.startswith("claims/")}
+    changes = changes_since(rows, baseline, ran)
+    if baseline is not None:
+        from paper_repro.diff import summary_line, to_csv
+
+        run["compared_with"] = {"baseline": baseline_name, "line": summary_line(changes, baseline_name, out),
+                                "n_changes": len(changes)}
+        _write(out / "CHANGES.csv", to_csv(changes))
     _write(out / "run.json", json.dumps(run, indent=2, sort_keys=True) + "\n")
-    _write(out / "REPORT.md", _with_sweep(render(rows, run, cal), out))
+    _write_report(out, rows, run, cal, changes)
     counts = headline_counts(rows)
+    summary_changes = changes
     unexpected = [r for r in rows if r["expected"] == "reproduced" and r["verdict"] != "reproduced"]
-    return {"counts": counts, "errors": errors, "unexpected": unexpected}
+    return {"counts": counts, "errors": errors, "unexpected": unexpected, "changes": summary_changes,
+            "compared_with": run.get("compared_with")}
 
 
 def rewrite(out: Path) -> None:
@@ -249,7 +273,23 @@ def rewrite(out: Path) -> None:
         rows = list(csv.DictReader(f))
     with open(out / "run.json") as f:
         run = json.load(f)
-    _write(out / "REPORT.md", _with_sweep(render(rows, run, calibration.load()), out))
+    changes = []
+    if (out / "CHANGES.csv").is_file():
+        from paper_repro.diff import Change
+
+        with open(out / "CHANGES.csv", newline="") as f:
+            changes = [Change(**r) for r in csv.DictReader(f)]
+    _write_report(out, rows, run, calibration.load(), changes)
+
+
+def _write_report(out: Path, rows, run, cal, changes) -> None:
+    """REPORT.md (one screen of headline, key claims and changes, then the shorter sections), CLAIMS.md (the
+    full claim ledger) and DETAILS.md (calibration, Table 1, audit, scenario choices)."""
+    from paper_repro.report_pages import claims_page, details_page, front_page
+
+    _write(out / "REPORT.md", _with_sweep(front_page(rows, run, changes, out), out))
+    _write(out / "CLAIMS.md", claims_page(rows, run, out))
+    _write(out / "DETAILS.md", _with_engine(details_page(rows, run, cal), out))
 
 
 def _engine_sections(out: Path) -> str:
@@ -273,18 +313,19 @@ def _with_sweep(text: str, out: Path) -> str:
 
     note = reading_section(out)
     text = text.replace("\n", "\n\n" + note, 1) if note else text
-    eng = _engine_sections(out)
-    key = "\n## Every claim row"
-    if eng:
-        text = text[:text.index(key)] + eng + text[text.index(key):] if key in text else text + eng
     sec = _sweep_section(out)
-    key = "\n## Verdicts per plant"
+    key = "\n## Material removal"
     if not sec:
         return text
     if key in text:
         i = text.index(key)
         return text[:i] + sec + text[i:]
     return text + sec
+
+
+def _with_engine(text: str, out: Path) -> str:
+    """DETAILS.md with the engine-profile and speed-accuracy sections appended (when ``out`` holds them)."""
+    return text + _engine_sections(out)
 
 
 def _sweep_section(out: Path) -> str:
@@ -304,98 +345,7 @@ def _flag(consistent) -> str:
 
 
 def render(rows, run, cal) -> str:
-    from paper_repro.scenarios.common import rnn_table
+    """The report's text without a results folder: front page then details (``paper_repro.report_pages``)."""
+    from paper_repro.report_pages import details_page, front_page
 
-    L = ["# Reproduction report: Wei et al. 2026, Sci Rep 16:4190", "",
-         f"Generated by `python -m paper_repro run --jobs {run['jobs']}`; wall time **{run['wall_seconds']:.1f} s**.",
-         "Every row of `claims.csv` names the trace CSV and column(s) it was computed from, and the recipe "
-         "(core.metrics function + arguments) that recomputes it.", ""]
-    if run.get("robot"):  # a --robot run: which robot, how to read its verdicts (paper_repro/robot_task.py)
-        from paper_repro.robot_task import report_lines
-
-        L += report_lines(run)
-    hc = headline_counts(rows)
-    L += ["## Headline", "",
-          f"Distinct validation results: **{hc['reproduced']} reproduced**, {hc['deviates']} deviate, "
-          f"{hc['not-simulable']} not simulable. Calibration rows are not counted; a claim whose rows are identical on "
-          "every 6-DOF plant (same value and verdict, as the shared analytic contact makes them) counts once.", ""]
-    prim = [r for r in rows if r["variant"] in ("primary", "") and r["role"] not in _CAL_ROLES
-            and not r.get("source", "").lower().startswith("ours")]  # the suite's own sanity checks
-    backs = sorted({r["backend"] for r in prim})
-    L += ["## Verdicts per plant (primary variant, calibration rows excluded)", "",
-          "| plant | reproduced | deviates | not-simulable |", "|---|---|---|---|"]
-    for b in backs:
-        rb = [r for r in prim if r["backend"] == b]
-        L.append(f"| {b} | " + " | ".join(str(sum(r['verdict'] == v for r in rb))
-                                          for v in ("reproduced", "deviates", "not-simulable")) + " |")
-    L += ["", "Plants: `model` = closed forms / double integrator; `force1d` = the 1-DOF normal-direction force "
-          "plant (backends/reference/force1d.py); the others are the 6-DOF plants (same controller code).", ""]
-    varis = sorted({r["variant"] for r in rows if r["variant"] not in ("primary", "")})
-    if varis:
-        L += ["## Variants (gain convention, step vs ramp)", "", "| variant | plant | reproduced | deviates |",
-              "|---|---|---|---|"]
-        for v in ["primary", *varis]:
-            for b in backs:
-                rv = [r for r in rows if r["variant"] == v and r["backend"] == b and r["role"] == "validate"]
-                if rv and (v != "primary" or b in ("force1d", "reference")):
-                    L.append(f"| {v} | {b} | {sum(r['verdict'] == 'reproduced' for r in rv)} | "
-                             f"{sum(r['verdict'] == 'deviates' for r in rv)} |")
-        L += ["", "Counts over validation claims only. Primary = what the paper literally says (Gamma = P^-1 in (57), "
-              "ideal steps in Fig. 10, literal K1/K2 multipliers in (13)).", ""]
-    L += ["## Calibration split", "", "Calibrated on (and only on): " + ", ".join(f"`{k}` = {v}" for k, v in
-                                                                               cal["subset"].items()) + ".",
-          f"Objective: {cal['objective_definition']}; exhaustive grid {cal['grid']}; fixed {cal['fixed']}. "
-          f"Recompute: `{cal['command']}`.", "",
-          "| convention | b | k | x_e0 | k_e0 | objective | max [N] | settling [s] |",
-          "|---|---|---|---|---|---|---|---|"]
-    for conv, c in cal["conventions"].items():
-        L.append(f"| {conv} | {c['b']} | {c['k']} | {c['x_e0']} | {c.get('k_e0', 3000.0)} | {c['objective']:.4g} | "
-                 f"{c['max']:.4g} | "
-                 f"{c['settling']:.4g} |")
-    for conv, why in cal.get("stale", {}).items():
-        L.append(f"| {conv} | **STALE** | | | | recomputed {why['recomputed_objective']:.4g} | "
-                 f"{why['recomputed_max']:.4g} | {why['recomputed_settling']:.4g} |")
-    if cal.get("stale"):
-        L += ["", "**The calibration file is stale**: the stored objective does not match the one recomputed at the "
-              "stored point (or the point is off the grid); run `python -m paper_repro calibrate`."]
-    cal_ids = sorted({r["claim_id"] for r in rows if r["role"].startswith("calibrate")})
-    L += ["", f"Calibration claims (never used to validate): {', '.join(cal_ids)}. Every other simulable claim "
-          "validates. Not calibrated (a-priori defaults): NFTSMC m = n = 5, h = kappa = 0.5, phi = 0.01; DOB Y = 20 I; "
-          "SMC c = 5; the network (Table 1).", ""]
-    L += ["## Table 1 (lost in the paper): the network parameters we use (ours)", "", "| parameter | value |",
-          "|---|---|"]
-    for k, v in rnn_table(cal).items():
-        L.append(f"| {k} | {v} |")
-    L += ["", "## Audit of the paper's own numbers", "", "| item | statements | computed | consistent | comment |",
-          "|---|---|---|---|---|"]
-    for a in audit():
-        L.append(f"| {a['item']} | {a['statements']} | {a['computed']} | {_flag(a['consistent'])} | "
-                 f"{a['comment']} |")
-    L += ["", "## Scenario choices", ""]
-    for k, v in sorted(run["choices"].items()):
-        L.append(f"- **{k}**: {v}")
-    if run.get("n_clipped_fig7"):
-        L.append(f"- Fig. 7 clipped singular evaluations: {run['n_clipped_fig7']}")
-    L += ["", "## Every claim row", "", "| claim | plant | variant | paper | measured | tol | verdict | expected | "
-          "trace:signal |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        tr = f"[{r['trace']}]({r['trace']}):`{r['signal'][:40]}`" if r["trace"] else ""
-        L.append(f"| {r['claim_id']} | {r['backend']} | {r['variant']} | {_num(r['paper_value'])} {r['unit']} | "
-                 f"{_num(r['measured'])} | {r['tolerance']} | **{r['verdict']}** | {r['expected']} | {tr} |")
-    notes = {r["claim_id"]: r["note"] for r in rows if r["note"]}
-    if notes:
-        L += ["", "## Causes and notes", ""]
-        for k, v in notes.items():
-            L.append(f"- `{k}`: {v}")
-    L += removal.report_lines(run.get("removal", []))
-    L += ["", "## Figures", ""]
-    figdir = Path("figures")
-    for name, what in FIGURE_FILES:
-        L.append(f"- [{name}]({figdir / (name + '.png')}): {what}")
-    L += ["", "Paper figures without a simulated counterpart:", ""]
-    L += [f"- {fig}: {why}" for fig, why in NO_COUNTERPART]
-    L += ["", "## Versions", "", ", ".join(f"{k} {v}" for k, v in sorted(run["versions"].items())),
-          "", "Job times (s): " + ", ".join(f"{k} {v}" for k, v in sorted(run["job_seconds"].items()))]
-    if run["errors"]:
-        L += ["", "## ERRORS", "", *[f"- {e}" for e in run["errors"]]]
-    return "\n".join(L) + "\n"
+    return front_page(rows, run, [], None) + "\n" + details_page(rows, run, cal)

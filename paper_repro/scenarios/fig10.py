@@ -31,6 +31,7 @@ import pandas as pd
 
 from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, run_force_1d
 from core.force.params import ContactParams
+from paper_repro.manifest import Outputs, Trace
 from paper_repro.scenarios import _fig10_theory
 from paper_repro.scenarios.common import Result, force_controller, initial_configuration, make_plant, place, robot_model
 from paper_repro.scenarios.suite import SUITE
@@ -180,8 +181,13 @@ def _measure_case(r, backend, variant, case, tr, t, scen):
         r.measure("fig10c.aic.ss_error_increase", backend, tr, ("f_aic", "f_aic_case_a"), "steady_state_error",
                   combine="diff", target=FD, window=0.2, **kw)
 
+TRACE_KINDS = ("a", "b", "c", "d", "all", "_sserr")  # fig10<kind>_<plant or part_shape>
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost={"inverse": 6.0, "direct": 6.0, "press": 7.0})
+
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost={"inverse": 6.0, "direct": 6.0, "press": 7.0},
+           outputs=Outputs(traces=(*(Trace(f"fig10{c}_{{part}}_*", on="force1d") for c in TRACE_KINDS),
+                                   *(Trace(f"fig10{c}_{{backend}}", on="6dof") for c in TRACE_KINDS),
+                                   Trace("fig10a_native_{backend}", on="engines")), figures=("fig10",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     if backend == "force1d":

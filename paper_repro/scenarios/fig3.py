@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from core import switching
+from paper_repro.manifest import Outputs
 from paper_repro.scenarios.common import Result
 from paper_repro.scenarios.suite import SUITE
 
@@ -22,7 +23,8 @@ def jobs(backends6):
     return [("model", "fig3")]
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.3)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.3,
+           outputs=Outputs(traces=("fig3_switching",), figures=("fig3",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     s = np.round(np.linspace(-1.0, 1.0, 20001), 12)

@@ -22,6 +22,7 @@ import pandas as pd
 
 from core.force.rnn_init import init_theta
 from core.force.rnn_kernels import rnn_config, rnn_forward
+from paper_repro.manifest import Outputs
 from paper_repro.scenarios.common import Result, force_controller
 from paper_repro.scenarios.suite import SUITE
 
@@ -52,7 +53,8 @@ def activation_curves(p, dt: float) -> pd.DataFrame:
     return pd.DataFrame({"t": x_grid, **{f"h_{i}": H[:, i] for i in range(p.n1)}})
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.5)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.5,
+           outputs=Outputs(traces=("fig5_activation",), figures=("fig5",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     dt = 2e-4  # the Fig. 10 step; the curves do not depend on it

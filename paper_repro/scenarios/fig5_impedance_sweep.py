@@ -19,6 +19,7 @@ import pandas as pd
 from backends.reference.force1d import ForcePlant1D, run_force_1d
 from core.force.controllers import BasicImpedanceController
 from core.force.params import ContactParams, ImpedanceParams
+from paper_repro.manifest import Outputs
 from paper_repro.scenarios.common import Result
 from paper_repro.scenarios.suite import SUITE
 
@@ -36,7 +37,8 @@ def _run(b, k, xd):
     return run_force_1d(ctrl, ForcePlant1D(contact=ContactParams(k_e=KE, b_e=0.0, x_e=XE)), FD, T, DT)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.6)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=0.6,
+           outputs=Outputs(traces=("fig5_impedance_sweep_force1d",), figures=("fig5_impedance_sweep",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     ideal = XE + FD / KE

@@ -11,6 +11,7 @@ import pandas as pd
 
 from core.params import NFTSMCParams
 from core.position.surfaces import KINDS, simulate_surface
+from paper_repro.manifest import Outputs, Trace
 from paper_repro.scenarios.common import Result
 from paper_repro.scenarios.suite import SUITE
 
@@ -23,7 +24,10 @@ def jobs(backends6):
     return [("model", "fig7")]
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=4.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=4.0,
+           outputs=Outputs(traces=(Trace("fig7_surfaces_literal", every=10),
+                                   Trace("fig7_surfaces_reciprocal", every=2)),
+                  figures=("fig7",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     for conv, variant in (("literal", "primary"), ("reciprocal", "reciprocal")):

@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from paper_repro.manifest import Outputs
 from paper_repro.scenarios.common import Result, joint_home, make_plant, robot_model
 from paper_repro.scenarios.suite import SUITE
 
@@ -138,7 +139,8 @@ def _controller(name, model, ctx=None, ref=None, dob=None):
     return DOBTrackingController(model, law, p, DOBParams() if dob is None else dob, ref)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=8.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=8.0,
+           outputs=Outputs(traces=("fig8_9_{backend}",), figures=("fig8", "fig9")))
 def run(backend, part, ctx) -> Result:
     from core.errors import InvalidParameter
     from core.plant_models import FrictionParams

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from paper_repro.manifest import Outputs, Trace
 from paper_repro.scenarios import fig8_9 as f89
 from paper_repro.scenarios import grinding as gr
 from paper_repro.scenarios.common import Result
@@ -91,7 +92,8 @@ def fig8_9_emax(df) -> np.ndarray:
     return _emax_deg(df[[f"q{j + 1}" for j in range(6)]].to_numpy() - qd_ref)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0,
+           outputs=Outputs(traces=("friction_fig8_9_{backend}", Trace("friction_grinding_{backend}", every=10))))
 def run(backend, part, ctx) -> Result:
     r = Result()
     cols: dict = {}

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from paper_repro import removal
+from paper_repro.manifest import Outputs, Trace
 from paper_repro.scenarios import grinding_metrics as gm
 from paper_repro.scenarios import grinding_setup as gs
 from paper_repro.scenarios.common import Result
@@ -73,7 +74,12 @@ def _emax(df):
     return e, np.max(np.abs(e), axis=1), np.sqrt(np.mean(e * e, axis=1))
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0,
+           outputs=Outputs(traces=("grinding_first_contact_{backend}", "grinding_avic_{backend}",
+                          Trace("grinding_controllers_{backend}", every=2), "grinding_variants_{backend}",
+                          "latency_{backend}", *(f"removal_{c}_{{backend}}" for c in ("basic", "aic", "avic"))),
+                  figures=("fig15", "fig16_17", "grinding_joint_error", "removal"), tables=("removal.csv",),
+                  sections=("Material removal",)))
 def run(backend, part, ctx) -> Result:
     from paper_repro.scenarios.common import robot_model
 

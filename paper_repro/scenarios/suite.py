@@ -53,6 +53,7 @@ class ScenarioSpec:
     run: Callable
     claims: frozenset[str]
     cost: Mapping[str, float] | float
+    outputs: object = None  # paper_repro.manifest.Outputs: what the scenario promises to write
 
     def cost_of(self, part: str) -> float:
         if isinstance(self.cost, Mapping):
@@ -68,7 +69,7 @@ class Suite:
     def __init__(self) -> None:
         self._specs: dict[str, ScenarioSpec] = {}
 
-    def add(self, *, figures, jobs, claims, cost) -> Callable:
+    def add(self, *, figures, jobs, claims, cost, outputs=None) -> Callable:
         figures = tuple(figures)
         if not figures or not all(isinstance(f, str) and f for f in figures):
             raise InvalidParameter("figures", figures, "a non-empty tuple of figure ids")
@@ -78,6 +79,11 @@ class Suite:
         if not all(isinstance(c, (int, float)) and c > 0 for c in costs):
             raise InvalidParameter("cost", cost, "a positive number of seconds, or {part: seconds}")
         claims = tuple(claims)
+        from paper_repro.manifest import NONE, Outputs
+
+        outputs = NONE if outputs is None else outputs
+        if not isinstance(outputs, Outputs):
+            raise InvalidParameter("outputs", outputs, "a paper_repro.manifest.Outputs")
 
         def deco(run: Callable) -> Callable:
             name = run.__module__.rsplit(".", 1)[-1]
@@ -86,7 +92,8 @@ class Suite:
             if name in self._specs and self._specs[name].run is not run:
                 raise RegistryError(f"scenario {name!r} registered twice")
             self._specs[name] = ScenarioSpec(name, figures, jobs, run, frozenset(claims),
-                                             MappingProxyType(dict(cost)) if isinstance(cost, Mapping) else cost)
+                                             MappingProxyType(dict(cost)) if isinstance(cost, Mapping) else cost,
+                                             outputs)
             return run
 
         return deco

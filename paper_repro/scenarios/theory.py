@@ -40,6 +40,7 @@ from core.params import DOBParams, NFTSMCParams
 from core.position import dob_init, dob_update
 from core.position._kernels import make_scratch, nftsmc_kernel
 from core.theory import layer_step_gain, nftsmc_reaching_time, sliding_time, surface_gain
+from paper_repro.manifest import Outputs, Trace
 from paper_repro.scenarios.common import Result
 from paper_repro.scenarios.suite import SUITE
 
@@ -199,7 +200,10 @@ def _estimator(r, convention, variant):
         "mean_abs_e_f_last_1s": float(np.mean(np.abs(ef[t >= EST_T - 1.0])))}
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=4.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=4.0,
+           outputs=Outputs(traces=(Trace("theory_reaching", every=2), "theory_sliding",
+                                   Trace("theory_observer", every=2), Trace("theory_gas", every=10),
+                                   Trace("theory_estimator_*", every=10))))
 def run(backend, part, ctx) -> Result:
     r = Result()
     _reaching(r)

@@ -134,7 +134,7 @@ def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, job
     stage_dir = Path(tempfile.mkdtemp(prefix=f".{out.name}.reading-", dir=out.parent))
     stage = stage_dir / "run"
     try:
-        summary = run_all(stage, figures, backend_names, jobs, progress, planned=planned)
+        summary = run_all(stage, figures, backend_names, jobs, progress, planned=planned, reading=reading.rid)
         info = {"reading_id": reading.rid, "deviations": space.deviations(reading), "reading": reading.as_dict(),
                 "source": source, "code_version": engine.code_version(), "applicability": applicability,
                 "jobs": ["/".join(map(str, j[:3])) for j in planned]}
@@ -142,8 +142,8 @@ def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, job
             json.dump(info, f, indent=2, sort_keys=True)
             f.write("\n")
         _add_reading_column(stage / "claims.csv", reading.rid)
-        report.rewrite(stage)  # REPORT.md with the reading section (report._with_sweep)
         info["shared_traces"] = share_traces(stage / "traces", Path(sweep_dir) / "traces")
+        report.rewrite(stage)  # REPORT.md with the reading section (report._with_sweep); links shared traces
         with open(stage / "reading.json", "w") as f:
             json.dump(info, f, indent=2, sort_keys=True)
             f.write("\n")
@@ -165,14 +165,14 @@ def share_traces(traces: Path, literal: Path) -> list[str]:
     name in the literal run's ``literal`` folder (the 6-DOF runs of a reading that moves only the 1-DOF
     plant, e.g.), and list them in ``traces/SHARED.json``; their claim rows read the same numbers from
     the literal trace.  A trace with a wall-clock column (latency) is always kept.  Returns the names."""
-    import pandas as pd
+    from paper_repro.measure import read_trace
 
     shared = []
     for f in sorted(Path(traces).glob("*.parquet")):
         g = Path(literal) / f.name
         if not g.is_file():
             continue
-        a, b = pd.read_parquet(f), pd.read_parquet(g)
+        a, b = read_trace(f), read_trace(g)  # decoded (delta traces), float64
         if any("latency" in c or "step_ms" in c for c in a.columns) or list(a.columns) != list(b.columns) \
                 or len(a) != len(b):
             continue

@@ -108,7 +108,9 @@ def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
     """Compute one job under one (projected) reading; returns metric rows (no traces).
     ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's ctx."""
     from paper_repro import scenarios
+    from paper_repro.manifest import stride_of
     from paper_repro.measure import evaluate
+    from paper_repro.trace_store import as_stored
 
     t0 = time.perf_counter()
     mod, be, part = JOB_PARTS[job]
@@ -120,7 +122,7 @@ def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
         rows = []
         for m in res.measurements:
             if m.claim_id and m.variant == "primary":
-                v = evaluate(res.traces[m.trace], m)
+                v = evaluate(as_stored(res.traces[m.trace], stride_of(m.trace, mod)), m)  # as the run stores it
                 rows.append({"claim_id": m.claim_id, "backend": m.backend, "variant": m.variant,
                              "measured": None if (v is None or math.isnan(v)) else float(v)})
         return {"rows": rows, "error": None, "seconds": time.perf_counter() - t0, "pid": os.getpid()}

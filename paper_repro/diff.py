@@ -1,0 +1,206 @@
+"""``python -m paper_repro diff A B``: two results folders (or claims files) compared row by row.
+
+Rows are keyed by (claim, plant, variant) in ``claims.csv`` (and by (reading, claim, plant, variant) in a
+sweep's ``claims_by_reading.csv``, (claim, plant) in ``robust.csv``).  Reported, in this order:
+
+1. **provenance**: the code version of the two runs' traces (``hfpc.code_version`` in the parquet
+   metadata, :mod:`paper_repro.trace_store`) when both folders have traces and they differ;
+2. **verdict** changes; 3. **value** changes beyond the regression tolerance of the claim's quantity
+   kind (:data:`REGRESSION_TOL`: a change passes when ``|b - a| <= abs + rel * |a|``); 4. rows in one only.
+
+Output: a table on stdout and, with ``--csv FILE``, the same rows as CSV.  Exit status 1 when anything
+differs, 0 otherwise.  ``run --check`` is this diff against the baseline; ``sweep --check`` compares the
+sweep's ``claims_by_reading.csv`` and ``robust.csv`` the same way.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["REGRESSION_TOL", "Change", "diff_rows", "diff_folders", "diff_sweeps", "provenance_of", "table",
+           "to_csv", "main"]
+
+#: regression tolerance (relative, absolute) per quantity kind of claims.csv: a value change within it is
+#: round-off, not a change.  Traces are stored in float32 (about 6e-8 relative), and every claim is computed
+#: from the stored trace, so two runs of the same code agree exactly; the bands only absorb the last digits
+#: of a float printed and read back on another machine.
+REGRESSION_TOL = {"quantitative": (1e-9, 1e-12), "qualitative": (1e-9, 1e-12), "ordinal": (1e-9, 1e-12),
+                  "not-simulable": (0.0, 0.0), "": (1e-9, 1e-12)}
+
+CHANGE_COLUMNS = ("what", "key", "a", "b", "detail")
+
+
+@dataclass(frozen=True)
+class Change:
+    what: str  # provenance | verdict | value | only-in-a | only-in-b
+    key: str
+    a: str = ""
+    b: str = ""
+    detail: str = ""
+
+
+def _read(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _kind_of() -> dict:
+    from paper_repro.registry import load_claims
+
+    return {c.claim_id: c.kind for c in load_claims()}
+
+
+def _float(s):
+    try:
+        return float(s)
+    except (TypeError, ValueError):
+        return None
+
+
+def _value_changed(a, b, kind) -> str:
+    """'' when the values agree within the regression tolerance of ``kind``, else a description."""
+    x, y = _float(a), _float(b)
+    if x is None and y is None:
+        return "" if (a or "") == (b or "") else f"{a!r} -> {b!r}"
+    if x is None or y is None:
+        return f"{a or '-'} -> {b or '-'}"
+    if math.isnan(x) and math.isnan(y) or x == y:
+        return ""
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return f"{x!r} -> {y!r}"
+    rel, ab = REGRESSION_TOL.get(kind, REGRESSION_TOL[""])
+    if abs(y - x) <= ab + rel * abs(x):
+        return ""
+    return f"{x!r} -> {y!r} (rel {abs(y - x) / abs(x):.2e})" if x else f"{x!r} -> {y!r}"
+
+
+def diff_rows(a: list[dict], b: list[dict], keys=("claim_id", "backend", "variant"), value="measured",
+              verdict="verdict", kind_of=None) -> list[Change]:
+    """Changes between two lists of rows (see the module docstring)."""
+    kind_of = _kind_of() if kind_of is None else kind_of
+    ka = {tuple(r.get(k, "") for k in keys): r for r in a}
+    kb = {tuple(r.get(k, "") for k in keys): r for r in b}
+    out = []
+    for k in sorted(set(ka) | set(kb)):
+        name = "/".join(x or "primary" for x in k)
+        if k not in kb:
+            out.append(Change("only-in-a", name, ka[k].get(verdict, ""), "", f"measured {ka[k].get(value, '')}"))
+        elif k not in ka:
+            out.append(Change("only-in-b", name, "", kb[k].get(verdict, ""), f"measured {kb[k].get(value, '')}"))
+        else:
+            ra, rb = ka[k], kb[k]
+            if ra.get(verdict, "") != rb.get(verdict, ""):
+                out.append(Change("verdict", name, ra.get(verdict, ""), rb.get(verdict, ""),
+                                  f"measured {ra.get(value, '') or '-'} -> {rb.get(value, '') or '-'}"))
+            elif value:
+                d = _value_changed(ra.get(value, ""), rb.get(value, ""), kind_of.get(ra.get("claim_id", ""), ""))
+                if d:
+                    out.append(Change("value", name, ra.get(value, ""), rb.get(value, ""), d))
+    return out
+
+
+def provenance_of(folder: Path) -> set[str]:
+    """The code versions recorded in a results folder's traces (empty for older results)."""
+    from paper_repro.trace_store import metadata
+
+    td = Path(folder) / "traces"
+    out = set()
+    for p in sorted(td.glob("*.parquet"))[:20]:  # every trace of one run carries the same code version
+        try:
+            v = metadata(p).get("code_version")
+        except (OSError, ValueError):
+            v = None
+        if v:
+            out.add(v)
+    return out
+
+
+def _claims_path(p: Path) -> Path:
+    return p / "claims.csv" if p.is_dir() else p
+
+
+def diff_folders(a, b) -> list[Change]:
+    """Provenance first, then the claims.csv changes, of two results folders (or two claims.csv files)."""
+    a, b = Path(a), Path(b)
+    out = []
+    if a.is_dir() and b.is_dir():
+        pa, pb = provenance_of(a), provenance_of(b)
+        if pa and pb and pa != pb:
+            out.append(Change("provenance", "code_version", ";".join(sorted(pa)), ";".join(sorted(pb)),
+                              "the two runs ran different code"))
+    return out + diff_rows(_read(_claims_path(a)), _read(_claims_path(b)))
+
+
+def diff_sweeps(a, b) -> list[Change]:
+    """``claims_by_reading.csv`` and ``robust.csv`` of two sweep folders (``OUT`` or ``OUT/sweep``)."""
+    a, b = (Path(x) / "sweep" if (Path(x) / "sweep").is_dir() else Path(x) for x in (a, b))
+    out = []
+    for name, keys, value, verdict in (("claims_by_reading.csv", ("reading_id", "claim_id", "backend", "variant"),
+                                        "measured", "verdict"),
+                                       ("robust.csv", ("claim_id", "backend"), "", "robust_verdict")):
+        fa, fb = a / name, b / name
+        if not fa.is_file() or not fb.is_file():
+            out.append(Change("only-in-a" if fa.is_file() else "only-in-b", name, detail="file missing"))
+            continue
+        out += [Change(c.what, f"{name}:{c.key}", c.a, c.b, c.detail)
+                for c in diff_rows(_read(fa), _read(fb), keys, value, verdict)]
+    return out
+
+
+def table(changes: list[Change], limit: int | None = None) -> list[str]:
+    """Markdown table lines of ``changes`` (at most ``limit`` rows, then a count of the rest)."""
+    if not changes:
+        return []
+    L = ["| change | row | A | B | detail |", "|---|---|---|---|---|"]
+    shown = changes if limit is None else changes[:limit]
+    for c in shown:
+        L.append(f"| {c.what} | {c.key} | {c.a} | {c.b} | {c.detail} |")
+    if limit is not None and len(changes) > limit:
+        L.append(f"| ... | {len(changes) - limit} more | | | |")
+    return L
+
+
+def to_csv(changes: list[Change]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(CHANGE_COLUMNS)
+    for c in changes:
+        w.writerow([c.what, c.key, c.a, c.b, c.detail])
+    return buf.getvalue()
+
+
+def summary_line(changes: list[Change], a, b) -> str:
+    """One line: same verdicts and values, or the counts of each kind of difference."""
+    if not changes:
+        return f"compared with {a}: same rows, same verdicts, values equal within the regression tolerance"
+    n = {}
+    for c in changes:
+        n[c.what] = n.get(c.what, 0) + 1
+    return f"compared with {a}: " + ", ".join(f"{v} {k}" for k, v in n.items()) + " difference(s)"
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m paper_repro diff", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("a", help="baseline results folder (or claims.csv)")
+    p.add_argument("b", help="results folder (or claims.csv) compared with it")
+    p.add_argument("--csv", metavar="FILE", help="also write the changes as CSV")
+    p.add_argument("--sweep", action="store_true", help="compare the sweep tables instead")
+    a = p.parse_args(argv)
+    for x in (a.a, a.b):
+        if not Path(x).exists():
+            print(f"error: {x!r} does not exist", file=sys.stderr)
+            return 2
+    changes = diff_sweeps(a.a, a.b) if a.sweep else diff_folders(a.a, a.b)
+    for line in table(changes):
+        print(line)
+    if a.csv:
+        with open(a.csv, "w", newline="") as f:
+            f.write(to_csv(changes))
+    print(summary_line(changes, a.a, a.b))
+    return 1 if changes else 0

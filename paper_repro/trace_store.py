@@ -1,0 +1,180 @@
+"""How a run stores its traces: at the rate its claims need, in float32, engine traces as deltas, with provenance.
+
+Every claim is computed from the trace AS STORED (the pipeline measures the read-back frame, the sweep the
+same frame through :func:`as_stored`), so every number in claims.csv is exactly recomputable from the file.
+
+* **Rate.** A scenario declares the stride of each trace (``paper_repro.manifest.Trace.every``): the trace
+  keeps every ``every``-th computed sample, the first included.  The strides were chosen as the coarsest of
+  1, 2, 5, 10 at which no claim measured on the trace moves (relative change <= 1e-6 against the full-rate
+  trace; ``python -m paper_repro.trace_store --rates results`` prints the table again).
+* **Precision.** ``t`` stays float64; every other float column is stored as float32 (about 7 significant
+  digits; the claims move by the relative amounts listed in docs/RECONSTRUCTION.md, "Stored traces").
+  :func:`read` returns float64 columns.
+* **Derivable traces.** After the run, a 6-DOF engine's trace whose reference-plant twin has the same columns
+  and length is stored as the int32 difference of the float32 bit patterns (:func:`delta_pass`): decoding is
+  exact (integer arithmetic), and under the normalised profile most differences are 0.
+* **Provenance.** The parquet key-value metadata (keys ``hfpc.*``) holds the code version, the reading id,
+  the seed, the plant and its engine profile, the job, the scenario options, the stride and the stored rate.
+"""
+from __future__ import annotations
+
+import functools
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["as_stored", "write", "read", "metadata", "delta_pass", "code_version", "provenance"]
+
+PREFIX = "hfpc."
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> str:
+    """The sweep's code version (hash of the sources the numbers depend on), computed once per process."""
+    from paper_repro.sweep.engine import code_version as cv
+
+    return cv()
+
+
+def provenance(scenario: str, backend: str, part: str, ctx: dict | None, reading: str = "literal") -> dict:
+    """The provenance keys of a job's traces (see the module docstring)."""
+    ctx = dict(ctx or {})
+    opts = {k: v for k, v in ctx.items() if k not in ("cal", "robot")}
+    plant, _, profile = backend.partition("@")
+    out = {"code_version": code_version(), "reading": ctx.get("reading_id", reading),
+           "seed": ctx.get("seed", "scenario default (fixed in the code of this code_version)"),
+           "plant": plant, "profile": profile or ("normalised" if plant not in ("model", "force1d") else "-"),
+           "job": f"{scenario}/{backend}/{part}",
+           "options": json.dumps(opts, sort_keys=True, default=repr)}
+    robot = ctx.get("robot")
+    if robot is not None:
+        out.update(robot=getattr(robot, "urdf", ""), tool_frame=getattr(robot, "tool_frame", ""),
+                   dof=getattr(robot, "dof", ""))
+    return out
+
+
+def _float32(df: pd.DataFrame) -> pd.DataFrame:
+    cols = {c: (df[c].to_numpy(dtype=np.float64).astype(np.float32)
+                if c != "t" and df[c].dtype.kind == "f" else df[c].to_numpy()) for c in df.columns}
+    return pd.DataFrame(cols)
+
+
+def _float64(df: pd.DataFrame) -> pd.DataFrame:
+    return pd.DataFrame({c: (df[c].to_numpy().astype(np.float64) if df[c].dtype == np.float32 else df[c].to_numpy())
+                         for c in df.columns})
+
+
+def as_stored(df: pd.DataFrame, every: int = 1) -> pd.DataFrame:
+    """The frame :func:`read` returns for ``df`` written with stride ``every`` (what the claims are measured on)."""
+    if df.columns[0] != "t":
+        raise ValueError("trace: first column must be 't'")
+    d = df.iloc[::every].reset_index(drop=True) if every > 1 else df.reset_index(drop=True)
+    return _float64(_float32(d))
+
+
+def write(df: pd.DataFrame, path, meta: dict | None = None, every: int = 1) -> pd.DataFrame:
+    """Write ``df`` at stride ``every`` (float32 signals) with ``meta`` as ``hfpc.*`` metadata; returns the
+    frame as read back (= :func:`as_stored`)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if df.columns[0] != "t":
+        raise ValueError(f"trace {path}: first column must be 't'")
+    d = df.iloc[::every].reset_index(drop=True) if every > 1 else df.reset_index(drop=True)
+    t = d["t"].to_numpy(dtype=np.float64)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    md = {**(meta or {}), "every": every, "stored_dt_s": repr(dt),
+          "stored_rate_hz": repr(1.0 / dt) if dt > 0 else "", "signals_dtype": "float32", "t_dtype": "float64"}
+    table = pa.Table.from_pandas(_float32(d), preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                           **{f"{PREFIX}{k}".encode(): str(v).encode() for k, v in md.items()}})
+    pq.write_table(table, os.fspath(path), compression="zstd", compression_level=9, use_dictionary=False,
+                   use_byte_stream_split=True)
+    return read(path)
+
+
+def metadata(path) -> dict:
+    """The ``hfpc.*`` metadata of a stored parquet trace (keys without the prefix)."""
+    import pyarrow.parquet as pq
+
+    raw = pq.read_schema(os.fspath(path)).metadata or {}
+    return {k.decode()[len(PREFIX):]: v.decode() for k, v in raw.items() if k.decode().startswith(PREFIX)}
+
+
+def _base_path(path: Path, name: str) -> Path:
+    """The trace a delta trace is relative to: same folder, else the folder a SHARED.json points to."""
+    p = path.parent / name
+    if p.is_file():
+        return p
+    shared = path.parent / "SHARED.json"
+    if shared.is_file():
+        with open(shared) as f:
+            s = json.load(f)
+        if name in s.get("names", []):
+            q = path.parent.parent.parent / s.get("same_as", "traces") / name
+            if q.is_file():
+                return q
+    raise FileNotFoundError(f"trace {path} is stored relative to {name}, which is not found")
+
+
+def read(path) -> pd.DataFrame:
+    """A stored trace as float64 columns (``.parquet``, delta-encoded or not, or ``.csv`` of older results)."""
+    path = Path(path)
+    if path.suffix != ".parquet":
+        return pd.read_csv(path)
+    df = pd.read_parquet(path)
+    md = metadata(path)
+    base = md.get("delta_of")
+    if base:
+        ref = pd.read_parquet(_base_path(path, base))
+        cols = {}
+        for c in df.columns:
+            if df[c].dtype == np.int32:
+                cols[c] = (ref[c].to_numpy().view(np.int32) + df[c].to_numpy()).view(np.float32)
+            else:
+                cols[c] = df[c].to_numpy()
+        df = pd.DataFrame(cols)
+    return _float64(df)
+
+
+ENGINES_OF_REFERENCE = "_reference"
+
+
+def delta_pass(traces: Path, engines) -> list[str]:
+    """Rewrite every ``<stem>_<engine>.parquet`` whose ``<stem>_reference.parquet`` has the same columns and length
+    as int32 deltas of the float32 bit patterns (exact).  Returns the names rewritten."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    done = []
+    for eng in engines:
+        for p in sorted(Path(traces).glob(f"*_{eng}.parquet")):
+            ref = p.with_name(p.name[: -len(f"_{eng}.parquet")] + f"{ENGINES_OF_REFERENCE}.parquet")
+            if not ref.is_file():
+                continue
+            a, b = pd.read_parquet(p), pd.read_parquet(ref)
+            if list(a.columns) != list(b.columns) or len(a) != len(b) or metadata(ref).get("delta_of"):
+                continue
+            cols = {}
+            for c in a.columns:
+                if a[c].dtype == np.float32 and b[c].dtype == np.float32:
+                    cols[c] = a[c].to_numpy().view(np.int32) - b[c].to_numpy().view(np.int32)
+                else:
+                    cols[c] = a[c].to_numpy()
+            md = {**metadata(p), "delta_of": ref.name}
+            table = pa.Table.from_pandas(pd.DataFrame(cols), preserve_index=False)
+            table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                                   **{f"{PREFIX}{k}".encode(): str(v).encode() for k, v in md.items()}})
+            before = read(p)
+            tmp = p.with_name(p.name + ".delta")
+            pq.write_table(table, os.fspath(tmp), compression="zstd", compression_level=9, use_dictionary=False,
+                           use_byte_stream_split=True)
+            os.replace(tmp, p)
+            after = read(p)
+            if not all(np.array_equal(before[c].to_numpy(), after[c].to_numpy(), equal_nan=True) for c in before):
+                raise RuntimeError(f"delta encoding of {p} does not decode to the stored trace")
+            done.append(p.name)
+    return done
