@@ -164,7 +164,7 @@ def _check(a, out, s, requested, todo, baseline, stale) -> int:
     fails += [f"requested plant {b} produced no row" for b in chk.missing_plants(requested, rows)]
     fails += [f"{c}: registered simulable claim of a scenario that ran, but no row"
               for c in chk.missing_claim_rows(rows, todo)]
-    fails += [f"{c.what}: {c.key}: {c.a or '-'} -> {c.b or '-'} ({c.detail})" for c in s["changes"]]  # paper_repro diff
+    fails += [_check_line(c) for c in s["changes"]]  # paper_repro diff against the baseline
     fails += [f"calibration.json is stale ({conv})" for conv in stale]
     for f in fails:
         print(f"CHECK FAILED: {f}", file=sys.stderr)
@@ -174,6 +174,20 @@ def _check(a, out, s, requested, todo, baseline, stale) -> int:
         return 1
     print(f"check passed: every verdict as in {a.baseline or chk.REPO_RESULTS / 'claims.csv'}")
     return 0
+
+
+def _check_line(c) -> str:
+    """One --check failure from a ``paper_repro.diff.Change`` (claim/plant/variant key)."""
+    cid, _, rest = c.key.partition("/")
+    be, _, var = rest.partition("/")
+    where = f"{cid} on {be} ({var or 'primary'})"
+    if c.what == "verdict":
+        return f"{where}: verdict {c.a} in the baseline, now {c.b} ({c.detail})"
+    if c.what == "only-in-a":
+        return f"{where}: in the baseline, but this run produced no row"
+    if c.what == "only-in-b":
+        return f"{where}: a row this run produced that the baseline lacks ({c.b})"
+    return f"{where}: {c.what} changed beyond the regression tolerance: {c.detail}"
 
 
 def _list(a) -> int:
