@@ -7,9 +7,9 @@ same frame through :func:`as_stored`), so every number in claims.csv is exactly 
   keeps every ``every``-th computed sample, the first included.  The strides were chosen as the coarsest of
   1, 2, 5, 10 at which no claim measured on the trace moves (relative change <= 1e-6 against the full-rate
   trace; ``python -m paper_repro.trace_store --rates results`` prints the table again).
-* **Precision.** ``t`` stays float64; every other float column is stored as float32 (about 7 significant
-  digits; the claims move by the relative amounts listed in docs/RECONSTRUCTION.md, "Stored traces").
-  :func:`read` returns float64 columns.
+* **Precision.** ``t`` stays float64; every other float column is stored as float32 of its deviation from
+  its median (the offset, float64 in the metadata), so about 7 significant digits of the deviation: a signal
+  settling on a target keeps its small errors.  :func:`read` returns float64 columns (offset added back).
 * **Derivable traces.** After the run, a 6-DOF engine's trace whose reference-plant twin has the same columns
   and length is stored as the int32 difference of the float32 bit patterns (:func:`delta_pass`): decoding is
   exact (integer arithmetic), and under the normalised profile most differences are 0.
@@ -56,15 +56,48 @@ def provenance(scenario: str, backend: str, part: str, ctx: dict | None, reading
     return out
 
 
-def _float32(df: pd.DataFrame) -> pd.DataFrame:
-    cols = {c: (df[c].to_numpy(dtype=np.float64).astype(np.float32)
-                if c != "t" and df[c].dtype.kind == "f" else df[c].to_numpy()) for c in df.columns}
-    return pd.DataFrame(cols)
+def _err(x: np.ndarray, off: float, scale: np.ndarray) -> float:
+    """Mean error of float32 storage of ``x - off`` over the finite samples, each relative to ``scale``."""
+    with np.errstate(all="ignore"):
+        back = (x - off).astype(np.float32).astype(np.float64) + off
+        e = np.abs(back - x)
+        r = np.where(scale > 0, e / np.where(scale > 0, scale, 1.0), np.where(e > 0, 1.0, 0.0))
+    return float(r.mean()) if r.size else 0.0
 
 
-def _float64(df: pd.DataFrame) -> pd.DataFrame:
-    return pd.DataFrame({c: (df[c].to_numpy().astype(np.float64) if df[c].dtype == np.float32 else df[c].to_numpy())
-                         for c in df.columns})
+def _offset(x: np.ndarray) -> float:
+    """The column's offset: its median over the finite samples rounded to float32 (so 0 stays 0) when that
+    halves the mean storage error, each sample's error taken relative to the larger of its magnitude and its
+    deviation from the median; else 0.  A signal settling on a target keeps its small deviations from it (a
+    1e-7 N steady-state error on 15 N survives float32); a signal decaying to 0 keeps offset 0 and its
+    relative precision down to its smallest samples."""
+    x = x[np.isfinite(x)]
+    if not x.size:
+        return 0.0
+    med = float(np.float32(np.median(x)))
+    if med == 0.0:
+        return 0.0
+    scale = np.maximum(np.abs(x), np.abs(x - med))
+    return med if _err(x, med, scale) < 0.5 * _err(x, 0.0, scale) else 0.0
+
+
+def _float32(df: pd.DataFrame) -> tuple[pd.DataFrame, dict]:
+    """(frame with float32 ``x - offset`` signal columns, {column: offset})."""
+    cols, offs = {}, {}
+    for c in df.columns:
+        x = df[c].to_numpy()
+        if c != "t" and x.dtype.kind == "f":
+            x = x.astype(np.float64)
+            offs[c] = _offset(x)
+            cols[c] = (x - offs[c]).astype(np.float32)
+        else:
+            cols[c] = x
+    return pd.DataFrame(cols), offs
+
+
+def _float64(df: pd.DataFrame, offs: dict) -> pd.DataFrame:
+    return pd.DataFrame({c: (df[c].to_numpy().astype(np.float64) + offs.get(c, 0.0) if df[c].dtype == np.float32
+                             else df[c].to_numpy()) for c in df.columns})
 
 
 def as_stored(df: pd.DataFrame, every: int = 1) -> pd.DataFrame:
@@ -72,7 +105,7 @@ def as_stored(df: pd.DataFrame, every: int = 1) -> pd.DataFrame:
     if df.columns[0] != "t":
         raise ValueError("trace: first column must be 't'")
     d = df.iloc[::every].reset_index(drop=True) if every > 1 else df.reset_index(drop=True)
-    return _float64(_float32(d))
+    return _float64(*_float32(d))
 
 
 def write(df: pd.DataFrame, path, meta: dict | None = None, every: int = 1) -> pd.DataFrame:
@@ -88,7 +121,9 @@ def write(df: pd.DataFrame, path, meta: dict | None = None, every: int = 1) -> p
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     md = {**(meta or {}), "every": every, "stored_dt_s": repr(dt),
           "stored_rate_hz": repr(1.0 / dt) if dt > 0 else "", "signals_dtype": "float32", "t_dtype": "float64"}
-    table = pa.Table.from_pandas(_float32(d), preserve_index=False)
+    f32, offs = _float32(d)
+    md["offsets"] = json.dumps({c: repr(v) for c, v in offs.items()})
+    table = pa.Table.from_pandas(f32, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                            **{f"{PREFIX}{k}".encode(): str(v).encode() for k, v in md.items()}})
     pq.write_table(table, os.fspath(path), compression="zstd", compression_level=9, use_dictionary=False,
@@ -137,7 +172,8 @@ def read(path) -> pd.DataFrame:
             else:
                 cols[c] = df[c].to_numpy()
         df = pd.DataFrame(cols)
-    return _float64(df)
+    offs = {c: float(v) for c, v in json.loads(md.get("offsets", "{}")).items()}
+    return _float64(df, offs)
 
 
 ENGINES_OF_REFERENCE = "_reference"

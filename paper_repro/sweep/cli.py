@@ -33,7 +33,30 @@ def add_parser(sub) -> None:
     s.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot")
     s.add_argument("--task-scale", type=float, metavar="S",
                    help="task placement scale on --robot (default: reach ratio)")
+    s.add_argument("--check", action="store_true", help="after the sweep, compare claims_by_reading.csv and "
+                   "robust.csv with the baseline's row by row (python -m paper_repro diff --sweep); exit 1 on a change")
+    s.add_argument("--baseline", default=None, help="folder holding the baseline sweep/ for --check (default: the "
+                   "repository's results)")
     s.set_defaults(func=main)
+
+
+def _baseline_copy(a):
+    """The baseline sweep tables, copied before the sweep runs (it may replace them)."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from paper_repro._cli_checks import REPO_RESULTS, CliError
+
+    src = Path(a.baseline) if a.baseline else REPO_RESULTS
+    src = src / "sweep" if (src / "sweep").is_dir() else src
+    if not (src / "robust.csv").is_file() or not (src / "claims_by_reading.csv").is_file():
+        raise CliError(f"--check needs a baseline sweep: {str(src)!r} holds no robust.csv / claims_by_reading.csv")
+    dst = Path(tempfile.mkdtemp(prefix="hfpc-sweep-baseline-")) / "sweep"
+    dst.mkdir()
+    for name in ("claims_by_reading.csv", "robust.csv"):
+        shutil.copy2(src / name, dst / name)
+    return dst.parent, str(src)
 
 
 def main(a) -> int:
@@ -50,6 +73,7 @@ def main(a) -> int:
                 raise CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
             robot = load_robot(a.robot, a.tool_frame, a.task_scale)
             print(f"robot: {robot.label()}; task scale {robot.scale:.4g} ({robot.scale_source})")
+        base = _baseline_copy(a) if getattr(a, "check", False) else None
         meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed,
                          plants=tuple(_list(a.backend) or ()), jobs=a.jobs, scheduler=a.scheduler,
                          executor="serial" if a.serial else "dask", exploratory=a.exploratory,
@@ -67,4 +91,17 @@ def main(a) -> int:
     print(f"best reading {meta['best']}: {meta['best_deviations'] or 'literal'}")
     for job, rid, err in meta["errors"]:
         print(f"ERROR in {job} under reading {rid}:\n{err}", file=sys.stderr)
-    return 2 if meta["errors"] else 0
+    if meta["errors"]:
+        return 2
+    if base is not None:
+        import shutil
+
+        from paper_repro.diff import diff_sweeps, summary_line, table
+
+        changes = diff_sweeps(base[0], a.out)
+        shutil.rmtree(base[0], ignore_errors=True)
+        for line in table(changes):
+            print(line)
+        print(summary_line(changes, base[1], a.out))
+        return 1 if changes else 0
+    return 0
