@@ -5,8 +5,9 @@ same frame through :func:`as_stored`), so every number in claims.csv is exactly 
 
 * **Rate.** A scenario declares the stride of each trace (``paper_repro.manifest.Trace.every``): the trace
   keeps every ``every``-th computed sample, the first included.  The strides were chosen as the coarsest of
-  1, 2, 5, 10 at which no claim measured on the trace moves (relative change <= 1e-6 against the full-rate
-  trace; ``python -m paper_repro.trace_store --rates results`` prints the table again).
+  1, 2, 5, 10 at which no claim row measured on the trace changes by more than float32 storage alone changes
+  it (measured on the full-rate float64 traces of the run committed at a212c6e; the unnamed cross-simulator
+  numbers of cross_sim.csv were not part of that choice).
 * **Precision.** ``t`` stays float64; every other float column is stored as float32 of its deviation from
   its median (the offset, float64 in the metadata), so about 7 significant digits of the deviation: a signal
   settling on a target keeps its small errors.  :func:`read` returns float64 columns (offset added back).
