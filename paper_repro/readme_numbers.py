@@ -51,7 +51,7 @@ def snippet(name: str, results: Path = ROOT / "results") -> str:
     return "\n".join(L)
 
 
-_BLOCK = re.compile(r"<!-- results:(\w+) -->\n(.*?)\n<!-- /results:\1 -->", re.S)
+_BLOCK = re.compile(r"<!-- results:(\w+) -->\n(.*?)\n?<!-- /results:\1 -->", re.S)
 
 
 def blocks(text: str) -> dict[str, str]:
