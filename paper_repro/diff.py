@@ -26,11 +26,12 @@ __all__ = ["REGRESSION_TOL", "Change", "diff_rows", "diff_folders", "diff_sweeps
            "to_csv", "main"]
 
 #: regression tolerance (relative, absolute) per quantity kind of claims.csv: a value change within it is
-#: round-off, not a change.  Traces are stored in float32 (about 6e-8 relative), and every claim is computed
-#: from the stored trace, so two runs of the same code agree exactly; the bands only absorb the last digits
-#: of a float printed and read back on another machine.
-REGRESSION_TOL = {"quantitative": (1e-9, 1e-12), "qualitative": (1e-9, 1e-12), "ordinal": (1e-9, 1e-12),
-                  "not-simulable": (0.0, 0.0), "": (1e-9, 1e-12)}
+#: round-off, not a change.  Signals are stored in float32 (6e-8 relative), and every claim is computed from the
+#: stored trace, so two runs of the same code on one machine agree exactly; the bands (about 16 float32 ulps)
+#: absorb the round-off another machine's floating point can leave after storage.  Ordinal claims are margins
+#: and differences (often near 0), hence their larger absolute band.
+REGRESSION_TOL = {"quantitative": (1e-6, 1e-9), "qualitative": (1e-6, 1e-9), "ordinal": (1e-6, 1e-6),
+                  "not-simulable": (0.0, 0.0), "": (1e-6, 1e-9)}
 
 CHANGE_COLUMNS = ("what", "key", "a", "b", "detail")
 

@@ -79,7 +79,7 @@ def _rows(**over):
 
 def test_diff_value_drift_beyond_tolerance_and_round_off():
     a = _rows()
-    assert diff.diff_rows(a, _rows(**{"abstract.force_error": {"measured": repr(0.8 * (1 + 1e-13))}})) == []
+    assert diff.diff_rows(a, _rows(**{"abstract.force_error": {"measured": repr(0.8 * (1 + 1e-7))}})) == []
     ch = diff.diff_rows(a, _rows(**{"abstract.force_error": {"measured": "0.81"}}))
     assert [(c.what, c.key) for c in ch] == [("value", "abstract.force_error/reference/primary")]
 
