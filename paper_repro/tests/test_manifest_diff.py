@@ -136,3 +136,28 @@ def test_sweep_diff_compares_both_tables(tmp_path):
         (sw / "robust.csv").write_text(f"claim_id,backend,robust_verdict\nabstract.force_error,reference,{verdict}\n")
     ch = diff.diff_sweeps(tmp_path / "a", tmp_path / "b")
     assert [(c.what, c.key) for c in ch] == [("verdict", "robust.csv:abstract.force_error/reference")]
+
+
+def test_sweep_check_compares_with_the_baseline_read_before_the_sweep(tmp_path, monkeypatch, capsys):
+    """``sweep --check``: the baseline tables are copied before the sweep (which may replace them), then diffed."""
+    from paper_repro.cli import main
+    from paper_repro.sweep import run as sweep_run
+
+    def tables(folder, verdict):
+        sw = folder / "sweep"
+        sw.mkdir(parents=True, exist_ok=True)
+        (sw / "claims_by_reading.csv").write_text("reading_id,claim_id,backend,variant,measured,verdict,job\n"
+                                                  "r1,abstract.force_error,reference,primary,0.8,reproduced,g\n")
+        (sw / "robust.csv").write_text(f"claim_id,backend,robust_verdict\nabstract.force_error,reference,{verdict}\n")
+
+    tables(tmp_path / "out", "reproduced-literal")  # the baseline is the folder the sweep overwrites
+    meta = {"preregistration": {"space_toml": {"blob": "x"}, "calibration_set": {"blob": "y"}}, "n_readings": 1,
+            "tasks": 1, "cached": 0, "workers": 1, "seconds_total": 0.0, "exploratory": False, "best": "r1",
+            "best_deviations": "", "errors": []}
+    for verdict, status in (("reproduced-literal", 0), ("deviates-everywhere", 1)):
+        monkeypatch.setattr(sweep_run, "run_sweep", lambda out, verdict=verdict, **kw: tables(Path(out), verdict)
+                            or meta)
+        args = ["sweep", "--out", str(tmp_path / "out"), "--check", "--baseline", str(tmp_path / "out"), "--quiet"]
+        assert main(args) == status
+        tables(tmp_path / "out", "reproduced-literal")
+    assert "| verdict | robust.csv:abstract.force_error/reference |" in capsys.readouterr().out
