@@ -80,7 +80,10 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 
 def _worker(args):
-    mod, be, part, tracedir, cal, robot, reading, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
+    # extra: (ctx,) of a sweep reading (run --reading; None: the main run's), then optionally the reading id
+    mod, be, part, tracedir, cal, robot, *extra = args
+    reading = extra[1] if len(extra) > 1 else "literal"
+    extra = [x for x in extra[:1] if x is not None]
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else ({"cal": cal} if robot is None else {"cal": cal, "robot": robot})
@@ -220,7 +223,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal, robot, reading, *ctx) for mod, be, part, *ctx in todo]
+    args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
+            for mod, be, part, *ctx in todo]
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
