@@ -6,8 +6,8 @@ Each scenario declares its outputs on its registration (``@SUITE.add(..., output
   matches anything) and the stride at which the trace is stored (``every``: the rate its claims need;
   the stored trace says it in its parquet metadata, see :mod:`paper_repro.trace_store`);
 * ``figures``: ``figures/<name>.png``; ``tables``: files at the folder's root (``removal.csv``);
-* ``sections``: REPORT.md headings (``## <title>``, matched at the start of the title) in REPORT.md or in
-  a file it links;
+* ``sections``: REPORT.md sections (a word of a ``## <title>`` heading, case-insensitive) in REPORT.md or
+  in a file it links;
 * ``claims_per_plant``: every job of the scenario that ran gives at least one claim row on its plant.
 
 :func:`check` compares a results folder with the promises of the jobs it ran (``run.json``'s
@@ -41,6 +41,7 @@ class Trace:
     name: str
     every: int = 1
     on: str = "any"  # jobs it applies to: any, 6dof (not model/force1d), engines (6dof but the reference), or a plant
+    optional: bool = False  # declared (a trace the scenario may write, e.g. under a sweep reading), not promised
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -54,7 +55,8 @@ class Trace:
         return {"any": True, "6dof": six, "engines": six and plant != "reference"}.get(self.on, plant == self.on)
 
     def pattern(self, backend: str, part: str) -> str:
-        return self.name.replace("{backend}", backend).replace("{part}", part)
+        """The glob of the trace file stem of job (backend, part); any other ``{field}`` matches anything."""
+        return re.sub(r"\{\w+\}", "*", self.name.replace("{backend}", backend).replace("{part}", part))
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,10 @@ class Outputs:
                 raise InvalidParameter(f"Outputs.{f}", v, "a tuple of non-empty names")
             object.__setattr__(self, f, v)
 
+    def matches(self, trace: str) -> bool:
+        """Is ``trace`` (a trace name, no suffix) one of the declared traces (``{...}``: any text)?"""
+        return any(fnmatch.fnmatchcase(trace, re.sub(r"\{\w+\}", "*", t.name)) for t in self.traces)
+
 
 NONE = Outputs(claims_per_plant=False)  # a scenario that has not declared its outputs
 
@@ -91,7 +97,7 @@ def stride_of(trace_name: str, scenario: str | None = None) -> int:
         if scenario is not None and name != scenario:
             continue
         for t in getattr(spec, "outputs", NONE).traces:
-            if fnmatch.fnmatchcase(trace_name, re.sub(r"\{(backend|part)\}", "*", t.name)):
+            if fnmatch.fnmatchcase(trace_name, re.sub(r"\{\w+\}", "*", t.name)):
                 return t.every
     return 1
 
@@ -152,11 +158,11 @@ def check(folder, jobs=None) -> list[tuple[str, str]]:
             if not (folder / t).is_file():
                 missing.append((mod, t))
         for s in out.sections:
-            if not any(h.startswith(s) for h in heads):
+            if not any(s.lower() in h.lower() for h in heads):
                 missing.append((mod, f"REPORT.md section '## {s}'"))
         for _, be, part in (j for j in jobs if j[0] == mod):
             for t in out.traces:
-                if t.applies(be) and not fnmatch.filter(have, t.pattern(be, part)):
+                if t.applies(be) and not t.optional and not fnmatch.filter(have, t.pattern(be, part)):
                     missing.append((mod, f"traces/{t.pattern(be, part)}.parquet (job {mod}/{be}/{part})"))
             if out.claims_per_plant and not (claims_of.get(be, set()) & reg[mod].claims):
                 missing.append((mod, f"claim rows on plant {be} (job {mod}/{be}/{part})"))

@@ -10,7 +10,14 @@ from pathlib import Path
 
 import numpy as np
 
-from paper_repro import calibration, removal
+import backends as _b
+from backends.accuracy import report_section
+from paper_repro import calibration, removal_report
+from paper_repro.measure import trace_file
+from paper_repro.registry import load_claims
+from paper_repro.sweep.reading_section import reading_section  # run --reading: say which reading, under the title
+from paper_repro.sweep.report import sweep_section
+from paper_repro.verdict import judge
 
 __all__ = ["write_all", "rewrite", "CLAIM_COLUMNS", "headline_counts", "distinct_rows"]
 
@@ -75,8 +82,6 @@ def distinct_rows(rows) -> list[dict]:
     starting with ``ours``) left out, and a claim whose 6-DOF rows are
     identical on every plant (same measured value and verdict, as the analytic-contact runs are
     by construction) counted once, as backend ``"all 6-DOF"``."""
-    import backends as _b
-
     six = set(_b.registered())
     prim = [r for r in rows if r["variant"] in ("primary", "") and r["role"] not in _CAL_ROLES
             and not r.get("source", "").lower().startswith("ours")]  # the suite's own sanity checks
@@ -112,8 +117,6 @@ def _trace_dt(out, trace, cache) -> str:
         return cache.get(trace, "")
     import pandas as pd
 
-    from paper_repro.measure import trace_file
-
     p = Path(out) / "traces" / trace_file(trace)
     dt = ""
     try:
@@ -135,10 +138,6 @@ def cross_sim(results, out=None, claims=None) -> list[dict]:
     (the per-engine columns stay empty: they equal the reference by construction up to that number);
     otherwise (native contact variant, native/defaults profiles) every engine has its column.
     ``engine_sensitive`` is True when a claim's verdict differs between the engines of the row."""
-    import backends as _b
-    from paper_repro.registry import load_claims
-    from paper_repro.verdict import judge
-
     six = set(_b.registered())
     by_id = {c.claim_id: c for c in (load_claims() if claims is None else claims)}
     groups: dict = {}
@@ -187,8 +186,6 @@ def cross_sim(results, out=None, claims=None) -> list[dict]:
 
 
 def _versions() -> dict:
-    import backends as _b
-
     v = {"python": platform.python_version()}
     for name in _b.available():
         v.update(_b.versions(name))
@@ -219,8 +216,6 @@ def write_all(out: Path, rows, results, cal, wall, jobs, baseline=None, baseline
     out = Path(out)
     _write(out / "claims.csv", _csv(rows, CLAIM_COLUMNS))
     cs = cross_sim(results, out)
-    import backends as _b
-
     engines = [b for b in _b.registered() if b != "reference" and any(b in r for r in cs)]
     cols = [*CROSS_COLUMNS[:7], *engines, *CROSS_COLUMNS[7:]]
     _write(out / "cross_sim.csv", _csv(cs, cols))
@@ -247,7 +242,7 @@ def write_all(out: Path, rows, results, cal, wall, jobs, baseline=None, baseline
     run = {"wall_seconds": wall, "jobs": jobs, "job_seconds": secs, "choices": choices,
            "errors": [e[0] for e in errors], "versions": _versions(),
            "n_clipped_fig7": next((r["info"]["n_clipped"] for r in results if "n_clipped" in r["info"]), None),
-           "removal": removal.summary(out)}
+           "removal": removal_report.summary(out)}
     if unmeasured:
         run["not_measured"] = unmeasured
     ran = {tuple(j.split("/")[:2]) for j in secs if not j.startswith("claims/")}
@@ -300,8 +295,6 @@ def _engine_sections(out: Path) -> str:
     if (out / "profiles.md").is_file():
         L.append("\n" + (out / "profiles.md").read_text())
     if (out / "accuracy.csv").is_file():
-        from backends.accuracy import report_section
-
         L.append("\n" + report_section(out / "accuracy.csv"))
     return "".join(L)
 
@@ -309,8 +302,6 @@ def _engine_sections(out: Path) -> str:
 def _with_sweep(text: str, out: Path) -> str:
     """REPORT.md with the sweep's headline section placed right after the run's headline (and the engine
     sections before the per-claim table)."""
-    from paper_repro.sweep.best_run import reading_section  # run --reading: say which reading, under the title
-
     note = reading_section(out)
     text = text.replace("\n", "\n\n" + note, 1) if note else text
     sec = _sweep_section(out)
@@ -335,8 +326,6 @@ def _sweep_section(out: Path) -> str:
     ``run``, then ``sweep --out results``, then ``report`` (which appends this section)."""
     if not (Path(out) / "sweep" / "robust.csv").is_file():
         return ""
-    from paper_repro.sweep.report import sweep_section
-
     return "\n" + sweep_section(out)
 
 

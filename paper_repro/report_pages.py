@@ -12,7 +12,7 @@ import importlib
 import json
 from pathlib import Path
 
-from paper_repro import removal
+from paper_repro import removal_report
 from paper_repro.audit import audit
 
 __all__ = ["front_page", "claims_page", "details_page", "trace_link", "key_claims_lines", "KEY_CLAIMS_HOOK"]
@@ -102,7 +102,7 @@ def front_page(rows, run, changes, out) -> str:
         if changes:
             L += [""] + table(changes, CHANGES_SHOWN)
     L += [""]
-    L += removal.report_lines(run.get("removal", []))
+    L += removal_report.report_lines(run.get("removal", []))
     L += ["", "## Figures", ""]
     from paper_repro.report import FIGURE_FILES, NO_COUNTERPART
 

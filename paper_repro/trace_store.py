@@ -40,17 +40,17 @@ def code_version() -> str:
     return cv()
 
 
-def provenance(scenario: str, backend: str, part: str, ctx: dict | None, reading: str = "literal") -> dict:
-    """The provenance keys of a job's traces (see the module docstring)."""
-    ctx = dict(ctx or {})
-    opts = {k: v for k, v in ctx.items() if k not in ("cal", "robot")}
+def provenance(scenario: str, backend: str, part: str, ctx, reading: str = "literal") -> dict:
+    """The provenance keys of a job's traces (see the module docstring); ``ctx`` is the job's RunContext."""
     plant, _, profile = backend.partition("@")
-    out = {"code_version": code_version(), "reading": ctx.get("reading_id", reading),
-           "seed": ctx.get("seed", "scenario default (fixed in the code of this code_version)"),
+    seeds = getattr(ctx, "seeds", None)
+    opts = {"reading": repr(getattr(ctx, "reading", None)), "plant_options": dict(getattr(ctx, "plant_options", {})),
+            "force_controller": repr(getattr(ctx, "force_controller", None))}
+    out = {"code_version": code_version(), "reading": reading,
+           "seed": repr(seeds) if seeds is not None else "scenario default (fixed in the code of this code_version)",
            "plant": plant, "profile": profile or ("normalised" if plant not in ("model", "force1d") else "-"),
-           "job": f"{scenario}/{backend}/{part}",
-           "options": json.dumps(opts, sort_keys=True, default=repr)}
-    robot = ctx.get("robot")
+           "job": f"{scenario}/{backend}/{part}", "options": json.dumps(opts, sort_keys=True, default=repr)}
+    robot = getattr(ctx, "robot", None)
     if robot is not None:
         out.update(robot=getattr(robot, "urdf", ""), tool_frame=getattr(robot, "tool_frame", ""),
                    dof=getattr(robot, "dof", ""))

@@ -53,14 +53,16 @@ def test_trace_store_roundtrip_stride_float32_provenance_and_delta(tmp_path):
     t = np.arange(1000) * 1e-3
     ref = pd.DataFrame({"t": t, "x": np.sin(t) * 25.0, "y": np.cos(3 * t)})
     eng = ref.assign(x=ref["x"] + 1e-12 * np.arange(1000), y=ref["y"] - 3e-13)
-    meta = trace_store.provenance("grinding", "mujoco@native", "grinding", {"cal": {}, "seed": 3}, "rid")
+    from paper_repro.scenarios.context import RunContext
+
+    meta = trace_store.provenance("grinding", "mujoco@native", "grinding", RunContext(cal={}), "rid")
     a = trace_store.write(ref, tmp_path / "g_reference.parquet", meta, every=2)
     b = trace_store.write(eng, tmp_path / "g_mujoco.parquet", meta, every=2)
     assert len(a) == 500 and a["t"].dtype == np.float64 and a["x"].dtype == np.float64
     pd.testing.assert_frame_equal(a, trace_store.as_stored(ref, 2))  # what the sweep measures = what is stored
     md = trace_store.metadata(tmp_path / "g_mujoco.parquet")
     assert md["every"] == "2" and float(md["stored_rate_hz"]) == pytest.approx(500.0)
-    assert md["plant"] == "mujoco" and md["profile"] == "native" and md["reading"] == "rid" and md["seed"] == "3"
+    assert md["plant"] == "mujoco" and md["profile"] == "native" and md["reading"] == "rid" and "Seeds(" in md["seed"]
     assert md["code_version"] and md["job"] == "grinding/mujoco@native/grinding"
     size = (tmp_path / "g_mujoco.parquet").stat().st_size
     assert trace_store.delta_pass(tmp_path, ["mujoco"]) == ["g_mujoco.parquet"]
