@@ -6,7 +6,8 @@ sweep's ``claims_by_reading.csv``, (claim, plant) in ``robust.csv``).  Reported,
 1. **provenance**: the code version of the two runs' traces (``hfpc.code_version`` in the parquet
    metadata, :mod:`paper_repro.trace_store`) when both folders have traces and they differ;
 2. **verdict** changes; 3. **value** changes beyond the regression tolerance of the claim's quantity
-   kind (:data:`REGRESSION_TOL`: a change passes when ``|b - a| <= abs + rel * |a|``); 4. rows in one only.
+   kind (:data:`REGRESSION_TOL`: a change passes when ``|b - a| <= abs + rel * |a|``; claims on a wall-clock
+   signal, :data:`WALL_CLOCK_SIGNALS`, are compared by verdict only); 4. rows in one only.
 
 Output: a table on stdout and, with ``--csv FILE``, the same rows as CSV.  Exit status 1 when anything
 differs, 0 otherwise.  ``run --check`` is this diff against the baseline; ``sweep --check`` compares the
@@ -32,6 +33,10 @@ __all__ = ["REGRESSION_TOL", "Change", "diff_rows", "diff_folders", "diff_sweeps
 #: and differences (often near 0), hence their larger absolute band.
 REGRESSION_TOL = {"quantitative": (1e-6, 1e-9), "qualitative": (1e-6, 1e-9), "ordinal": (1e-6, 1e-6),
                   "not-simulable": (0.0, 0.0), "": (1e-6, 1e-9)}
+
+#: signals that are wall-clock measurements (the controller's step time): a claim on them is compared by
+#: verdict only, since no two runs share their values
+WALL_CLOCK_SIGNALS = ("step_ms",)
 
 CHANGE_COLUMNS = ("what", "key", "a", "b", "detail")
 
@@ -98,7 +103,7 @@ def diff_rows(a: list[dict], b: list[dict], keys=("claim_id", "backend", "varian
             if ra.get(verdict, "") != rb.get(verdict, ""):
                 out.append(Change("verdict", name, ra.get(verdict, ""), rb.get(verdict, ""),
                                   f"measured {ra.get(value, '') or '-'} -> {rb.get(value, '') or '-'}"))
-            elif value:
+            elif value and not any(w in ra.get("signal", "") for w in WALL_CLOCK_SIGNALS):
                 d = _value_changed(ra.get(value, ""), rb.get(value, ""), kind_of.get(ra.get("claim_id", ""), ""))
                 if d:
                     out.append(Change("value", name, ra.get(value, ""), rb.get(value, ""), d))

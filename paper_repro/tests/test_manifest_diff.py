@@ -163,3 +163,10 @@ def test_sweep_check_compares_with_the_baseline_read_before_the_sweep(tmp_path, 
         assert main(args) == status
         tables(tmp_path / "out", "reproduced-literal")
     assert "| verdict | robust.csv:abstract.force_error/reference |" in capsys.readouterr().out
+
+
+def test_diff_compares_wall_clock_claims_by_verdict_only():
+    a = [{"claim_id": "conclusion.latency", "backend": "reference", "variant": "primary", "measured": "0.01",
+          "verdict": "reproduced", "signal": "step_ms"}]
+    assert diff.diff_rows(a, [{**a[0], "measured": "0.07"}]) == []
+    assert [c.what for c in diff.diff_rows(a, [{**a[0], "verdict": "deviates"}])] == ["verdict"]
