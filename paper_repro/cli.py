@@ -177,7 +177,8 @@ def _check(a, out, s, requested, todo, baseline, stale) -> int:
         print(f"{len(fails)} check failure(s) against {a.baseline or chk.REPO_RESULTS / 'claims.csv'}",
               file=sys.stderr)
         return 1
-    print(f"check passed: every verdict as in {a.baseline or chk.REPO_RESULTS / 'claims.csv'}")
+    print("check passed: same rows, verdicts and values (within the regression tolerance) as "
+          f"{a.baseline or chk.REPO_RESULTS / 'claims.csv'}")
     return 0
 
 

@@ -207,8 +207,9 @@ def changes_since(rows, baseline, ran=None) -> list:
     if baseline is None:
         return []
     mod = {c.claim_id: _module(c.scenario) for c in load_claims()}
+    mods = None if ran is None else {m for m, _ in ran}
     keep = (lambda r: True) if ran is None else (lambda r: (mod.get(r["claim_id"]), r["backend"]) in ran
-                                                 or r["backend"] == "none")
+                                                 or (r["backend"] == "none" and mod.get(r["claim_id"]) in mods))
     return diff_rows([r for r in baseline if keep(r)], [r for r in rows if keep(r)])
 
 
