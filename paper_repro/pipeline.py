@@ -14,10 +14,11 @@ from pathlib import Path
 
 import backends
 from core.errors import InvalidParameter
-from paper_repro import calibration, report, scenarios
+from paper_repro import calibration, manifest, report, scenarios, trace_store
 from paper_repro import figures as figmod
 from paper_repro.executor import Executor, make_executor
-from paper_repro.measure import evaluate, trace_file, write_trace
+from paper_repro.manifest import stride_of
+from paper_repro.measure import evaluate, trace_file
 from paper_repro.registry import load_claims
 from paper_repro.robot_plan import on_robot, preflight, skipped, write_robot_outputs
 from paper_repro.scenarios.context import RunContext
@@ -69,13 +70,17 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 
 def _worker(args):
-    mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
+    # extra: (ctx,) of a sweep reading (run --reading; None: the main run's), then optionally the reading id
+    mod, be, part, tracedir, cal, robot, *extra = args
+    reading = extra[1] if len(extra) > 1 else "literal"
+    extra = [x for x in extra[:1] if x is not None]
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else RunContext(cal=cal, robot=robot)
         res = scenarios.registry()[mod].run(be, part, ctx)
-        meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
-        stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
+        meta = trace_store.provenance(mod, be, part, ctx, reading)
+        stored = {name: trace_store.write(df, Path(tracedir) / trace_file(name), meta, stride_of(name, mod))
+                  for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
@@ -177,7 +182,7 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
             executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
-            force: bool = False) -> dict:
+            reading: str = "literal", baseline=None, baseline_name: str = "", force: bool = False) -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -186,9 +191,12 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     remote cluster needs ``out``'s folder on a shared file system), or an
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
     ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
-    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
-    ``force``: replace ``out`` even if it holds top-level entries this run does not write
-    (``core._io.WouldLose`` otherwise; ``out`` is locked against a second writer meanwhile).
+    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading); ``reading``: its id, in
+    every trace's provenance.  Before the swap the folder is checked against the scenarios' manifest
+    (``paper_repro.manifest``): a missing promised output fails the run (``MissingOutput``).
+    Top-level entries of ``out`` this run does not write (other commands' sets: ``sweep/``, ``best/``,
+    ``profiles/``, ...) are carried into the new folder; ``force`` drops them.  ``out`` is locked against a
+    second writer meanwhile (``core._io.OutputLocked``).
     """
     out = Path(out)
     t_start = time.perf_counter()
@@ -208,21 +216,29 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         tmp = st.path
         (tmp / "traces").mkdir()
         (tmp / "figures").mkdir()
-        args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
+        args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
+                for mod, be, part, *ctx in todo]
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
         finally:
             if own:
                 ex.close()
         results.sort(key=lambda r: r["job"])
+        import backends as _backends
+
+        trace_store.delta_pass(tmp / "traces", [b for b in _backends.registered() if b != "reference"])
         rows = claim_rows(results, robot=robot)
         results += coverage_errors(results)
         figmod.make_all(tmp, rows)
         wall = time.perf_counter() - t_start
-        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs)
+        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs, baseline, baseline_name)
         if robot is not None:
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
+        if not summary["errors"]:  # a failed job already fails the run; its outputs are not promised
+            manifest.require(tmp)
+        if not force:  # what other commands wrote here (sweep/, best/, profiles/, ...) is kept, not deleted
+            st.carry = tuple(n.rstrip("/") for n in st.lost())
         st.commit()  # swap the finished folder in (never leaves a half-written results/)
     summary["wall"] = time.perf_counter() - t_start
     return summary

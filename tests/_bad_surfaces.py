@@ -202,24 +202,16 @@ def _run_reading_shrink(mp, tmp, cli):
     assert (tmp / "r" / "run.json").is_file()
 
 
-def _run_nested_set(mp, tmp, cli):
-    """A run whose folder holds another command's output set (OUT/sweep/): refused up front, nothing lost."""
+def _run_keeps_other_sets(mp, tmp, cli):
+    """A run whose folder holds other commands' outputs (OUT/sweep/, OUT/profiles.csv): they are carried into
+    the new folder, never deleted (they used to be)."""
     (tmp / "r" / "sweep").mkdir(parents=True)
     (tmp / "r" / "sweep" / "meta.json").write_text("{}")
-    (tmp / "r" / "run.json").write_text(json.dumps({"job_seconds": {"fig3/model/fig3": 0.2}}))
-    cli(["run", "--figure", "fig3", "--out", "{tmp}/r", "--quiet"], 2,
-        r"holds sweep/, written by another command.*--force")(mp, tmp)
-    assert (tmp / "r" / "sweep" / "meta.json").is_file()
-
-
-def _run_foreign_entry(mp, tmp, cli):
-    """A run whose folder holds a file it did not write (profiles.csv): refused at the swap, nothing lost."""
-    (tmp / "r").mkdir()
     (tmp / "r" / "profiles.csv").write_text("claim_id\n")
     (tmp / "r" / "run.json").write_text(json.dumps({"job_seconds": {"fig3/model/fig3": 0.2}}))
-    cli(["run", "--figure", "fig3", "--out", "{tmp}/r", "--quiet"], 2,
-        r"would delete profiles\.csv, which this command did not write; the new set is kept in")(mp, tmp)
-    assert (tmp / "r" / "profiles.csv").is_file()
+    cli(["run", "--figure", "fig3", "--out", "{tmp}/r", "--quiet"], 0, r"wrote .*r/", one_line=False)(mp, tmp)
+    assert (tmp / "r" / "sweep" / "meta.json").read_text() == "{}"
+    assert (tmp / "r" / "profiles.csv").read_text() == "claim_id\n" and (tmp / "r" / "REPORT.md").is_file()
 
 
 def _truncated_meta(mp, tmp):
@@ -410,12 +402,9 @@ def cases(Case, cli, raises) -> list:
              _stale_lock_taken_over),
         Case("cli-run-locked", "`run --out DIR` while another process writes DIR",
              "one line naming the writer's pid, exit 2", with_cli(_locked_run)),
-        Case("cli-run-nested-set", "`run --out DIR` where DIR holds DIR/sweep/ (written by `sweep`)",
-             "refused before any job naming sweep/ (it used to be deleted); --force replaces",
-             with_cli(_run_nested_set)),
-        Case("cli-run-foreign-entry", "`run --out DIR` where DIR holds DIR/profiles.csv (written by `profiles`)",
-             "refused at the swap naming profiles.csv; nothing deleted, the new set kept and named; --force",
-             with_cli(_run_foreign_entry)),
+        Case("cli-run-keeps-other-sets", "`run --out DIR` where DIR holds DIR/sweep/ and DIR/profiles.csv",
+             "both are carried into the new folder unchanged (they used to be deleted); --force drops them",
+             with_cli(_run_keeps_other_sets)),
         # ------------------------------------------------------------ run --reading
         Case("cli-reading-shrink", "`run --reading literal --figure fig3` into a --reading folder of every job",
              "refused before any job, naming the jobs it would lose (31 traces used to become 2); --force",

@@ -29,7 +29,7 @@ from paper_repro.scenarios import fig8_9 as f89
 from paper_repro.scenarios import grinding as gr
 from paper_repro.scenarios import grinding_setup as gs
 from paper_repro.scenarios.common import Result, RunContext, as_context
-from paper_repro.scenarios.suite import SUITE, Outputs
+from paper_repro.scenarios.suite import SUITE, Outputs, Trace
 
 FIGURES = ("friction",)
 CLAIMS = ("friction.unmodelled.tracking",)
@@ -87,7 +87,7 @@ def fig8_9_emax(df) -> np.ndarray:
 
 
 @SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0,
-           outputs=Outputs(traces=("friction_fig8_9_{backend}", "friction_grinding_{backend}")))
+           outputs=Outputs(traces=("friction_fig8_9_{backend}", Trace("friction_grinding_{backend}", every=10))))
 def run(backend, part, ctx: RunContext) -> Result:
     r = Result()
     cols: dict = {}
