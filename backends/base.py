@@ -252,20 +252,28 @@ class Plant(ABC):
         fb, off = self._fb, self._off
         q, qd = self._engine_q_qd()
         if pre_engine(fb, off, tau, q, qd, self._log, self._log_off):
-            raise PlantDivergence("non-finite torque command", self._t)
-        self._engine_step(self._tau_total)
+            self._step_error(1)
+        self._engine_advance()
         q, qd = self._engine_q_qd()
+        st = post_engine(fb, off, q, qd)
+        if st:
+            if st != NEED_CONTACT:
+                self._step_error(st)
+            self._contact_python()
+            sense(fb, off)
+
+    def _step_error(self, st: int) -> None:
+        """Raise the PlantDivergence of a compiled-step status (core.plant_step.STATUS_TEXT)."""
+        raise PlantDivergence(f"joint speed above qd_max={self.qd_max} rad/s" if st == 3 else STATUS_TEXT[st], self._t)
+
+    def _engine_advance(self) -> None:
+        """The engine step with the total torque and the sensor-noise bookkeeping of the compiled path (between
+        ``pre_engine`` and ``post_engine``; also the per-step callback of ``core.compiled_loop``)."""
+        self._engine_step(self._tau_total)
         if self._noise_on and self._sensing:
             if self._noise_left == 0:
                 self._refill_noise()
             self._noise_left -= 1
-        st = post_engine(fb, off, q, qd)
-        if st:
-            if st != NEED_CONTACT:
-                raise PlantDivergence(f"joint speed above qd_max={self.qd_max} rad/s" if st == 3
-                                      else STATUS_TEXT[st], self._t)
-            self._contact_python()
-            sense(fb, off)
 
     def _step_reference(self, tau: np.ndarray) -> None:
         """The readable numpy twin of the compiled step (``compiled = False``)."""

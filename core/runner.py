@@ -151,7 +151,7 @@ def _disturbance_schedule(disturbances, steps: int, dt: float, dof: int):
 
 
 def run_closed_loop(plant, controller, T: float, q0, qd0=None, *, disturbances=(), log_every: int = 1,
-                    on_step=None) -> pd.DataFrame:
+                    on_step=None, compiled: bool | None = None) -> pd.DataFrame:
     """Simulate ``T`` seconds and return a DataFrame (column ``t`` first).
 
     One row per logged control step ``k`` (``t_k = k dt``, ``k < T/dt``): the state
@@ -170,6 +170,12 @@ def run_closed_loop(plant, controller, T: float, q0, qd0=None, *, disturbances=(
     preallocated and the DataFrame built once at the end; plants of ``backends.base``
     write the state columns from their compiled step and the runner reads their
     internal buffers (``state()`` stays a copy for users).
+
+    ``compiled``: None (default) runs the whole loop as one compiled call
+    (:mod:`core.compiled_loop`) when the plant and controller allow it (a plant of
+    ``backends.base`` on its compiled path and a fused ``HybridController``), bitwise equal
+    to the per-step loop; False forces the per-step loop (the readable twin); True
+    requires the compiled loop (``InvalidParameter`` when the inputs do not allow it).
     """
     T = as_float("T", T)
     if not T > 0:
@@ -177,6 +183,8 @@ def run_closed_loop(plant, controller, T: float, q0, qd0=None, *, disturbances=(
     log_every = check_int("log_every", log_every, 1)
     if on_step is not None and not callable(on_step):
         raise InvalidParameter("on_step", on_step, "None or a callable on_step(k, t, plant)")
+    if compiled not in (None, True, False):
+        raise InvalidParameter("compiled", compiled, "None (automatic), True or False")
     dt, dof, steps, names, n_rows, cols = _check_inputs(plant, controller, T, log_every)
     n = dof
     for d in disturbances:
@@ -196,9 +204,20 @@ def run_closed_loop(plant, controller, T: float, q0, qd0=None, *, disturbances=(
     views = getattr(plant, "_views", None)
     attach = getattr(plant, "_attach_log", None)
     fast = callable(views) and callable(attach) and attach(data, log_every)
+    whole = fast and compiled is not False and _whole_loop_ok(plant, controller, names)
+    if compiled and not whole:
+        if fast:
+            attach(None)
+        raise InvalidParameter("compiled", compiled, "False or None for this plant/controller (the compiled loop "
+                               "needs a backends.base plant on its compiled path and a fused HybridController)")
     STATS["steps"] += steps
     try:
-        if fast:
+        if whole:
+            _loop_whole(plant, controller, steps, log_every, data, n, dist, on_step, tau)
+            rows = plant._log_rows()
+            if rows != n_rows:
+                raise SimulationDiverged(f"log rows {rows} != {n_rows}", plant.t)
+        elif fast:
             _loop_fast(plant, controller, steps, log_every, data, names, n, dist, on_step, tau)
             rows = plant._log_rows()
             if rows != n_rows:
@@ -212,6 +231,47 @@ def run_closed_loop(plant, controller, T: float, q0, qd0=None, *, disturbances=(
                + [f"tau{i + 1}" for i in range(n)] + ["fx", "fy", "fz", "fx_true", "fy_true", "fz_true"]
                + list(names))
     return pd.DataFrame(data, columns=columns)
+
+
+def _whole_loop_ok(plant, controller, names) -> bool:
+    """The plant and controller allow :func:`core.compiled_loop.closed_loop` (by type name: importing
+    core.hybrid here would import the force laws for every plain run)."""
+    ct = type(controller)
+    if ct.__module__ != "core.hybrid" or ct.__name__ != "HybridController":
+        return False
+    if not (getattr(controller, "fused", False) and controller.mode == "admittance"):
+        return False
+    return (callable(getattr(plant, "_engine_advance", None)) and len(names) == controller._SIG_XI + controller.dof
+            and plant.compiled)
+
+
+def _loop_whole(plant, controller, steps, log_every, data, n, dist, on_step, tau):
+    """The whole run in one compiled call (twin: :func:`_loop_fast`)."""
+    from core.compiled_loop import ERR_CALLBACK, ERR_CONTROLLER, ERR_STATE, ERR_TORQUE, closed_loop, make_callback
+    from core.hybrid import _STATUS
+
+    q, qd, wrench = plant._views()
+    if dist is not None:
+        tau_d, w_ext, change = dist
+    else:
+        tau_d, w_ext, change = np.zeros((1, n)), np.zeros((1, 6)), np.zeros(steps, dtype=bool)
+    cb, holder = make_callback(plant, on_step, q, qd)
+    c = controller
+    out = np.zeros(2, dtype=np.int64)
+    err = closed_loop(steps, plant.t, plant.dt, log_every, q, qd, wrench, tau, plant._fb, plant._off, plant._log,
+                      plant._log_off, LOG.bind(n=n).size, c._SIG_E, c._SIG_XI, tau_d, w_ext, change,
+                      on_step is not None, cb, c._MD, c._B, c._TK, c._HS, c._OFF, c.force_controller.buffer, c._W,
+                      c._C, c._last_q, out)
+    if dist is not None:  # the plant's Python-side flag of the wrench set last (its setter's twin)
+        plant._has_wext = bool(plant._fv.has_wext[0])
+    if not err:
+        return
+    if err == ERR_CALLBACK:
+        raise holder["exc"]
+    if err == ERR_CONTROLLER:  # the plant's clock is the step's t (as in HybridController.__call__)
+        raise SimulationDiverged(_STATUS.get(int(out[1]), "hybrid step failed"), plant.t)
+    plant._step_error(1 if err == ERR_TORQUE else int(out[1]))
+    raise AssertionError(f"unreachable: plant step error {err} not raised")  # pragma: no cover
 
 
 def _loop_fast(plant, controller, steps, log_every, data, names, n, dist, on_step, tau):
