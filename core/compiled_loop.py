@@ -94,7 +94,7 @@ def _signals(row, s0, se, sx, HS, oh, FB, W, q, n):
         row[s0 + sx + i] = W[n + W_XI, i]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def closed_loop(steps, t, dt, log_every, q, qd, wrench, tau, fb, off, log, loff, s0, se, sx,
                 tau_d, w_ext, change, events, cb, MD, B, TK, HS, OFF, FB, W, C, lastq, out):
     """``steps`` control steps of the runner's loop (twin: ``core.runner._loop_fast``).

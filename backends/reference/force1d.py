@@ -238,6 +238,19 @@ def run_force_1d(controller: Any, plant: ForcePlant1D, f_d_schedule: float | Cal
     compiled call (:mod:`backends.reference.force1d_kernel`); ``compiled=False`` or any
     other controller object runs the readable loop below (the twin, bitwise equal).
     """
+    T, dt, fd_fun, n = _checked(controller, plant, f_d_schedule, T, dt)
+    sens = plant.sensor
+    noise = (np.random.default_rng(sens.seed).normal(0.0, sens.noise_std, n) if sens.noise_std > 0
+             else np.zeros(n))
+    STATS["steps"] += n
+    law = law_of(controller) if compiled else None
+    if law is not None:
+        return _run_compiled(law, controller, plant, f_d_schedule, fd_fun, n, dt, noise)
+    return _run_python(controller, plant, fd_fun, n, dt, noise)
+
+
+def _checked(controller, plant, f_d_schedule, T, dt):
+    """run_force_1d's input checks: (T, dt, f_d function, steps)."""
     T = as_float("T", T)
     dt = as_float("dt", dt)
     check_range("T", T, lo=0.0)
@@ -256,15 +269,7 @@ def run_force_1d(controller: Any, plant: ForcePlant1D, f_d_schedule: float | Cal
 
         def fd_fun(t: float) -> float:
             return fd_const
-    n = int(round(T / dt))
-    sens = plant.sensor
-    noise = (np.random.default_rng(sens.seed).normal(0.0, sens.noise_std, n) if sens.noise_std > 0
-             else np.zeros(n))
-    STATS["steps"] += n
-    law = law_of(controller) if compiled else None
-    if law is not None:
-        return _run_compiled(law, controller, plant, f_d_schedule, fd_fun, n, dt, noise)
-    return _run_python(controller, plant, fd_fun, n, dt, noise)
+    return T, dt, fd_fun, int(round(T / dt))
 
 
 def _schedule(v0: float, changes: tuple, n: int, dt: float) -> np.ndarray:
@@ -274,8 +279,8 @@ def _schedule(v0: float, changes: tuple, n: int, dt: float) -> np.ndarray:
     return out
 
 
-def _run_compiled(law, controller, plant, f_d_schedule, fd_fun, n, dt, noise) -> pd.DataFrame:
-    code, cbuf, sidx = law
+def _compiled_inputs(plant, f_d_schedule, fd_fun, n, dt):
+    """(env, fd, servo) arrays of the compiled loop (shared with ``backends.reference.ensemble``)."""
     c = plant.contact
     env = np.stack([_schedule(c.k_e, plant._k_e, n, dt), _schedule(c.b_e, plant._b_e, n, dt),
                     _schedule(c.x_e, plant._x_e, n, dt)])
@@ -291,6 +296,12 @@ def _run_compiled(law, controller, plant, f_d_schedule, fd_fun, n, dt, noise) ->
         sv = sb.views(servo)
         sv.kind[0] = 1.0
         sv.phi[:], sv.gam[:] = plant._servo_matrices(dt)
+    return env, fd, servo
+
+
+def _run_compiled(law, controller, plant, f_d_schedule, fd_fun, n, dt, noise) -> pd.DataFrame:
+    code, cbuf, sidx = law
+    env, fd, servo = _compiled_inputs(plant, f_d_schedule, fd_fun, n, dt)
     out = np.empty((n, len(COLUMNS)))
     x, v = float(plant.x0), float(plant.v0)
     controller.reset(x, v)

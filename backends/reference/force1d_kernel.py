@@ -128,7 +128,7 @@ def ramp_array(v0, ch, n, dt, out):
         out[k] = _ramp(v0, ch, k * dt)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_loop(law, cbuf, sidx, out, env, fd, noise, res, delay, fs_hist, servo, x, v, clamp, dt):
     """The loop; returns (status, k, x, v): status 0 ok, 1 controller failure, 2 plant divergence at step k."""
     n = out.shape[0]
