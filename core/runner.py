@@ -247,7 +247,7 @@ def _whole_loop_ok(plant, controller, names) -> bool:
 
 def _loop_whole(plant, controller, steps, log_every, data, n, dist, on_step, tau):
     """The whole run in one compiled call (twin: :func:`_loop_fast`)."""
-    from core.compiled_loop import ERR_CALLBACK, ERR_CONTROLLER, ERR_STATE, ERR_TORQUE, closed_loop, make_callback
+    from core.compiled_loop import ERR_CALLBACK, ERR_CONTROLLER, ERR_TORQUE, closed_loop, make_callback
     from core.hybrid import _STATUS
 
     q, qd, wrench = plant._views()
