@@ -3,21 +3,28 @@
 Per installed backend, in ONE run, microseconds per step (medians; the machine's
 load is not controlled, so read the numbers as indicative):
 
-The logged hybrid loop (the loop every 6-DOF scenario runs: grinding task,
-hybrid AVIC + DOB-NFTSMC, analytic contact, F/T sensor model with noise,
-quantisation and a one-cycle delay, ur5_like friction, logging through
-``core.runner.run_closed_loop``):
+The logged hybrid loop exactly as README.md's "Using the pieces" example builds it
+(:func:`readme_setup`: spoke task, hybrid AVIC + DOB-NFTSMC, analytic contact, F/T sensor
+with noise, quantisation and a one-cycle delay, a wrench disturbance, ``run_closed_loop``):
 
 * ``engine``: the raw engine step, ``_engine_step`` + ``_engine_q_qd`` of the
   adapter (no contact, sensor, friction or checks);
-* ``plant``: ``Plant.step`` with contact, friction and sensor (the engine included);
+* ``plant``: ``Plant.step`` with contact and sensor (the engine included);
 * ``controller``: the hybrid controller's step alone (``ctrl(t, q, qd, w, out)``);
-* ``loop``: the full logged loop per step: the slope of ``run_closed_loop``'s wall time
-  between runs of ``--T`` and ``2 --T`` seconds (median of ``--repeat`` pairs), so the
-  per-run set-up (controller reset, DataFrame) is left out; it is reported as ``setup_ms``.
-  Process CPU time (``time.process_time``), not wall time, so that other processes on a
-  shared machine do not count; the per-call figures are medians of ``perf_counter_ns``;
-* ``overhead`` = loop - engine - controller (target <= 5 us, moonshot 3 us).
+* ``loop``: ``run_closed_loop`` as the example calls it (the whole run is one compiled call,
+  ``core.compiled_loop``, the engine through one callback per step): the slope of its CPU
+  time (``time.process_time``: other processes on a shared machine do not count) between
+  runs of ``--T`` and ``2 --T`` seconds (median of ``--repeat`` pairs), so the per-run set-up
+  (reset, DataFrame) is left out (``setup_ms``); ``loop_wall_us`` is the same slope in wall time;
+* ``per-step``: the same with ``compiled=False`` (the per-step loop: controller, signals and
+  ``Plant.step`` called from Python each step, the compiled loop's twin);
+* ``1st run``: the example as a user times it: ONE 10 s ``run_closed_loop`` call, wall time,
+  the first of this backend in the process (engine first-touch; for the first backend also
+  the numba kernels' load from the on-disk cache, or their compilation). This is why timing
+  the example gave 2.3-3.0 where the slope gave 1.3-1.8 (issue 25): one-off first-call costs
+  spread over the run, and wall time on a loaded machine, not a per-step cost;
+* ``overhead`` = loop - engine - controller and ``ratio`` = loop / (engine + controller)
+  (targets <= 1.2, <= 1.1 for the reference plant).
 
 The 1-DOF Fig. 10 loop (``run_force_1d``, AVIC, 0.2 ms, one stiffness event, sensor
 noise, resolution and delay): µs per step as the same T/2T slope (target <= 2 us).
@@ -52,7 +59,7 @@ from core._io import write_json
 
 Q0 = np.array([0.0, -1.2, 1.4, -1.8, -1.5708, 0.0])
 DT = 1e-3
-TARGETS = {"overhead_us": 5.0, "overhead_moonshot_us": 3.0, "force1d_us": 2.0, "free_space_ratio": 2.0,
+TARGETS = {"ratio": 1.2, "ratio_reference": 1.1, "overhead_us": 5.0, "overhead_moonshot_us": 3.0, "force1d_us": 2.0, "free_space_ratio": 2.0,
            "adapter_vs_raw": 1.5, "loop_vs_raw": 2.0}
 
 
@@ -74,46 +81,54 @@ def _median_per_call(fn, n: int, warm: int = 300) -> float:
     return float(np.median(ts)) / 1e3
 
 
-def grinding_setup(name: str):
-    """(plant, controller, q0, disturbances) of the grinding AVIC scenario (uncalibrated force gains)."""
+def readme_setup(name: str):
+    """(plant, controller, q0, disturbances, T) built exactly as README.md's "Using the pieces" example."""
     from core.force.controllers import make_force_controller
     from core.hybrid import GrindingTask, HybridController
     from core.model import RobotModel
     from core.params import DOBParams, NFTSMCParams
-    from core.plant_models import FrictionParams, SensorParams
+    from core.plant_models import SensorParams
     from core.runner import Disturbance
 
-    task = GrindingTask.spoke(duration=30.0, t_approach=1.0, path_time=28.5, f_d=25.0)
     model = RobotModel()
-    q0 = task.initial_configuration(model)
-    ctrl = HybridController(model, task, make_force_controller("avic", DT), NFTSMCParams.paper_fig8(), DOBParams(),
-                            dt=DT)
-    plant = backends.make(name, dt=DT, contact=backends.Contact(task.surface, 3500.0, 0.0),
-                          sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
-                          friction=FrictionParams.ur5_like())
-    w = np.zeros(6)
-    w[:3] = -20.0 * task.normal
-    return plant, ctrl, q0, [Disturbance(1.5, 0.5, wrench=w)]
+    task = GrindingTask.spoke(f_d=25.0)
+    ctrl = HybridController(model, task, make_force_controller("avic", 1e-3),
+                            NFTSMCParams(gamma1=6, gamma2=1.3, K1=5, K2=5), DOBParams(Y=20.0))
+    plant = backends.make(name, dt=1e-3, contact=backends.Contact(task.surface, k_e=3500.0),
+                          sensor=SensorParams(noise_std=0.02, resolution=0.05, delay_steps=1))
+    return plant, ctrl, task.initial_configuration(model), [Disturbance(7.0, 2.0, wrench=[0, 0, 10.0, 0, 0, 0])], 10.0
+
+
+def _slope(run, T: float, repeat: int) -> tuple[list, list, list]:
+    """Per-step CPU and wall µs of ``run(T)`` as the slope between runs of T and 2T (set-up cancels)."""
+    s1, s2 = int(round(T / DT)), int(round(2 * T / DT))
+    cpu, wall, fixed = [], [], []
+    for _ in range(repeat):
+        c, w = [], []
+        for TT in (T, 2 * T):
+            a, b = time.process_time(), time.perf_counter()
+            run(TT)
+            c.append(time.process_time() - a)
+            w.append(time.perf_counter() - b)
+        sc, sw = (c[1] - c[0]) / (s2 - s1), (w[1] - w[0]) / (s2 - s1)
+        cpu.append(sc * 1e6)
+        wall.append(sw * 1e6)
+        fixed.append((c[0] - sc * s1) * 1e3)
+    return cpu, wall, fixed
 
 
 def bench_hybrid(name: str, n: int, T: float, repeat: int) -> dict:
+    """The README example's loop: first run as a user times it, then per-step figures (see the module doc)."""
     from core.runner import run_closed_loop
 
-    plant, ctrl, q0, dist = grinding_setup(name)
+    plant, ctrl, q0, dist, T_readme = readme_setup(name)
     try:
-        # per-step cost of the loop = slope between runs of T and 2T (the per-run set-up cancels)
-        s1, s2 = int(round(T / DT)), int(round(2 * T / DT))
-        loops, fixed = [], []
-        for _ in range(repeat):
-            w = []
-            for TT in (T, 2 * T):
-                a = time.process_time()
-                run_closed_loop(plant, ctrl, TT, q0, disturbances=dist)
-                w.append(time.process_time() - a)
-            slope = (w[1] - w[0]) / (s2 - s1)
-            loops.append(slope * 1e6)
-            fixed.append((w[0] - slope * s1) * 1e3)
-        loop = float(np.median(loops))
+        a = time.perf_counter()  # the example as written: one run_closed_loop call of 10 s, wall time
+        run_closed_loop(plant, ctrl, T_readme, q0, disturbances=dist)
+        first = (time.perf_counter() - a) / (T_readme / DT) * 1e6
+        whole = _slope(lambda TT: run_closed_loop(plant, ctrl, TT, q0, disturbances=dist), T, repeat)
+        steps = _slope(lambda TT: run_closed_loop(plant, ctrl, TT, q0, disturbances=dist, compiled=False), T,
+                       repeat)
         # one more closed-loop stretch, step by step: the controller call, Plant.step (contact, friction,
         # sensor, checks) and, through a timing wrapper, the adapter's raw engine step inside it
         pc = time.perf_counter_ns
@@ -148,9 +163,13 @@ def bench_hybrid(name: str, n: int, T: float, repeat: int) -> dict:
         engine, controller, plant_us = (float(np.median(x)) / 1e3 for x in (te, tc, tp))
     finally:
         plant.close()
+    loop, loop_steps = float(np.median(whole[0])), float(np.median(steps[0]))
+    base = engine + controller
     return {"engine_us": engine, "plant_us": plant_us, "controller_us": controller, "loop_us": loop,
-            "loop_runs_us": loops, "setup_ms": float(np.median(fixed)), "overhead_us": loop - engine - controller,
-            "T": T, "n": n}
+            "loop_wall_us": float(np.median(whole[1])), "loop_runs_us": whole[0], "setup_ms": float(np.median(whole[2])),
+            "overhead_us": loop - base, "ratio": loop / base,
+            "loop_steps_us": loop_steps, "loop_steps_wall_us": float(np.median(steps[1])),
+            "ratio_steps": loop_steps / base, "first_run_us": first, "ratio_first": first / base, "T": T, "n": n}
 
 
 def bench_force1d(T: float = 3.0, repeat: int = 3) -> dict:
@@ -281,16 +300,22 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{nm:10s} {r['raw_us']:8.2f} {r['adapter_us']:8.2f} {r['loop_us']:8.2f} "
               f"{r['adapter_vs_raw']:8.2f} {ok[0]:>3s} {r['loop_vs_raw']:5.2f} {ok[1]:>3s}")
     if not args.adapter_only:
-        print("logged hybrid loop (grinding, AVIC + DOB-NFTSMC, analytic contact, F/T sensor, logging), us/step")
-        print(f"{'backend':10s} {'engine':>8s} {'plant':>8s} {'ctrl':>8s} {'loop':>8s} {'overhead':>9s}"
-              f" {'setup ms':>9s}  target overhead <= {TARGETS['overhead_us']:g}"
-              f" (moonshot {TARGETS['overhead_moonshot_us']:g})")
+        print("README 'Using the pieces' loop (AVIC + DOB-NFTSMC, analytic contact, F/T sensor, logging), us/step;"
+              " ratio = loop / (engine + controller)")
+        print(f"{'backend':10s} {'engine':>7s} {'plant':>7s} {'ctrl':>7s} {'loop':>7s} {'overhd':>7s} {'ratio':>6s}"
+              f" {'per-step':>9s} {'ratio':>6s} {'1st run':>8s} {'ratio':>6s}  target ratio <= {TARGETS['ratio']:g}"
+              f" (reference {TARGETS['ratio_reference']:g})")
         for nm in names:
             r = bench_hybrid(nm, args.n, args.T, args.repeat)
             res["hybrid"][nm] = r
-            ok = "ok" if r["overhead_us"] <= TARGETS["overhead_us"] else "MISSED"
-            print(f"{nm:10s} {r['engine_us']:8.2f} {r['plant_us']:8.2f} {r['controller_us']:8.2f} {r['loop_us']:8.2f} "
-                  f"{r['overhead_us']:9.2f} {r['setup_ms']:9.1f}  {ok}")
+            tgt = TARGETS["ratio_reference" if nm == "reference" else "ratio"]
+            ok = "ok" if r["ratio"] <= tgt else "MISSED"
+            print(f"{nm:10s} {r['engine_us']:7.2f} {r['plant_us']:7.2f} {r['controller_us']:7.2f} {r['loop_us']:7.2f} "
+                  f"{r['overhead_us']:7.2f} {r['ratio']:6.2f} {r['loop_steps_us']:9.2f} {r['ratio_steps']:6.2f} "
+                  f"{r['first_run_us']:8.2f} {r['ratio_first']:6.2f}  {ok}")
+        print("loop: run_closed_loop as the example calls it (one compiled call for the whole run), CPU time, "
+              "T/2T slope; per-step: the same with compiled=False; 1st run: the example's single 10 s run, wall time, "
+              "first in this process for the backend")
         f1 = bench_force1d()
         res["force1d"] = f1
         print(f"1-DOF Fig. 10 loop (run_force_1d, AVIC, 0.2 ms): {f1['step_us']:.2f} us/step  "
