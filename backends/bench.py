@@ -59,7 +59,8 @@ from core._io import write_json
 
 Q0 = np.array([0.0, -1.2, 1.4, -1.8, -1.5708, 0.0])
 DT = 1e-3
-TARGETS = {"ratio": 1.2, "ratio_reference": 1.1, "overhead_us": 5.0, "overhead_moonshot_us": 3.0, "force1d_us": 2.0, "free_space_ratio": 2.0,
+TARGETS = {"ratio": 1.2, "ratio_reference": 1.1, "overhead_us": 5.0, "overhead_moonshot_us": 3.0, "force1d_us": 2.0,
+           "free_space_ratio": 2.0,
            "adapter_vs_raw": 1.5, "loop_vs_raw": 2.0}
 
 
@@ -166,7 +167,8 @@ def bench_hybrid(name: str, n: int, T: float, repeat: int) -> dict:
     loop, loop_steps = float(np.median(whole[0])), float(np.median(steps[0]))
     base = engine + controller
     return {"engine_us": engine, "plant_us": plant_us, "controller_us": controller, "loop_us": loop,
-            "loop_wall_us": float(np.median(whole[1])), "loop_runs_us": whole[0], "setup_ms": float(np.median(whole[2])),
+            "loop_wall_us": float(np.median(whole[1])), "loop_runs_us": whole[0],
+            "setup_ms": float(np.median(whole[2])),
             "overhead_us": loop - base, "ratio": loop / base,
             "loop_steps_us": loop_steps, "loop_steps_wall_us": float(np.median(steps[1])),
             "ratio_steps": loop_steps / base, "first_run_us": first, "ratio_first": first / base, "T": T, "n": n}

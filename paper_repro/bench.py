@@ -1,4 +1,9 @@
-"""``python -m paper_repro.bench [--figure F ...] [--backend B ...] [--json FILE] [--no-startup]``.
+"""``python -m paper_repro.bench [--figure F ...] [--backend B ...] [--json FILE] [--no-startup] [--seeds N]``.
+
+First, per seeded job (a 1-DOF AVIC job and a reference-plant grinding loop), the wall time of
+``--seeds`` N seeds run as one ensemble (``backends.reference.ensemble``: lanes of one
+``prange`` call for the 1-DOF loop, threads over the compiled whole loop for the reference
+plant) against N x the wall time of one seed (target ratio <= 0.6 on 2 cores).
 
 Runs the reproduction's jobs one after the other in this process (as ``run --jobs 1``
 does) and reports, per job: wall time, time spent writing its traces, simulated steps
@@ -21,9 +26,74 @@ from pathlib import Path
 
 from core._io import write_json
 
-__all__ = ["bench_jobs", "startup", "main"]
+__all__ = ["bench_jobs", "bench_ensembles", "startup", "main"]
 
-TARGETS = {"trace_share_pct": 5.0, "run_reference_jobs1_s": 12.0, "run_all_jobs2_s": 15.0}
+TARGETS = {"trace_share_pct": 5.0, "run_reference_jobs1_s": 12.0, "run_all_jobs2_s": 15.0, "ensemble_ratio": 0.6}
+
+
+def _force1d_job(T: float = 2.0):
+    """A seeded 1-DOF job: the Fig. 10 stiffness step (AVIC, 0.2 ms, sensor noise, resolution, delay)."""
+    from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, SensorModel
+    from core.force.controllers import make_force_controller
+    from core.force.params import ContactParams
+
+    dt = 2e-4
+    plant = ForcePlant1D(contact=ContactParams(k_e=3500.0, b_e=0.0, x_e=0.055),
+                         events=(EnvironmentEvent(T / 2, 0.0, k_e=5500.0),),
+                         sensor=SensorModel(noise_std=0.05, resolution=0.05, delay_steps=1, seed=0))
+    return (lambda: make_force_controller("avic", dt)), plant, 15.0, T, dt
+
+
+def _reference_job(T: float):
+    """A seeded reference-plant job: the README grinding loop with the sensor's seed as the lane's seed."""
+    import backends
+    from backends.bench import readme_setup
+    from core.plant_models import SensorParams
+    from core.runner import run_closed_loop
+
+    def one(seed):
+        plant, ctrl, q0, dist, _ = readme_setup("reference")
+        plant.close()
+        plant = backends.make("reference", dt=1e-3, contact=plant.contact,
+                              sensor=SensorParams(noise_std=0.02, resolution=0.05, delay_steps=1, seed=seed))
+        return run_closed_loop(plant, ctrl, T, q0, disturbances=dist)
+    return one
+
+
+def bench_ensembles(n: int = 20, T1: float = 2.0, T6: float = 2.0, workers: int | None = None) -> list[dict]:
+    """Per seeded job: wall time of N seeds as one ensemble call against N x one seed's wall time."""
+    import dataclasses
+
+    from backends.reference.ensemble import default_workers, run_ensemble, run_force_1d_ensemble
+    from backends.reference.force1d import run_force_1d
+
+    seeds = list(range(n))
+    out = []
+    make, plant, fd, T, dt = _force1d_job(T1)
+    run_force_1d_ensemble(make(), plant, fd, T, dt, seeds[:2])  # compilation / cache load, both kernels
+    run_force_1d_ensemble(make(), plant, fd, T, dt, seeds[:2], parallel=False)
+    run_force_1d(make(), plant, fd, T, dt)
+    a = time.perf_counter()
+    run_force_1d(make(), dataclasses.replace(plant, sensor=dataclasses.replace(plant.sensor, seed=1)), fd, T, dt)
+    single = time.perf_counter() - a
+    for mode, kw in (("prange", {}), ("serial lanes", {"parallel": False})):
+        a = time.perf_counter()
+        run_force_1d_ensemble(make(), plant, fd, T, dt, seeds, **kw)
+        ens = time.perf_counter() - a
+        out.append({"job": f"force1d AVIC {T:g} s", "lanes": mode, "seeds": n, "single_s": single, "ensemble_s": ens,
+                    "ratio": ens / (n * single)})
+    one = _reference_job(T6)
+    one(0)  # compilation / cache load
+    a = time.perf_counter()
+    one(1)
+    single = time.perf_counter() - a
+    w = default_workers() if workers is None else workers
+    a = time.perf_counter()
+    run_ensemble(one, seeds, workers=w)
+    ens = time.perf_counter() - a
+    out.append({"job": f"reference README loop {T6:g} s", "lanes": f"{w} threads", "seeds": n, "single_s": single,
+                "ensemble_s": ens, "ratio": ens / (n * single)})
+    return out
 
 
 def bench_jobs(figures=None, backend_names=None) -> list[dict]:
@@ -88,7 +158,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--backend", action="append", help="backend name (repeatable; default: all installed)")
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--no-startup", action="store_true", help="skip the start-up measurement")
+    ap.add_argument("--seeds", type=int, default=20, help="lanes of the ensemble benchmark (default 20)")
+    ap.add_argument("--ensembles-only", action="store_true", help="only the N-seed ensemble table")
     args = ap.parse_args(argv)
+    res = {"targets": TARGETS, "note": "a shared, loaded machine unless stated"}
+    ens = bench_ensembles(args.seeds)
+    res["ensembles"] = ens
+    print(f"{'seeded job':30s} {'lanes':>13s} {'seeds':>5s} {'1 seed s':>9s} {'ensemble s':>11s} {'ens/(N x 1)':>12s}"
+          f"  target <= {TARGETS['ensemble_ratio']:g}")
+    for e in ens:
+        print(f"{e['job']:30s} {e['lanes']:>13s} {e['seeds']:5d} {e['single_s']:9.3f} {e['ensemble_s']:11.3f} "
+              f"{e['ratio']:12.2f}  {'ok' if e['ratio'] <= TARGETS['ensemble_ratio'] else 'MISSED'}")
+    if args.ensembles_only:
+        if args.json:
+            write_json(args.json, res)
+            print(f"wrote {args.json}")
+        return 0
     a = time.perf_counter()
     jobs = bench_jobs(args.figure, args.backend)
     wall = time.perf_counter() - a
@@ -101,8 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     size = sum(j["trace_bytes"] for j in jobs)
     print(f"total {wall:.1f} s for {len(jobs)} jobs (serial, in-process); trace writing {tw:.2f} s = {share:.1f} % "
           f"(target <= {TARGETS['trace_share_pct']:g} %); traces {size / 1e6:.1f} MB")
-    res = {"jobs": jobs, "wall_s": wall, "trace_write_s": tw, "trace_share_pct": share, "trace_bytes": size,
-           "targets": TARGETS, "note": "a shared, loaded machine unless stated"}
+    res.update({"jobs": jobs, "wall_s": wall, "trace_write_s": tw, "trace_share_pct": share, "trace_bytes": size})
     if not args.no_startup:
         st = startup()
         res["startup"] = st

@@ -72,7 +72,8 @@ def _run(a) -> int:
     print(f"wrote {out}/ : {s['counts']}")
     for e in s["errors"]:
         print("ERROR in", e[0], "\n", e[1], file=sys.stderr)
-    print(f"wall time {s['wall']:.1f} s (jobs={a.jobs})")
+    print(f"wall time {s['wall']:.1f} s (jobs={a.jobs}); numba compilation {s.get('compile', 0.0):.1f} s "
+          "(summed over the jobs; 0 when every kernel came from the cache)")
     print(f"next: read {out / 'REPORT.md'} (verdicts and causes); every number is in {out / 'claims.csv'}")
     if s["errors"]:
         return 2

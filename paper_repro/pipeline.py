@@ -13,6 +13,7 @@ import time
 import traceback
 from pathlib import Path
 
+from core import compile_time
 from paper_repro import calibration, scenarios
 from paper_repro.executor import Executor, make_executor
 from paper_repro.measure import evaluate, trace_file, write_trace
@@ -80,6 +81,8 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 def _worker(args):
     mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
+    compile_time.install()  # numba compilation seconds of this job (issue 21 item 2: run prints the total)
+    c0 = compile_time.seconds()
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else ({"cal": cal} if robot is None else {"cal": cal, "robot": robot})
@@ -90,10 +93,10 @@ def _worker(args):
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
         return {"job": (mod, be, part), "rows": rows, "info": res.info, "error": None,
-                "seconds": time.perf_counter() - t0}
+                "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0}
     except Exception:  # noqa: BLE001 - reported, makes the run fail
         return {"job": (mod, be, part), "rows": [], "info": {}, "error": traceback.format_exc(),
-                "seconds": time.perf_counter() - t0}
+                "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0}
 
 
 def _fmt(v) -> str:
@@ -236,6 +239,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
 
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
+        summary["compile"] = sum(r.get("compile_seconds", 0.0) for r in results)
         # swap the finished folder in (never leaves a half-written results/)
         old = None
         if out.exists():
