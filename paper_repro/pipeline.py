@@ -14,7 +14,7 @@ import traceback
 from pathlib import Path
 
 from core import compile_time
-from paper_repro import calibration, scenarios
+from paper_repro import calibration, precompile, scenarios
 from paper_repro.executor import Executor, make_executor
 from paper_repro.measure import evaluate, trace_file, write_trace
 from paper_repro.registry import load_claims
@@ -219,10 +219,12 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
     args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
+    helper = precompile.start(todo) if ex.jobs == 1 else None  # the 1-DOF kernels on the idle core
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
         finally:
+            precompile.finish(helper)
             if own:
                 ex.close()
         results.sort(key=lambda r: r["job"])

@@ -47,6 +47,11 @@ class ReferencePlant(Plant):
     def _engine_step(self, tau_total) -> None:
         h = self.dt / self.substeps
         cont = self.model.continuous
+        if self.substeps == 1 and not cont:  # the same operations, fewer Python steps (the per-step callback)
+            qd = self._qd
+            qd += h * pin.aba(self._pm, self._pd, self._q, qd, tau_total)
+            self._q += h * qd
+            return
         for _ in range(self.substeps):
             qp = self.model.to_pinocchio(self._q) if cont else self._q
             qdd = pin.aba(self._pm, self._pd, qp, self._qd, tau_total)
