@@ -6,7 +6,7 @@ kernel: the slowest jobs run first), later the 1-DOF loop (``run_force_1d``: one
 every built-in force law).  :func:`start` launches ONE helper process that runs a tiny
 ``run_force_1d`` per family member while the main process works on the 6-DOF jobs, so the two
 families compile on two cores; numba's on-disk cache hands the result to the main process.
-Warm, the helper only loads the cache (about a second of the otherwise idle core).
+Warm (the kernel's cache index exists), no helper is started.
 
 Races: numba writes each cache file to a temporary name and renames it, so two processes
 compiling one kernel at once cost a duplicate compilation, never a corrupt cache; the helper
@@ -36,9 +36,20 @@ def warm_force1d() -> None:
         run_force_1d(make_force_controller(kind, 1e-3), plant, 15.0, 0.005, 1e-3)
 
 
+def _cached() -> bool:
+    """The 1-DOF loop kernel has an on-disk cache index (compiled before; a stale one is recompiled as usual)."""
+    from backends.reference.force1d_kernel import run_loop
+
+    try:
+        return os.path.exists(run_loop._cache._cache_file._index_path)
+    except AttributeError:  # another numba's internals: assume cold
+        return False
+
+
 def start(todo) -> subprocess.Popen | None:
-    """The helper process when the planned jobs include 1-DOF ones (``todo``: (module, backend, part, ...))."""
-    if os.environ.get("HFPC_NO_PRECOMPILE") or not any(j[1] == "force1d" for j in todo):
+    """The helper process when the planned jobs include 1-DOF ones (``todo``: (module, backend, part, ...)) and
+    the 1-DOF kernel is not in the cache yet (a warm run starts no process)."""
+    if os.environ.get("HFPC_NO_PRECOMPILE") or not any(j[1] == "force1d" for j in todo) or _cached():
         return None
     try:
         return subprocess.Popen([sys.executable, "-c", "from paper_repro.precompile import warm_force1d; "
