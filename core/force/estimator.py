@@ -28,7 +28,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
 from core._validate import as_float, check_positive
 from core.errors import InvalidParameter
@@ -158,6 +157,8 @@ class KalmanEnvironmentEstimator:
         self.reset()
 
     def reset(self) -> None:
+        from filterpy.kalman import KalmanFilter  # imported on first use: it imports scipy.stats (~1-5 s)
+
         kf = KalmanFilter(dim_x=3, dim_z=1)
         kf.x = np.array([[self.init.b_e0], [self.init.k_e0], [self.init.theta0]])
         kf.F = np.eye(3)
