@@ -72,6 +72,7 @@ class Layout:
             out.append((fname, shape))
         self.fields = tuple(out)
         self._index = {f: i for i, (f, _) in enumerate(self.fields)}
+        self._bound: dict = {}
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -88,7 +89,21 @@ class Layout:
         return tuple(self.index(f) for f in fnames)
 
     def bind(self, **dims: int) -> BoundLayout:
-        """Bind the symbolic sizes and compute the offsets."""
+        """Bind the symbolic sizes and compute the offsets (memoised: a BoundLayout is immutable, its
+        offsets read-only; a per-step caller such as the RNN's forward pass binds the same sizes again)."""
+        key = tuple(sorted(dims.items()))
+        try:
+            return self._bound[key]
+        except (KeyError, TypeError):
+            pass
+        b = self._bind(dims)
+        try:
+            self._bound[key] = b
+        except TypeError:  # unhashable sizes: rejected by _bind already
+            pass
+        return b
+
+    def _bind(self, dims: dict) -> BoundLayout:
         for k, v in dims.items():
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 0:
                 raise InvalidParameter(f"layout {self.name!r} symbol {k}", v, "an integer >= 0")
