@@ -17,6 +17,7 @@ from a loaded machine are indicative only.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import shutil
 import subprocess
 import sys
@@ -24,9 +25,17 @@ import tempfile
 import time
 from pathlib import Path
 
+import backends
+from backends.bench import readme_setup
 from backends.reference import force1d
+from backends.reference.ensemble import default_workers, run_ensemble, run_force_1d_ensemble
+from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, SensorModel, run_force_1d
 from core import runner
 from core._io import write_json
+from core.force.controllers import make_force_controller
+from core.force.params import ContactParams
+from core.plant_models import SensorParams
+from core.runner import run_closed_loop
 from paper_repro import calibration, scenarios
 from paper_repro.measure import evaluate, trace_file, write_trace
 from paper_repro.pipeline import plan
@@ -39,10 +48,6 @@ TARGETS = {"trace_share_pct": 5.0, "run_reference_jobs1_s": 12.0, "run_all_jobs2
 
 def _force1d_job(T: float = 2.0):
     """A seeded 1-DOF job: the Fig. 10 stiffness step (AVIC, 0.2 ms, sensor noise, resolution, delay)."""
-    from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, SensorModel
-    from core.force.controllers import make_force_controller
-    from core.force.params import ContactParams
-
     dt = 2e-4
     plant = ForcePlant1D(contact=ContactParams(k_e=3500.0, b_e=0.0, x_e=0.055),
                          events=(EnvironmentEvent(T / 2, 0.0, k_e=5500.0),),
@@ -52,11 +57,6 @@ def _force1d_job(T: float = 2.0):
 
 def _reference_job(T: float):
     """A seeded reference-plant job: the README grinding loop with the sensor's seed as the lane's seed."""
-    import backends
-    from backends.bench import readme_setup
-    from core.plant_models import SensorParams
-    from core.runner import run_closed_loop
-
     def one(seed):
         plant, ctrl, q0, dist, _ = readme_setup("reference")
         plant.close()
@@ -68,11 +68,6 @@ def _reference_job(T: float):
 
 def bench_ensembles(n: int = 20, T1: float = 2.0, T6: float = 2.0, workers: int | None = None) -> list[dict]:
     """Per seeded job: wall time of N seeds as one ensemble call against N x one seed's wall time."""
-    import dataclasses
-
-    from backends.reference.ensemble import default_workers, run_ensemble, run_force_1d_ensemble
-    from backends.reference.force1d import run_force_1d
-
     seeds = list(range(n))
     out = []
     make, plant, fd, T, dt = _force1d_job(T1)

@@ -19,6 +19,11 @@ import os
 import subprocess
 import sys
 
+from backends.reference.force1d import ForcePlant1D, SensorModel, run_force_1d
+from backends.reference.force1d_kernel import run_loop
+from core.force.controllers import make_force_controller
+from core.force.params import ContactParams
+
 __all__ = ["start", "finish", "warm_force1d", "WAIT_S"]
 
 WAIT_S = 5.0
@@ -26,10 +31,6 @@ WAIT_S = 5.0
 
 def warm_force1d() -> None:
     """Compile (or load) the 1-DOF loop kernel: one short run per built-in law family."""
-    from backends.reference.force1d import ForcePlant1D, SensorModel, run_force_1d
-    from core.force.controllers import make_force_controller
-    from core.force.params import ContactParams
-
     plant = ForcePlant1D(contact=ContactParams(k_e=3500.0, b_e=0.0, x_e=0.055),
                          sensor=SensorModel(noise_std=0.05, resolution=0.05, delay_steps=1, seed=0))
     for kind in ("basic", "aic", "avic"):
@@ -38,8 +39,6 @@ def warm_force1d() -> None:
 
 def _cached() -> bool:
     """The 1-DOF loop kernel has an on-disk cache index (compiled before; a stale one is recompiled as usual)."""
-    from backends.reference.force1d_kernel import run_loop
-
     try:
         return os.path.exists(run_loop._cache._cache_file._index_path)
     except AttributeError:  # another numba's internals: assume cold
