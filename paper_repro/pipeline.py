@@ -17,10 +17,11 @@ from pathlib import Path
 import backends
 from core import compile_time
 from core.errors import InvalidParameter
-from paper_repro import calibration, precompile, report, scenarios
+from paper_repro import calibration, manifest, precompile, report, scenarios, trace_store
 from paper_repro import figures as figmod
 from paper_repro.executor import Executor, make_executor
-from paper_repro.measure import evaluate, trace_file, write_trace
+from paper_repro.manifest import stride_of
+from paper_repro.measure import evaluate, trace_file
 from paper_repro.registry import load_claims
 from paper_repro.robot_plan import on_robot, preflight, skipped, write_robot_outputs
 from paper_repro.scenarios.context import RunContext
@@ -72,15 +73,19 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 
 def _worker(args):
-    mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
+    # extra: (ctx,) of a sweep reading (run --reading; None: the main run's), then optionally the reading id
+    mod, be, part, tracedir, cal, robot, *extra = args
+    reading = extra[1] if len(extra) > 1 else "literal"
+    extra = [x for x in extra[:1] if x is not None]
     compile_time.install()  # numba compilation seconds of this job (issue 21 item 2: run prints the total)
     c0 = compile_time.seconds()
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else RunContext(cal=cal, robot=robot)
         res = scenarios.registry()[mod].run(be, part, ctx)
-        meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
-        stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
+        meta = trace_store.provenance(mod, be, part, ctx, reading)
+        stored = {name: trace_store.write(df, Path(tracedir) / trace_file(name), meta, stride_of(name, mod))
+                  for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
@@ -181,7 +186,8 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
-            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None) -> dict:
+            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
+            reading: str = "literal", baseline=None, baseline_name: str = "") -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -190,7 +196,9 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     remote cluster needs ``out``'s folder on a shared file system), or an
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
     ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
-    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
+    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading); ``reading``: its id, in
+    every trace's provenance.  Before the swap the folder is checked against the scenarios' manifest
+    (``paper_repro.manifest``): a missing promised output fails the run (``MissingOutput``).
     """
     out = Path(out)
     t_start = time.perf_counter()
@@ -208,7 +216,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
+    args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
+            for mod, be, part, *ctx in todo]
     helper = precompile.start(todo) if ex.jobs == 1 else None  # the 1-DOF kernels on the idle core
     try:
         try:
@@ -218,15 +227,20 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
             if own:
                 ex.close()
         results.sort(key=lambda r: r["job"])
+        import backends as _backends
+
+        trace_store.delta_pass(tmp / "traces", [b for b in _backends.registered() if b != "reference"])
         rows = claim_rows(results, robot=robot)
         results += coverage_errors(results)
         figmod.make_all(tmp, rows)
         wall = time.perf_counter() - t_start
-        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs)
+        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs, baseline, baseline_name)
         if robot is not None:
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
         summary["compile"] = sum(r.get("compile_seconds", 0.0) for r in results)
+        if not summary["errors"]:  # a failed job already fails the run; its outputs are not promised
+            manifest.require(tmp)
         # swap the finished folder in (never leaves a half-written results/)
         old = None
         if out.exists():

@@ -53,7 +53,7 @@ from paper_repro.scenarios.common import (
     robot_model,
 )
 from paper_repro.scenarios.fig8_9 import dob_params
-from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob
+from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob, Trace
 from paper_repro.sweep.apply import dob_beta, force_setup, nftsmc_overrides
 
 FIGURES = ("fig10",)
@@ -266,7 +266,7 @@ def _robot_home(spec, model):
            windows={"run": (0.0, T), "after_event": (T_EV, T)}, events={"event": T_EV},
            # tag: the plant, or convention_shape on the 1-DOF plant
            outputs=Outputs(traces=("fig10{case}_{tag}", "fig10all_{tag}", "fig10_sserr_{tag}",
-                                   "fig10a_native_{backend}"), figures=("fig10",)))
+                                   Trace("fig10a_native_{backend}", on="engines")), figures=("fig10",)))
 def run(backend, part, ctx: RunContext) -> Result:
     r = Result()
     ctx = as_context(ctx)

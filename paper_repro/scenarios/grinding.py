@@ -33,7 +33,7 @@ from paper_repro.scenarios import grinding_metrics as gm
 from paper_repro.scenarios import grinding_setup as gs
 from paper_repro.scenarios.common import Result, RunContext, initial_configuration, robot_model
 from paper_repro.scenarios.grinding_setup import D1, D1_LEN, D2, D2_LEN, DT, FD, KE, T_APPROACH, T_LONG
-from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob
+from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob, Trace
 
 __all__ = ["run", "jobs", "D1", "D1_LEN", "D2", "D2_LEN", "T_LONG", "QUIET", "DOMAIN_EXCLUDE"]
 
@@ -90,10 +90,11 @@ def _emax(df):
                     "exclude_disturbance_2": DOMAIN_EXCLUDE[2]},
            events={"approach_end": T_APPROACH, "end": T_LONG},
            outputs=Outputs(traces=("grinding_first_contact_{backend}", "grinding_avic_{backend}",
-                                   "grinding_controllers_{backend}", "grinding_variants_{backend}", "latency_{backend}",
+                                   Trace("grinding_controllers_{backend}", every=2), "grinding_variants_{backend}",
+                                   "latency_{backend}",
                                    "removal_basic_{backend}", "removal_aic_{backend}", "removal_avic_{backend}"),
                            figures=("fig15", "fig16_17", "grinding_joint_error", "removal"),
-                           sections=("removal",)))
+                           tables=("removal.csv",), sections=("removal",)))
 def run(backend, part, ctx: RunContext) -> Result:
     rd = gs.reading(ctx)
     model = robot_model(ctx)

@@ -41,7 +41,7 @@ from core.position import dob_init, dob_update
 from core.position._kernels import make_scratch, nftsmc_kernel
 from core.theory import layer_step_gain, nftsmc_reaching_time, sliding_time, surface_gain
 from paper_repro.scenarios.common import Result
-from paper_repro.scenarios.suite import SUITE, Outputs
+from paper_repro.scenarios.suite import SUITE, Outputs, Trace
 
 FIGURES = ("theory",)
 CLAIMS = ("theory.reaching_time_35", "theory.sliding_time_37", "theory.observer_finite_time",
@@ -200,8 +200,10 @@ def _estimator(r, convention, variant):
 
 
 @SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=4.0,
-           outputs=Outputs(traces=("theory_reaching", "theory_sliding", "theory_observer", "theory_gas",
-                                   "theory_estimator_inverse", "theory_estimator_direct")))
+           outputs=Outputs(traces=(Trace("theory_reaching", every=2), "theory_sliding",
+                                   Trace("theory_observer", every=2),
+                                   Trace("theory_gas", every=10), Trace("theory_estimator_inverse", every=10),
+                                   Trace("theory_estimator_direct", every=10))))
 def run(backend, part, ctx) -> Result:
     r = Result()
     _reaching(r)

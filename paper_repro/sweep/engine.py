@@ -120,6 +120,9 @@ def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict, full_run: bool
 def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
     """Compute one job under one (projected) reading; returns metric rows (no traces).
     ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's context."""
+    from paper_repro.manifest import stride_of
+    from paper_repro.trace_store import as_stored
+
     t0 = time.perf_counter()
     mod, be, part = job_parts()[job]
     try:
@@ -130,7 +133,7 @@ def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
         rows = []
         for m in res.measurements:
             if m.claim_id and m.variant == "primary":
-                v = evaluate(res.traces[m.trace], m)
+                v = evaluate(as_stored(res.traces[m.trace], stride_of(m.trace, mod)), m)  # as the run stores it
                 rows.append({"claim_id": m.claim_id, "backend": m.backend, "variant": m.variant,
                              "measured": None if (v is None or math.isnan(v)) else float(v)})
         return {"rows": rows, "error": None, "seconds": time.perf_counter() - t0, "pid": os.getpid()}
