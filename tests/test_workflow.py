@@ -215,7 +215,7 @@ def test_workflows_honour_pins_and_tox_settings():
         # tox-uv: uv reads its own index settings, and must take the best match across indexes
         assert wf["env"]["UV_EXTRA_INDEX_URL"] == CPU_INDEX, path.name
         assert wf["env"]["UV_INDEX_STRATEGY"] == "unsafe-best-match", path.name
-        for name, job in wf["jobs"].items():
+        for job in wf["jobs"].values():
             for step in job.get("steps", []):
                 if "pip install" in step.get("run", "") and " tox" in step["run"]:
                     assert "-c constraints.txt" in step["run"] and "tox-uv" in step["run"], (path.name, step)
