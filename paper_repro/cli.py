@@ -91,7 +91,8 @@ def _run(a) -> int:
         print("ERROR in", e[0], "\n", e[1], file=sys.stderr)
     if s.get("compared_with"):
         print(s["compared_with"]["line"] + (f" (listed in {out / 'CHANGES.csv'})" if s["changes"] else ""))
-    print(f"wall time {s['wall']:.1f} s (jobs={a.jobs})")
+    print(f"wall time {s['wall']:.1f} s (jobs={a.jobs}); numba compilation {s.get('compile', 0.0):.1f} s "
+          "(summed over the jobs; 0 when every kernel came from the cache)")
     print(f"next: read {out / 'REPORT.md'} (verdicts and causes); every number is in {out / 'claims.csv'}")
     if s["errors"]:
         return 2
@@ -144,8 +145,6 @@ def _run_reading(a) -> int:
                                "reading.json); it would be replaced whole: give another --out, or --force")
         requested = chk.check_backends(a.backend)
         if a.profile:  # --profile is honoured under a reading too (ENGINE@PROFILE plants); a typo is refused
-            from paper_repro.profiles import expand, parse_profiles
-
             requested, notes = expand(requested, parse_profiles(a.profile))
             for n in notes:
                 print(f"note: {n}")

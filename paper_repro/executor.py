@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
-from core._validate import check_int
+from core._validate import as_float, check_int, check_range
 from core.errors import HfpcError, InvalidParameter
 
 __all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "KINDS", "ClusterError",
@@ -175,8 +175,6 @@ def _workers_ignore_sigint():
 
 
 def _seconds(name: str, value) -> float:
-    from core._validate import as_float, check_range
-
     v = as_float(name, value)
     check_range(name, v, 0.0, 86400.0, lo_open=True, hi_open=False)
     return v

@@ -13,8 +13,10 @@ import traceback
 from pathlib import Path
 
 import backends
+from core import compile_time
+from core._io import staged
 from core.errors import InvalidParameter
-from paper_repro import calibration, manifest, report, scenarios, trace_store
+from paper_repro import calibration, manifest, precompile, report, scenarios, trace_store
 from paper_repro import figures as figmod
 from paper_repro.executor import Executor, make_executor
 from paper_repro.manifest import stride_of
@@ -74,6 +76,8 @@ def _worker(args):
     mod, be, part, tracedir, cal, robot, *extra = args
     reading = extra[1] if len(extra) > 1 else "literal"
     extra = [x for x in extra[:1] if x is not None]
+    compile_time.install()  # numba compilation seconds of this job (issue 21 item 2: run prints the total)
+    c0 = compile_time.seconds()
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else RunContext(cal=cal, robot=robot)
@@ -85,10 +89,10 @@ def _worker(args):
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
         return {"job": (mod, be, part), "rows": rows, "info": res.info, "error": None,
-                "seconds": time.perf_counter() - t0}
+                "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0}
     except Exception:  # noqa: BLE001 - reported, makes the run fail
         return {"job": (mod, be, part), "rows": [], "info": {}, "error": traceback.format_exc(),
-                "seconds": time.perf_counter() - t0}
+                "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0}
 
 
 def _fmt(v) -> str:
@@ -210,17 +214,17 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         skipped = robot_skipped(figures, backend_names)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, jobs, address) if own else executor
-    from core._io import staged
-
     with staged(out, force=force, what="paper_repro run") as st:  # locked; swapped in whole by commit()
         tmp = st.path
         (tmp / "traces").mkdir()
         (tmp / "figures").mkdir()
         args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
                 for mod, be, part, *ctx in todo]
+        helper = precompile.start(todo) if ex.jobs == 1 else None  # the 1-DOF kernels on the idle core
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
         finally:
+            precompile.finish(helper)
             if own:
                 ex.close()
         results.sort(key=lambda r: r["job"])
@@ -235,6 +239,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         if robot is not None:
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
+        summary["compile"] = sum(r.get("compile_seconds", 0.0) for r in results)
         if not summary["errors"]:  # a failed job already fails the run; its outputs are not promised
             manifest.require(tmp)
         if not force:  # what other commands wrote here (sweep/, best/, profiles/, ...) is kept, not deleted

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import backends
 from backends._profiles import PROFILES, SEP, UnknownProfile, check, plant_name
+from core._io import output_lock, write_text
 from core.errors import HfpcError
 from paper_repro import _cli_checks as chk
 from paper_repro._cli_checks import positive_jobs
@@ -140,8 +141,6 @@ def write_table(out: Path, table: list[dict], seconds: float | None, notes=(), p
     w = csv.DictWriter(buf, fieldnames=list(TABLE_COLUMNS), extrasaction="ignore")
     w.writeheader()
     w.writerows(table)
-    from core._io import write_text
-
     write_text(Path(out) / "profiles.csv", buf.getvalue())
     write_text(Path(out) / "profiles.md", section(table, seconds, notes, profiles))
 
@@ -202,7 +201,6 @@ def main_profiles(a) -> int:
     """``python -m paper_repro profiles``: OUT is locked while it runs; OUT/profiles/ is swapped in whole."""
     import time
 
-    from core._io import output_lock
 
     t0 = time.perf_counter()
     try:
@@ -216,10 +214,6 @@ def main_profiles(a) -> int:
         main_rows = out / "claims.csv"
         reuse = "normalised" in profiles and main_rows.is_file() and (out / "run.json").is_file() and not a.rerun
         run_names = [n for n in names if SEP in n] if reuse else names
-        if run_names:  # a foreign OUT/profiles/ is refused (never deleted), and so is one this run would shrink
-            from paper_repro.pipeline import plan
-
-            chk.refuse_shrinking(out / "profiles", plan(list(PROFILE_FIGURES), run_names), a.force)
         with output_lock(out, "paper_repro profiles"):  # OutputLocked when another command writes OUT
             return _profiles(a, out, profiles, names, notes, reuse, run_names, main_rows, t0)
     except KeyboardInterrupt:
@@ -234,8 +228,10 @@ def _profiles(a, out, profiles, names, notes, reuse, run_names, main_rows, t0) -
     import time
 
     # why: the CLI imports this module to build its parser; the pipeline (numba kernels) loads only for a run
-    from paper_repro.pipeline import run_all
+    from paper_repro.pipeline import plan, run_all
 
+    if run_names:  # a foreign OUT/profiles/ is refused (never deleted), and so is one this run would shrink
+        chk.refuse_shrinking(out / "profiles", plan(list(PROFILE_FIGURES), run_names), a.force)
     if reuse:  # the main run's rows are the normalised profile: do not run them again
         notes.append("normalised rows: from this folder's claims.csv (the main run; --rerun runs them again here)")
     for n in notes:

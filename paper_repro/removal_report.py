@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 
 import backends
+from core._io import write_text
 from core.errors import InvalidParameter
 from core.process import PROFILE_METRICS, apply_roughness_hook
 from paper_repro.measure import read_trace, trace_file
@@ -87,8 +88,6 @@ def write_table(out, rows) -> None:
     w = csv.DictWriter(buf, fieldnames=cols)
     w.writeheader()
     w.writerows(rows)
-    from core._io import write_text  # the one atomic writer
-
     write_text(Path(out) / "removal.csv", buf.getvalue(), newline="")
 
 

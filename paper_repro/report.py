@@ -12,6 +12,7 @@ import numpy as np
 
 import backends as _b
 from backends.accuracy import report_section
+from core._io import write_text
 from paper_repro import calibration, removal_report
 from paper_repro.measure import trace_file
 from paper_repro.registry import load_claims
@@ -26,8 +27,6 @@ CLAIM_COLUMNS = ("claim_id", "source", "quantity", "backend", "paper_value", "me
 
 
 def _write(path: Path, text: str) -> None:  # atomic: `report`/`profiles` rewrite REPORT.md in a published folder
-    from core._io import write_text
-
     write_text(path, text, newline="")
 
 

@@ -24,6 +24,8 @@ import platform
 import sys
 from pathlib import Path
 
+from paper_repro.executor import ROOT
+
 __all__ = ["code_version", "input_files", "read_entry", "DISTS", "SUFFIXES", "entry_problem"]
 
 #: the distributions whose installed versions are part of the key (engines and numerics)
@@ -57,8 +59,7 @@ def _versions() -> list[str]:
 
 def code_version(root: Path | None = None) -> str:
     """12 hex digits of sha256 over :func:`input_files` (path and bytes) and the installed versions."""
-    if root is None:
-        from paper_repro.executor import ROOT as root
+    root = ROOT if root is None else root
     h = hashlib.sha256()
     for p in input_files(root):
         h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import sys
 
-from core.errors import HfpcError
-from paper_repro._cli_checks import CliError
+from core.errors import HfpcError, InvalidParameter
+from paper_repro._cli_checks import CliError, sigterm_as_interrupt
+from paper_repro.executor import WORKER_TIMEOUT
 
 __all__ = ["add_parser", "main"]
 
@@ -23,8 +24,6 @@ def _list(text: str | None) -> list[str] | None:
 
 
 def add_parser(sub) -> None:
-    from paper_repro.executor import WORKER_TIMEOUT
-
     s = sub.add_parser("sweep", help="sweep the declared reconstruction space (paper_repro/space.toml) on dask")
     s.add_argument("--design", default="default", choices=("default", "oat", "factorial", "random"),
                    help="default = oat over every axis + the AVIC factorial (takes no --axes)")
@@ -78,8 +77,6 @@ def _baseline_copy(a):
 
 def main(a) -> int:
     # why: `python -m paper_repro --help` builds this parser; the sweep (dask, numba) loads only to run
-    from core.errors import InvalidParameter
-    from paper_repro._cli_checks import sigterm_as_interrupt
     from paper_repro.sweep.run import PLANTS, run_sweep
 
     try:

@@ -35,6 +35,8 @@ from paper_repro import calibration, scenarios
 from paper_repro.measure import evaluate
 from paper_repro.scenarios import fig8_9, fig10
 from paper_repro.scenarios.common import RunContext, force_controller
+from paper_repro.sweep.cache import code_version as _cache_key
+from paper_repro.sweep.cache import read_entry
 from paper_repro.sweep.executor import ROOT
 from paper_repro.sweep.space import Reading, Space, digest
 
@@ -79,9 +81,7 @@ def jobs_for(backends, with_literal_only=True) -> list[str]:
 
 def code_version(root: Path | None = None) -> str:
     """The cache key: the content of every input a job can read (``paper_repro.sweep.cache``)."""
-    from paper_repro.sweep.cache import code_version as cv
-
-    return cv(ROOT if root is None else root)
+    return _cache_key(ROOT if root is None else root)
 
 
 @dataclass(frozen=True)
@@ -154,8 +154,6 @@ def _cache_path(cache: Path, t: Task) -> Path:
 
 def cached(cache: Path, t: Task, quiet: bool = False) -> dict | None:
     """The valid cache entry of ``t`` or None (an invalid one is named, deleted and so recomputed)."""
-    from paper_repro.sweep.cache import read_entry
-
     return read_entry(_cache_path(cache, t), t.job, dict(t.reading.items), quiet)
 
 

@@ -10,9 +10,11 @@ one line (``ClusterError``).
 """
 from __future__ import annotations
 
+import paper_repro.executor as _executor
 from core.errors import InvalidParameter
 from paper_repro.executor import ROOT, WORKER_TIMEOUT, ClusterError, DaskExecutor, SerialExecutor
 from paper_repro.executor import make_executor as _make
+from paper_repro.sweep.cache import code_version
 
 __all__ = ["SerialExecutor", "DaskExecutor", "make_executor", "ROOT", "ClusterError", "WORKER_TIMEOUT"]
 
@@ -22,7 +24,6 @@ def make_executor(backend: str, jobs: int = 1, scheduler: str | None = None, wor
     """``backend`` in {"serial", "dask"}; a scheduler address implies dask.  Every dask worker reports its
     code version (``engine.code_version``, the cache key) before it gets work; another one is refused.
     ``timeout``/``worker_timeout`` None: ``paper_repro.executor.CONNECT_TIMEOUT``/``WORKER_TIMEOUT`` (read now)."""
-    from paper_repro import executor as _ex
 
     if scheduler is not None:
         backend = "dask"
@@ -30,7 +31,6 @@ def make_executor(backend: str, jobs: int = 1, scheduler: str | None = None, wor
         raise InvalidParameter("executor", backend, "'serial' or 'dask'")
     if backend == "serial":
         return _make("serial", jobs)
-    from paper_repro.sweep.engine import code_version
-
-    return _make("dask", jobs, scheduler, timeout=_ex.CONNECT_TIMEOUT if timeout is None else timeout,
-                 worker_timeout=_ex.WORKER_TIMEOUT if worker_timeout is None else worker_timeout, version=code_version)
+    return _make("dask", jobs, scheduler, timeout=_executor.CONNECT_TIMEOUT if timeout is None else timeout,
+                 worker_timeout=_executor.WORKER_TIMEOUT if worker_timeout is None else worker_timeout,
+                 version=code_version)

@@ -40,6 +40,7 @@ from paper_repro.executor import _seconds, check_address
 from paper_repro.robot_plan import preflight, sweep_jobs
 from paper_repro.robot_task import label_frame, sweep_note  # --robot: name the robot, label "other-robot:"
 from paper_repro.sweep import engine, verdicts
+from paper_repro.sweep.cache import entry_problem
 from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
 from paper_repro.sweep.report import sweep_section
 from paper_repro.sweep.space import (
@@ -126,8 +127,6 @@ def estimate(cache_root: Path, todo, workers: int) -> tuple[float, str]:
     """(seconds, where the per-job costs come from) for the runs ``todo`` on ``workers`` workers: the mean
     measured run time per job of every entry under the cache root (any code version), else the declared
     cost (``engine._cost``)."""
-    from paper_repro.sweep.cache import entry_problem
-
     measured: dict = {}
     for p in Path(cache_root).glob("*/*/*.json"):
         try:
