@@ -28,6 +28,7 @@ import pandas as pd
 
 from core.errors import InvalidParameter
 from paper_repro.sweep import engine, verdicts
+from paper_repro.sweep import reach as reach_mod
 from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
 from paper_repro.sweep.space import (
     AVIC_AXES,
@@ -40,6 +41,7 @@ from paper_repro.sweep.space import (
     oat,
     random_design,
 )
+from paper_repro.sweep.sweep_files import heldout_files
 
 __all__ = ["design_readings", "run_sweep", "preregistration", "PLANTS"]
 
@@ -78,21 +80,30 @@ def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0) -
     return out
 
 
-def _prune(space, best: str, readings, objective: dict, cache, cal, claims):
+def _prune(space, best: str, readings, objective: dict, cache, cal, claims, jobs=(engine.CAL_JOB,)):
     """The best reading with every axis reverted to its literal option where that does not raise the
-    calibration objective (one 1-DOF run per tried axis).  Calibration cannot choose an axis that does
-    not move the calibration claims, so such an axis must not ride along at a tie-broken value."""
+    calibration objective on the calibration rows measured on ``jobs`` (the sweep passes every job a
+    calibration row is measured on; a job the reverted axis cannot move is a cache hit).  Calibration
+    cannot choose an axis that does not move its rows, so such an axis must not ride along at a
+    tie-broken value."""
+    from paper_repro.sweep.holdout import objective as cal_objective
+
+    def j_of(r):
+        per, nr = engine.plan_tasks(space, [r], list(jobs))
+        if nr:
+            return None
+        res, _ = engine.compute(list(per[r.rid].values()), cache, SerialExecutor(), cal, False)
+        rows = verdicts.claims_by_reading(per, res, claims)
+        here = set(zip(rows.claim_id, rows.backend))
+        return cal_objective(rows, claims, [k for k in space.calibration if k in here]).get(r.rid, float("inf"))
+
     cur = next(r for r in readings if r.rid == best)
-    j_cur = objective[best]
+    j_cur = j_of(cur)
     for axis in sorted(space.deviations(cur)):
         cand = cur.replace(**{axis: space.axis(axis).literal})
-        per, nr = engine.plan_tasks(space, [cand], [engine.CAL_JOB])
-        if nr:
-            continue
-        res, _ = engine.compute(list(per[cand.rid].values()), cache, SerialExecutor(), cal, False)
-        _, obj = verdicts.best_reading(space, [cand], verdicts.claims_by_reading(per, res, claims), claims)
-        if obj.get(cand.rid, float("inf")) <= j_cur + 1e-12:
-            cur, j_cur = cand, obj[cand.rid]
+        j = j_of(cand)
+        if j is not None and j_cur is not None and j <= j_cur + 1e-12:
+            cur, j_cur = cand, j
     return cur
 
 
@@ -147,7 +158,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     cbr = verdicts.claims_by_reading(per_reading, results, claims)
     best, objective = verdicts.best_reading(space, readings, cbr, claims)
     t0 = time.perf_counter()
-    pruned = _prune(space, best, readings, objective, cache, cal, claims) if best else None
+    cal_jobs = sorted(set(cbr[[k in set(space.calibration) for k in zip(cbr.claim_id, cbr.backend)]].job))
+    pruned = _prune(space, best, readings, objective, cache, cal, claims, cal_jobs) if best else None
     if pruned is not None and pruned.rid != best:  # run the pruned best reading on every job
         tagged.append(("best", pruned))
         readings.append(pruned)
@@ -161,7 +173,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         cbr = verdicts.claims_by_reading(per_reading, results, claims)
         best, objective = verdicts.best_reading(space, readings, cbr, claims)
     t_prune = time.perf_counter() - t0
-    rob = verdicts.robust(space, readings, cbr, best, not_run, claims)
+    reach = reach_mod.measure_reach(space, readings, cbr)
+    rob = verdicts.robust(space, readings, cbr, best, not_run, claims, reach)
     sens = verdicts.sensitivity(space, readings, cbr, not_run, claims)
     d = out / "sweep"
     d.mkdir(parents=True, exist_ok=True)
@@ -181,6 +194,12 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     _csv(label_frame(sens, robot), d / "sensitivity.csv")
     _csv(pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"]), d / "not_run.csv")
     verdicts.heatmap(cbr, rob, readings, d / "heatmap.png")
+    _csv(reach, d / "reach.csv")
+    _csv(reach_mod.hand_list_check(space, reach), d / "reach_vs_space_toml.csv")
+    design_of = {r.rid: tag for tag, r in tagged}
+    t0 = time.perf_counter()
+    held = heldout_files(space, readings, design_of, cbr, claims, reach, d)
+    t_holdout = time.perf_counter() - t0
     meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "plants": list(plants),
             "jobs_requested": jobs, "workers": n_workers, "executor": ex.name, "scheduler": scheduler or "",
             "exploratory": bool(exploratory), "preregistration": pre, "code_version": version,
@@ -189,7 +208,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
                 next(r for r in readings if r.rid == best)) if best else {},
             "tasks": stats["tasks"], "cached": stats["cached"], "computed": stats["computed"],
             "errors": stats["errors"], "worker_pids": stats["pids"], "seconds_warm": t_warm,
-            "seconds_compute": t_compute, "seconds_prune": t_prune, "seconds_total": time.perf_counter() - t_start,
+            "seconds_compute": t_compute, "seconds_prune": t_prune,
+            "seconds_holdout": t_holdout, **held, "seconds_total": time.perf_counter() - t_start,
             "declared_not_run_axes": [a.name for a in space.axes if not a.implemented],
             "robot": None if robot is None else robot.as_dict(), "skipped_on_robot": [list(x) for x in skipped]}
     history = []  # every invocation on this folder (a resumed sweep keeps the first run's timings)

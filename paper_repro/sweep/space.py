@@ -113,7 +113,7 @@ class Incompatible:
 @dataclass(frozen=True)
 class Space:
     axes: tuple
-    calibration: tuple
+    calibration: tuple  # ((claim_id, plant), ...): the pre-registered calibration rows (calset.py)
     calibration_reason: str
     incompatible: tuple = ()
 
@@ -194,13 +194,14 @@ def _axis(raw: dict) -> Axis:
 def load_space(path: Path | str = SPACE_FILE, calset: Path | str = CALSET_FILE) -> Space:
     with open(path, "rb") as f:
         raw = tomllib.load(f)
-    with open(calset, "rb") as f:
-        cal = tomllib.load(f)["calibration"]
+    from paper_repro.sweep.calset import load as load_calset
+
+    cal = load_calset(calset)
     axes = tuple(_axis(a) for a in raw["axis"])
     names = [a.name for a in axes]
     if len(set(names)) != len(names):
         raise InvalidParameter("space.toml", names, "unique axis names")
-    return Space(axes, tuple(cal["claims"]), cal.get("reason", ""),
+    return Space(axes, cal["rows"], cal["reason"],
                  tuple(_incompatible(raw_i, axes) for raw_i in raw.get("incompatible", [])))
 
 

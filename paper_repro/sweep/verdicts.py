@@ -1,9 +1,9 @@
 """Calibration discipline and robust verdicts of a sweep; the files of ``DIR/sweep/``.
 
 * Best reading: the reading that minimises the pre-registered objective on the calibration
-  claims only (``calibration_set.toml``: sum of squared relative errors on the 1-DOF plant);
-  ties go to the reading with the fewest axes away from the literal one, then to the
-  smaller id.  Validation claims never choose.
+  rows only (``calibration_set.toml``, drawn by the rule of :mod:`paper_repro.sweep.calset`;
+  objective :func:`paper_repro.sweep.holdout.objective`); ties go to the reading with the fewest
+  axes away from the literal one, then to the smaller id.  Other rows never choose.
 * Verdicts: :func:`paper_repro.verdict.judge` on each measured value (tolerances and windows
   as registered; nothing is changed here).
 * Readings per claim are counted as distinct projections on the claim's job (two readings
@@ -12,10 +12,12 @@
   ``not-simulable``, ``reproduced-literal``, ``reproduced-best``, ``reproduced-somewhere``
   (only under readings calibration did not choose; listed), ``deviates-everywhere`` (no
   declared reading reproduces it, every declared option of every axis that can move it was
-  run; the cause names the closest reading), and ``deviates-where-run`` (as before, but some
-  declared option of an axis that can move it was not run: declared-not-run, or not in the
-  design; they are named in ``not_run``, and the verdict is not promoted to a finding about
-  the paper).
+  run; the cause names the closest reading), and ``open`` (as before, but some declared option
+  of an axis that can reach the row's job did not run there: declared-not-run, or not in the
+  design; they are named in ``not_run`` and the verdict is not promoted to a finding about the
+  paper).  Which axes can reach a row comes from the measured axis reach
+  (:mod:`paper_repro.sweep.reach`, ``reach.csv``), never from the hand-written claim lists of
+  space.toml (``moved_by``: the axes measured to move the row one at a time).
 """
 from __future__ import annotations
 
@@ -24,14 +26,14 @@ import math
 import pandas as pd
 
 from paper_repro.registry import load_claims
+from paper_repro.sweep import reach as reach_mod
 from paper_repro.sweep.space import Space
 from paper_repro.verdict import judge
 
-__all__ = ["claims_by_reading", "best_reading", "robust", "sensitivity", "heatmap", "ROBUST", "CAL_PLANT"]
+__all__ = ["claims_by_reading", "best_reading", "robust", "sensitivity", "heatmap", "ROBUST"]
 
 ROBUST = ("reproduced-literal", "reproduced-best", "reproduced-somewhere", "deviates-everywhere",
-          "deviates-where-run", "not-simulable", "calibration")
-CAL_PLANT = "force1d"
+          "open", "not-simulable", "calibration")
 
 
 def _fmt(v) -> str:
@@ -66,25 +68,11 @@ def claims_by_reading(per_reading: dict, results: dict, claims) -> pd.DataFrame:
 
 
 def best_reading(space: Space, readings, cbr: pd.DataFrame, claims) -> tuple[str, dict]:
-    """(best reading id, {reading id: objective}) on the calibration claims only."""
-    byid = {c.claim_id: c for c in claims}
-    cal = cbr[cbr.claim_id.isin(space.calibration) & (cbr.backend == CAL_PLANT)]
-    obj = {}
-    for r in readings:
-        rows = cal[cal.reading_id == r.rid]
-        if set(rows.claim_id) != set(space.calibration):
-            continue
-        J = 0.0
-        for _, row in rows.iterrows():
-            p = byid[row.claim_id].paper_value
-            m = float(row.measured) if row.measured != "" else math.nan
-            J += ((m - p) / p) ** 2 if math.isfinite(m) else math.inf
-        obj[r.rid] = J
-    if not obj:
-        return "", obj
-    ndev = {r.rid: len(space.deviations(r)) for r in readings}
-    best = min(obj, key=lambda rid: (obj[rid], ndev[rid], rid))
-    return best, obj
+    """(best reading id, {reading id: objective}) on the pre-registered calibration rows only
+    (``space.calibration``; objective and ties: :mod:`paper_repro.sweep.holdout`)."""
+    from paper_repro.sweep.holdout import choose
+
+    return choose(space, readings, cbr, claims, space.calibration)
 
 
 def _label(space: Space, reading_items: dict) -> str:
@@ -92,7 +80,11 @@ def _label(space: Space, reading_items: dict) -> str:
     return "+".join(f"{k}={v}" for k, v in sorted(dev.items())) or "literal"
 
 
-def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, claims) -> pd.DataFrame:
+def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, claims, reach=None) -> pd.DataFrame:
+    """``reach``: the measured axis reach (:func:`paper_repro.sweep.reach.measure_reach`; measured here when
+    not given).  ``not_run`` is kept for the callers; the open axes come from the runs themselves."""
+    if reach is None:
+        reach = reach_mod.measure_reach(space, readings, cbr)
     byid = {c.claim_id: c for c in claims}
     robj = {r.rid: r for r in readings}
     proj = {}  # (reading id, job) -> the reading's projection on the job (what was computed)
@@ -103,7 +95,6 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
         return proj[(rid, job)]
 
     lit = space.literal().rid
-    nr = pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"])
     out = []
     for (cid, be), g in cbr.groupby(["claim_id", "backend"], sort=True):
         c = byid[cid]
@@ -114,16 +105,13 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
         runs = g.reading_id.map(lambda rid, job=job: pj(rid, job).rid)  # distinct computations of this claim's job
         rep = g[g.verdict == "reproduced"]
         labels = sorted({_label(space, rmap[rid]) for rid in rep.reading_id})
-        moving = [a for a in space.axes if job in a.jobs and cid in a.claims]
         ran = {(k, v) for rid in g.reading_id.unique() for k, v in rmap[rid].items()}
-        blocked = sorted({f"{a}={o}" for a, o in nr[nr.job == job][["axis", "option"]].itertuples(index=False)
-                          if a in {m.name for m in moving}})
-        blocked += sorted(f"{a.name}={o} (not in design)" for a in moving for o in a.options
-                          if (a.name, o) not in ran and f"{a.name}={o}" not in blocked)
+        blocked = reach_mod.open_axes(space, reach, job, cid, ran)  # measured reach, not the hand lists
+        moved_by = reach_mod.axes_moving(reach, cid, be)
         base = {"claim_id": cid, "backend": be, "literal_verdict": lv.iloc[0] if len(lv) else "not-run",
                 "n_readings": int(runs.nunique()), "n_reproduced": int(runs[g.verdict == "reproduced"].nunique()),
                 "best_verdict": bv.iloc[0] if len(bv) else "not-run", "readings": ";".join(labels),
-                "not_run": ";".join(blocked), "cause": ""}
+                "not_run": ";".join(blocked), "moved_by": ";".join(moved_by), "cause": ""}
         if c.role in ("calibrate", "calibrate-derived"):
             v = "calibration"
         elif not c.simulable:
@@ -135,17 +123,17 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
         elif len(rep):
             v = "reproduced-somewhere"
         else:
-            v = "deviates-where-run" if blocked else "deviates-everywhere"
-            base["cause"] = _cause(space, c, g, rmap) + ("" if moving else "; no declared axis moves it")
+            v = "open" if blocked else "deviates-everywhere"
+            base["cause"] = _cause(space, c, g, rmap) + ("" if moved_by else "; no axis moved it one at a time")
         out.append({**base, "robust_verdict": v})
     seen = {r["claim_id"] for r in out}
     for c in claims:  # registered claims no scenario measures (roughness, repeatability, Table 1)
         if c.claim_id not in seen and not c.simulable:
             out.append({"claim_id": c.claim_id, "backend": "none", "literal_verdict": "not-simulable", "n_readings": 0,
                         "n_reproduced": 0, "best_verdict": "not-simulable", "readings": "", "not_run": "",
-                        "cause": c.note, "robust_verdict": "not-simulable"})
+                        "moved_by": "", "cause": c.note, "robust_verdict": "not-simulable"})
     cols = ["claim_id", "backend", "literal_verdict", "n_readings", "n_reproduced", "best_verdict", "robust_verdict",
-            "readings", "not_run", "cause"]
+            "readings", "not_run", "moved_by", "cause"]
     return pd.DataFrame(out, columns=cols)
 
 
