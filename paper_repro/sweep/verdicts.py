@@ -69,10 +69,12 @@ def claims_by_reading(per_reading: dict, results: dict, claims) -> pd.DataFrame:
 
 def best_reading(space: Space, readings, cbr: pd.DataFrame, claims) -> tuple[str, dict]:
     """(best reading id, {reading id: objective}) on the pre-registered calibration rows only
-    (``space.calibration``; objective and ties: :mod:`paper_repro.sweep.holdout`)."""
+    (``space.calibration``, those this sweep measures: a sweep on fewer plants calibrates on their rows;
+    objective and ties: :mod:`paper_repro.sweep.holdout`)."""
     from paper_repro.sweep.holdout import choose
 
-    return choose(space, readings, cbr, claims, space.calibration)
+    here = set(zip(cbr.claim_id, cbr.backend))
+    return choose(space, readings, cbr, claims, [k for k in space.calibration if k in here])
 
 
 def _label(space: Space, reading_items: dict) -> str:

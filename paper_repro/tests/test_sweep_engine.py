@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from paper_repro import calibration
+from paper_repro.registry import load_claims
 from paper_repro.sweep import engine
 from paper_repro.sweep.executor import ROOT, DaskExecutor, SerialExecutor
 from paper_repro.sweep.run import run_sweep
@@ -121,7 +122,10 @@ def test_sweep_files_and_cache_resume(tmp_path):
     rob = pd.read_csv(d / "robust.csv", keep_default_na=False)
     assert list(rob.columns[:8]) == ["claim_id", "backend", "literal_verdict", "n_readings", "n_reproduced",
                                      "best_verdict", "robust_verdict", "readings"]
-    assert set(rob[rob.claim_id.isin(space.calibration)].robust_verdict) == {"calibration"}
+    role = {c.claim_id: c.role for c in load_claims()}
+    assert set(rob[rob.claim_id.map(role).isin(["calibrate", "calibrate-derived"])].robust_verdict) <= {"calibration"}
+    for f in ("reach.csv", "calibration_reach.csv", "calibration_chosen.csv", "holdout_folds.csv", "holdout.csv"):
+        assert (d / f).is_file(), f
     # an axis of this tiny design leaves others unexplored: nothing may be promoted to deviates-everywhere
     # while a declared option that can move the claim was not run
     dev = rob[rob.robust_verdict == "deviates-everywhere"]

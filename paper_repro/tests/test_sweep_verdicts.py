@@ -24,14 +24,18 @@ def _rows(values: dict) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def test_best_reading_uses_calibration_claims_only_and_prefers_fewer_changes():
+def test_best_reading_uses_calibration_rows_only_and_prefers_fewer_changes():
+    cal = set(SPACE.calibration)
+    assert ("fig10a.avic.max", "force1d") in cal and ("fig10a.aic.max", "force1d") not in cal
+    force_cal = sorted(c for c, b in cal if b == "force1d")
     a = LIT.replace(fig10_servo="servo_50hz")
     b = LIT.replace(avic_eta="1e-3")
-    vals = {LIT: {"fig10a.aic.max": 18.0, "fig10a.aic.settling": 0.6, "fig10a.avic.max": 30.0},
-            a: {"fig10a.aic.max": 20.0, "fig10a.aic.settling": 0.62, "fig10a.avic.max": 40.0},
-            b: {"fig10a.aic.max": 18.0, "fig10a.aic.settling": 0.6, "fig10a.avic.max": 16.0}}
+    base = {c: -1.0 for c in force_cal}  # every calibration row measured (and missed) ...
+    vals = {LIT: {**base, "fig10a.aic.max": 20.76},
+            a: {**base, "fig10a.avic.max": 16.0, "fig10a.aic.max": 30.0},  # ... a reproduces one of them
+            b: {**base, "fig10a.aic.max": 20.76}}  # b reproduces the validation row fig10a.aic.max only
     best, obj = verdicts.best_reading(SPACE, list(vals), _rows(vals), CLAIMS)
-    assert best == a.rid  # the validation claim fig10a.avic.max (perfect under b) never chooses
+    assert best == a.rid  # rows outside the calibration set never choose
     assert obj[LIT.rid] == obj[b.rid]
     vals.pop(a)
     best, _ = verdicts.best_reading(SPACE, list(vals), _rows(vals), CLAIMS)
@@ -53,9 +57,9 @@ def test_robust_verdict_categories():
     # deviating everywhere only counts as a finding when every declared option that can move it ran
     vals2 = {r: {"fig10b.aic.min": 20.0} for r in vals}
     rob2 = verdicts.robust(SPACE, list(vals2), _rows(vals2), LIT.rid, [], CLAIMS).set_index("claim_id")
-    assert rob2.loc["fig10b.aic.min", "robust_verdict"] == "deviates-where-run"
-    assert "contact_clamp=clamped (not in design)" in rob2.loc["fig10b.aic.min", "not_run"]
-    full = oat(SPACE, ["event_shape", "contact_clamp"])
+    assert rob2.loc["fig10b.aic.min", "robust_verdict"] == "open"
+    assert "contact_clamp=clamped (unmeasured)" in rob2.loc["fig10b.aic.min", "not_run"]
+    full = oat(SPACE, [a.name for a in SPACE.axes if JOB in a.jobs])  # every axis that can reach the job ran
     vals3 = {r: {"fig10b.aic.min": 20.0} for r in full}
     rob3 = verdicts.robust(SPACE, full, _rows(vals3), LIT.rid, [], CLAIMS).set_index("claim_id")
     assert rob3.loc["fig10b.aic.min", "robust_verdict"] == "deviates-everywhere"
@@ -82,9 +86,11 @@ def test_pruning_reverts_axes_that_do_not_move_the_calibration_claims(tmp_path):
     from paper_repro.sweep.executor import SerialExecutor
 
     cal = calibration.load()
-    r = LIT.replace(fig10_servo="servo_50hz", avic_eta="1e-3")  # avic_eta cannot move the AIC calibration claims
+    # contact_clamp moves no calibration row (reach.csv of the committed sweep); gain57=direct lowers the objective
+    r = LIT.replace(gain57="direct", contact_clamp="clamped")
     per, _ = engine.plan_tasks(SPACE, [r], [engine.CAL_JOB])
     res, _ = engine.compute(list(per[r.rid].values()), tmp_path, SerialExecutor(), cal, False)
-    _, obj = verdicts.best_reading(SPACE, [r], verdicts.claims_by_reading(per, res, CLAIMS), CLAIMS)
-    pruned = run._prune(SPACE, r.rid, [r], obj, tmp_path, cal, CLAIMS)
-    assert SPACE.deviations(pruned) == {"fig10_servo": "servo_50hz"}  # the servo lowers the objective: kept
+    rows = verdicts.claims_by_reading(per, res, CLAIMS)
+    assert not rows.empty
+    pruned = run._prune(SPACE, r.rid, [r], {}, tmp_path, cal, CLAIMS, [engine.CAL_JOB])
+    assert SPACE.deviations(pruned) == {"gain57": "direct"}

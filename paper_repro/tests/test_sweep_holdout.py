@@ -1,0 +1,97 @@
+"""Issue 20 + issue 19 item 3: calibration set by rule, held-out verdicts, measured axis reach (synthetic rows)."""
+from __future__ import annotations
+
+import pandas as pd
+
+from paper_repro.registry import load_claims
+from paper_repro.sweep import calset, holdout, reach, verdicts
+from paper_repro.sweep.space import load_space, oat
+
+SPACE = load_space()
+CLAIMS = load_claims()
+BYID = {c.claim_id: c for c in CLAIMS}
+LIT = SPACE.literal()
+JOB = "fig10/force1d"
+
+
+def _rows(values: dict, backend="force1d", job=JOB) -> pd.DataFrame:
+    out = []
+    for r, d in values.items():
+        for cid, m in d.items():
+            out.append({"reading_id": r.rid, "claim_id": cid, "backend": backend, "variant": "primary",
+                        "measured": repr(m), "verdict": verdicts.judge(BYID[cid], m), "job": job})
+    return pd.DataFrame(out)
+
+
+def test_calibration_set_is_reproduced_from_its_rule_and_seed():
+    cur = calset.load()
+    rows = calset.draw(cur["seed"], cur["fraction"])
+    assert tuple(rows) == cur["rows"] == SPACE.calibration  # the committed rows are exactly the rule's draw
+    uni = calset.universe()
+    assert 0.15 <= len(rows) / len(uni) <= 0.20 and set(rows) <= set(uni)
+    fam = {calset.family(BYID[c]) for c, _ in uni}
+    assert {calset.family(BYID[c]) for c, _ in rows} == fam  # every family is drawn from (quota >= 1 here)
+    avic = [(c, b) for c, b in rows if calset.law_group(c) == "avic"]
+    assert {b for _, b in avic} == {"force1d", "reference"}  # AVIC rows on both plants: AVIC axes can calibrate
+    assert calset.draw(cur["seed"] + 1, cur["fraction"]) != rows  # the seed matters (the test can fail)
+
+
+def test_score_takes_a_seed_fraction_when_present():
+    rows = pd.DataFrame({"verdict": ["reproduced", "deviates"], "fraction": [0.25, 1.0]})
+    assert list(holdout.score(rows)) == [0.25, 1.0]
+    assert list(holdout.score(rows.drop(columns="fraction"))) == [1.0, 0.0]
+
+
+def _cv_case():
+    a = LIT.replace(gain57="direct")
+    b = LIT.replace(event_shape="ramp_0.2")
+    # a reproduces the fig10a calibration row, b the fig10b one; validation rows deviate unless noted
+    vals = {LIT: {"fig10a.avic.max": 30.0, "fig10b.aic.max": 10.0, "fig10a.aic.ss_error": 0.27, "fig10b.aic.min": 20.0},
+            a: {"fig10a.avic.max": 16.0, "fig10b.aic.max": 10.0, "fig10a.aic.ss_error": 0.9, "fig10b.aic.min": 13.3},
+            b: {"fig10a.avic.max": 30.0, "fig10b.aic.max": 17.82, "fig10a.aic.ss_error": 0.27, "fig10b.aic.min": 20.0}}
+    cal = [("fig10a.avic.max", "force1d"), ("fig10b.aic.max", "force1d")]
+    return vals, cal, a, b
+
+
+def test_no_row_of_fold_f_enters_the_choice_of_its_reading():
+    vals, cal, a, b = _cv_case()
+    folds = holdout.cross_validate(SPACE, list(vals), _rows(vals), CLAIMS, cal).set_index("family")
+    assert folds.loc["fig10a", "reading_id"] == b.rid and folds.loc["fig10b", "reading_id"] == a.rid
+    assert folds.loc["fig10a", "n_cal_used"] == 1 and folds.loc["fig10a", "reproduced"] == 1.0  # ss_error under b
+    # any change to fig10a's rows (calibration or validation) leaves fig10a's choice alone ...
+    for r in vals:
+        vals[r] = {**vals[r], "fig10a.avic.max": 16.0 if r != a else 99.0, "fig10a.aic.ss_error": 5.0}
+    f2 = holdout.cross_validate(SPACE, list(vals), _rows(vals), CLAIMS, cal).set_index("family")
+    assert f2.loc["fig10a", "reading_id"] == b.rid
+    # ... while it does move the fold that sees it (fig10b now chooses the literal reading: a tie, fewest changes)
+    assert f2.loc["fig10b", "reading_id"] == LIT.rid
+
+
+def test_calibration_objective_counts_misses_then_distance():
+    vals, cal, a, b = _cv_case()
+    obj = holdout.objective(_rows(vals), CLAIMS, cal)
+    assert 1.0 <= obj[a.rid] < 2.0 and 1.0 <= obj[b.rid] < 2.0 and obj[LIT.rid] >= 2.0
+    best, _ = holdout.choose(SPACE, list(vals), _rows(vals), CLAIMS, cal)
+    assert best in (a.rid, b.rid)
+
+
+def test_measured_reach_is_used_by_the_findings_rule():
+    """fig10b.aic.min: gain57 does not list it in space.toml, but its run moves it; the row is a finding
+    only once every option of every axis on the job ran, and ``moved_by`` is what was measured."""
+    cid = "fig10b.aic.min"
+    assert cid not in SPACE.axis("gain57").claims and cid in SPACE.axis("contact_clamp").claims
+    job_axes = [a.name for a in SPACE.axes if JOB in a.jobs]
+    full = oat(SPACE, job_axes)
+    g = LIT.replace(gain57="direct")
+    vals = {r: {cid: 20.0 + (0.5 if r == g else 0.0)} for r in full}  # deviates everywhere (paper 10.1... 13.3)
+    rec = reach.measure_reach(SPACE, full, _rows(vals))
+    assert set(rec[rec.moved].axis) == {"gain57"}
+    rob = verdicts.robust(SPACE, full, _rows(vals), LIT.rid, [], CLAIMS, rec).set_index("claim_id")
+    assert rob.loc[cid, "robust_verdict"] == "deviates-everywhere" and rob.loc[cid, "moved_by"] == "gain57"
+    chk = reach.hand_list_check(SPACE, rec).set_index("axis")
+    assert cid in chk.loc["gain57", "moved_not_listed"] and cid in chk.loc["contact_clamp", "listed_not_moved"]
+    # without the gain57 run the hand lists (gain57 does not list the row) would call it a finding: it stays open
+    part = [r for r in full if r != g]
+    vals2 = {r: vals[r] for r in part}
+    rob2 = verdicts.robust(SPACE, part, _rows(vals2), LIT.rid, [], CLAIMS).set_index("claim_id")
+    assert rob2.loc[cid, "robust_verdict"] == "open" and "gain57=direct" in rob2.loc[cid, "not_run"]
