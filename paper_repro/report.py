@@ -273,6 +273,8 @@ def _with_sweep(text: str, out: Path) -> str:
 
     note = reading_section(out)
     text = text.replace("\n", "\n\n" + note, 1) if note else text
+    key_md = out / "sweep" / "keyclaims.md"  # the key-claims table (paper_repro/sweep/keyclaims.py), at the top
+    text = text.replace("\n", "\n\n" + key_md.read_text() + "\n", 1) if key_md.is_file() else text
     eng = _engine_sections(out)
     key = "\n## Every claim row"
     if eng:

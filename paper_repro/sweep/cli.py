@@ -27,6 +27,10 @@ def add_parser(sub) -> None:
     s.add_argument("--exploratory", action="store_true",
                    help="allow a results/ folder with uncommitted space.toml / calibration_set.toml (marked)")
     s.add_argument("--fig10-only", action="store_true", help="skip the literal-only jobs (Figs. 3, 5, 7, 8-9, 15-18)")
+    s.add_argument("--optuna-readings", type=int, default=None, metavar="N",
+                   help="readings the optuna (TPE) study may run on the calibration objective (default design: 24; "
+                   "other designs: 0 = no study)")
+    s.add_argument("--optuna-seconds", type=float, default=240.0, metavar="S", help="wall-time budget of the study")
     s.add_argument("--quiet", action="store_true")
     s.add_argument("--robot", metavar="PATH", help="sweep on your own arm (a 6-joint URDF; as `run --robot`): "
                    "the Figs. 8-9, press and grinding jobs on the reference plant; the others are skipped and listed")
@@ -53,7 +57,9 @@ def main(a) -> int:
         meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed,
                          plants=tuple(_list(a.backend) or ()), jobs=a.jobs, scheduler=a.scheduler,
                          executor="serial" if a.serial else "dask", exploratory=a.exploratory,
-                         progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot)
+                         progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot,
+                         optuna_readings=(24 if a.design == "default" else 0) if a.optuna_readings is None
+                         else a.optuna_readings, optuna_seconds=a.optuna_seconds)
     except HfpcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -65,6 +71,11 @@ def main(a) -> int:
           + (" [EXPLORATORY]" if meta["exploratory"] else ""))
     print(f"space.toml blob {pre['space_toml']['blob']}, calibration_set.toml blob {pre['calibration_set']['blob']}")
     print(f"best reading {meta['best']}: {meta['best_deviations'] or 'literal'}")
+    srch = meta.get("search", {})
+    if srch.get("optuna"):
+        o, db = srch["optuna"], srch.get("design_best") or {}
+        print(f"optuna: {o['n_evaluated']} readings ({o['n_pruned']} pruned) in {o['seconds']:.0f} s, best "
+              f"{(o['best'] or {}).get('objective')} vs one-at-a-time/factorial best {db.get('objective')}")
     for job, rid, err in meta["errors"]:
         print(f"ERROR in {job} under reading {rid}:\n{err}", file=sys.stderr)
     return 2 if meta["errors"] else 0

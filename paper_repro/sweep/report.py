@@ -42,7 +42,7 @@ def headline(rob: pd.DataFrame) -> pd.DataFrame:
                      "[Re] best": int((g.best_verdict == "reproduced").sum()),
                      "[Re] somewhere": int((rv == "reproduced-somewhere").sum()),
                      "[¬Re] everywhere": int((rv == "deviates-everywhere").sum()),
-                     "[¬Re] where run": int((rv == "deviates-where-run").sum())})
+                     "open": int((rv == "open").sum())})
     return pd.DataFrame(rows)
 
 
@@ -89,11 +89,12 @@ def _findings(rob, sens, meta, nr) -> list[str]:
     if len(top) and top.n_changed.iloc[0] > 0:
         out.append("Most consequential axes (validation verdicts that change when only that axis moves): "
                    + ", ".join(f"`{r.axis}` ({r.n_changed})" for r in top.itertuples()) + ".")
-    wr = v[v.robust_verdict == "deviates-where-run"]
+    wr = v[v.robust_verdict == "open"]
     axes = meta.get("declared_not_run_axes", [])
-    out.append(f"{len(wr)} claim rows deviate wherever run but still have declared readings that could not run "
-               f"({len(nr)} reading x job x axis entries in not_run.csv; axes not implemented at all: "
-               + (", ".join(f"`{a}`" for a in axes) or "none") + "); they are not counted as findings.")
+    out.append(f"{len(wr)} claim rows are `open`: they deviate wherever run, but an axis that can reach their job "
+               f"still has declared options that did not run there ({len(nr)} entries in not_run.csv; axes not "
+               "implemented at all: " + (", ".join(f"`{a}`" for a in axes) or "none") + "); they are not counted "
+               "as findings.")
     return out[:5]
 
 
@@ -113,6 +114,70 @@ def best_run_note(out: Path, meta: dict) -> str:
                 f"`{meta['best']}`: rerun `python -m paper_repro run --reading best --sweep {out} --out {out}/best`.")
     return (f"The best reading's full run is not in this folder yet: `python -m paper_repro run --reading best "
             f"--sweep {out} --out {out}/best` writes it (every figure on every installed plant).")
+
+
+def _csv_or_none(p: Path):
+    return pd.read_csv(p, keep_default_na=False) if p.is_file() else None
+
+
+def heldout_lines(out: Path, meta: dict) -> list[str]:
+    """The issue-20 sections: held-out rates, calibration choice and reach, the search, specification curves."""
+    d = out / "sweep"
+    L = []
+    ho, folds = _csv_or_none(d / "holdout.csv"), _csv_or_none(d / "holdout_folds.csv")
+    if ho is not None and len(ho):
+        L += ["", "### Held-out reproduction rate (cross-validation over claim families)", "",
+              "For each plant and claim family F, the reading is chosen on the pre-registered calibration rows of the "
+              "*other* families (candidates: the one-at-a-time and factorial readings, never one a search chose) and "
+              "F's rows are judged under it. *Best single reading* is selected on the very rows it scores: an upper "
+              "bound, not a prediction.", "", _md(ho)]
+    if folds is not None and len(folds):
+        L += ["Folds (`sweep/holdout_folds.csv`):", "",
+              _md(folds[["plant", "family", "n_rows", "n_cal_used", "reading", "reproduced", "rate"]].assign(
+                  rate=lambda x: x.rate.map(lambda v: f"{100 * float(v):.0f} %")))]
+    ch = _csv_or_none(d / "calibration_chosen.csv")
+    if ch is not None and len(ch):
+        L += ["### Calibration-chosen reading per plant", "",
+              _md(ch[["plant", "n_cal_rows", "reading", "objective", "literal_objective", "differs_from_literal",
+                      "why_literal"]])]
+    cr = _csv_or_none(d / "calibration_reach.csv")
+    if cr is not None and len(cr):
+        free = cr[cr.row == "(none)"].axes_moving_it.tolist()
+        L += ["### What the calibration rows can move (measured reach)", "",
+              _md(cr[cr.row != "(none)"]),
+              "Axes no calibration row constrains (no calibration row moves one at a time): "
+              + (", ".join(f"`{a}`" for a in free) or "none") + ".", ""]
+    srch = meta.get("search") or {}
+    if srch:
+        db, o = srch.get("design_best") or {}, srch.get("optuna")
+        txt = (f"Best one-at-a-time / factorial reading on the calibration objective: `{db.get('reading')}` "
+               f"(objective {db.get('objective', float('nan')):.4g}).")
+        if o:
+            ob = o.get("best") or {}
+            txt += (f" Optuna TPE study ({o['n_evaluated']} readings evaluated, {o['n_pruned']} pruned as incompatible "
+                    f"or declared-not-run, {o['seconds']:.0f} s): best `{ob.get('reading')}` (objective "
+                    f"{ob.get('objective', float('nan')):.4g}).")
+        else:
+            txt += " No optuna study in this sweep (`--optuna-readings 0`)."
+        L += ["### Search that sees interactions", "", txt, ""]
+    rv = _csv_or_none(d / "reach_vs_space_toml.csv")
+    if rv is not None and len(rv):
+        L += ["### Measured axis reach against the hand-written lists of space.toml", "",
+              "`sweep/reach.csv` records, per one-at-a-time run, which rows moved beyond round-off; the findings rule "
+              "uses it (a deviating row is a finding only when every axis that can reach its job ran every option "
+              "there; otherwise `open`).", "",
+              _md(rv[["axis", "measured_on", "rows_moved", "n_moved_not_listed", "n_listed_not_moved"]])]
+    cdir = d / "curves"
+    if cdir.is_dir():
+        figs = sorted(cdir.glob("*.png"))
+        if figs:
+            L += ["### Specification curves", "",
+                  "Per claim row: the measured value under every reading that ran (sorted), the paper value and band, "
+                  "and below it the options each reading takes. One figure per claim family: "
+                  + ", ".join(f"[{p.stem}](curves/{p.name})" for p in figs) + ".", ""]
+    if (d / "keyclaims.md").is_file():
+        L += ["", (d / "keyclaims.md").read_text().replace("## Key claims", "### Key claims", 1)]
+    return L
 
 
 def sweep_section(out) -> str:
@@ -136,11 +201,22 @@ def sweep_section(out) -> str:
              "### Validation reproduction rate per plant", "", _md(rates(rob)),
              "### Findings", ""]
     lines += [f"{i}. {f}" for i, f in enumerate(_findings(rob, sens, meta, nr), 1)]
+    from paper_repro.sweep.coverage import NOT_IN_DESIGN
+
+    pairs = nr[nr.reason == NOT_IN_DESIGN]
+    nr = nr[nr.reason != NOT_IN_DESIGN]
     if len(nr):
         dn = nr.groupby(["axis", "option", "reason"], sort=True).job.agg(lambda j: ", ".join(sorted(set(j))))
         lines += ["", "### Declared, not run (never dropped: these readings could not run yet)", "",
                   _md(dn.reset_index()[["axis", "option", "job", "reason"]])]
+    if len(pairs):
+        pj = pairs.groupby("job").size()
+        lines += ["", f"Two-way coverage: {len(pairs)} pairs of non-literal options of two axes of one job never ran "
+                  "together (listed in `not_run.csv`, reason *not in the design*): "
+                  + ", ".join(f"{j} {n}" for j, n in pj.items()) + ". Every other option pair ran in some reading or "
+                  "is listed above with its reason."]
     lines += ["", best_run_note(Path(out), meta)]
+    lines += heldout_lines(Path(out), meta)
     lines += ["", "### Sensitivity (validation verdicts changed when only one axis moves)", "",
               _md(sens[["axis", "options_run", "options_not_run", "n_changed"]]),
               "Files: `sweep/readings.csv`, `sweep/claims_by_reading.csv`, `sweep/robust.csv`, "

@@ -107,6 +107,21 @@ def _prune(space, best: str, readings, objective: dict, cache, cal, claims, jobs
     return cur
 
 
+def _drop_blocked(space, readings, tagged, per_reading):
+    """Readings that run on none of the jobs their options change (an [[incompatible]] pair or a declared-not-run
+    option on every such job) are left out of the computed readings: they stay in not_run.csv with the reason,
+    and their rows would only repeat the literal reading's on the jobs they do not change."""
+    keep = set()
+    for r in readings:
+        dev = space.deviations(r)
+        jobs = {j for a in dev for j in space.axis(a).jobs}
+        if not dev or jobs & set(per_reading.get(r.rid, {})):
+            keep.add(r.rid)
+        else:
+            per_reading.pop(r.rid, None)
+    return [r for r in readings if r.rid in keep], [(t, r) for t, r in tagged if r.rid in keep]
+
+
 def _inside_results(out: Path) -> bool:
     out = out.resolve()
     res = (ROOT / "results").resolve()
@@ -114,7 +129,8 @@ def _inside_results(out: Path) -> bool:
 
 
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
-              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None) -> dict:
+              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None,
+              optuna_readings=0, optuna_seconds=0.0) -> dict:
     t_start = time.perf_counter()
     out = Path(out)
     for p in plants:
@@ -135,6 +151,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         job_list, skipped = sweep_jobs(job_list, engine.JOB_PARTS)
         robot = preflight(robot, {engine.JOB_PARTS[j][0] for j in job_list})
     per_reading, not_run = engine.plan_tasks(space, readings, job_list)
+    readings, tagged = _drop_blocked(space, readings, tagged, per_reading)
     from paper_repro import calibration
 
     cal = calibration.load()
@@ -151,6 +168,19 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         t0 = time.perf_counter()
         results, stats = engine.compute(tasks, cache, ex, cal, progress, robot)
         t_compute = time.perf_counter() - t0
+        found = None
+        if optuna_readings > 0 and optuna_seconds > 0:  # the interaction search, same executor and cache
+            from paper_repro.sweep import search
+
+            found = search.search(space, job_list, cache, ex, cal, verdicts.load_registry(), optuna_readings,
+                                  optuna_seconds, seed, robot)
+            for r in found["readings"]:
+                if r.rid not in per_reading:
+                    tagged.append(("optuna", r))
+                    readings.append(r)
+            per_reading.update({k: v for k, v in found["per_reading"].items()})
+            results.update(found["results"])
+            stats["errors"] += found["errors"]
         n_workers = ex.workers
     finally:
         ex.close()
@@ -192,13 +222,16 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     _csv(label_frame(cbr, robot), d / "claims_by_reading.csv")
     _csv(label_frame(rob, robot), d / "robust.csv")
     _csv(label_frame(sens, robot), d / "sensitivity.csv")
-    _csv(pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"]), d / "not_run.csv")
+    from paper_repro.sweep.coverage import uncovered_pairs
+
+    pairs = uncovered_pairs(space, per_reading)  # two-way coverage: every option pair ran or is listed
+    _csv(pd.DataFrame(not_run + pairs, columns=["reading_id", "job", "axis", "option", "reason"]), d / "not_run.csv")
     verdicts.heatmap(cbr, rob, readings, d / "heatmap.png")
     _csv(reach, d / "reach.csv")
     _csv(reach_mod.hand_list_check(space, reach), d / "reach_vs_space_toml.csv")
     design_of = {r.rid: tag for tag, r in tagged}
     t0 = time.perf_counter()
-    held = heldout_files(space, readings, design_of, cbr, claims, reach, d)
+    held = heldout_files(space, readings, design_of, cbr, claims, reach, d, objective, found)
     t_holdout = time.perf_counter() - t0
     meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "plants": list(plants),
             "jobs_requested": jobs, "workers": n_workers, "executor": ex.name, "scheduler": scheduler or "",
@@ -220,6 +253,13 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
             history = []
     meta["history"] = history + [{k: meta[k] for k in ("design", "n_readings", "tasks", "cached", "computed",
                                                        "workers", "seconds_total", "code_version")}]
+    _write_json(d / "meta.json", meta)
+    t0 = time.perf_counter()
+    from paper_repro.sweep import curves, keyclaims
+
+    curves.write_curves(d, claims)
+    keyclaims.write(d, d / "keyclaims.md", out if (out / "claims.csv").is_file() else ROOT / "results")
+    meta["seconds_curves_keyclaims"] = time.perf_counter() - t0
     _write_json(d / "meta.json", meta)
     from paper_repro.sweep.report import sweep_section
 

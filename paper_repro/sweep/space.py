@@ -34,8 +34,11 @@ SPACE_FILE = Path(__file__).resolve().parents[1] / "space.toml"
 CALSET_FILE = Path(__file__).resolve().with_name("calibration_set.toml")
 #: the sweep jobs an axis can move (scenario/backend)
 JOBS = ("fig10/force1d", "fig10/reference", "fig8_9/reference", "grinding/reference")
-#: the default factorial: the AVIC axes (and the force-loop rate axis)
-AVIC_AXES = ("avic_eta", "avic_start", "avic_input", "avic_loss")
+#: the default factorial: the AVIC axes with avic_outputs (issue 20).  activation and rate_unit stay one at a
+#: time (with activation the factorial has 522 runnable readings and claims_by_reading.csv grows to ~7 MB;
+#: rate_unit would double every press run); their option pairs with the others are listed in not_run.csv
+#: (paper_repro/sweep/coverage.py) unless the optuna study ran them
+AVIC_AXES = ("avic_eta", "avic_start", "avic_input", "avic_loss", "avic_outputs")
 
 
 @dataclass(frozen=True)

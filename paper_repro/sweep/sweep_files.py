@@ -19,7 +19,7 @@ import pandas as pd
 from paper_repro.sweep import holdout
 from paper_repro.sweep import reach as reach_mod
 
-__all__ = ["heldout_files", "calibration_reach", "calibration_chosen"]
+__all__ = ["heldout_files", "calibration_reach", "calibration_chosen", "search_vs_design"]
 
 
 def calibration_reach(space, reach: pd.DataFrame) -> pd.DataFrame:
@@ -65,7 +65,25 @@ def _csv(df: pd.DataFrame, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def heldout_files(space, readings, design_of: dict, cbr, claims, reach, d: Path) -> dict:
+def search_vs_design(space, readings, design_of: dict, objective: dict, found) -> dict:
+    """The optuna study's best reading against the best one-at-a-time / factorial reading, same objective."""
+    def best(tags):
+        c = [(objective[r.rid], len(space.deviations(r)), r.rid, r) for r in readings
+             if design_of.get(r.rid) in tags and r.rid in objective]
+        return min(c, key=lambda x: x[:3]) if c else None
+
+    d, o = best(("oat", "factorial", "random")), best(("optuna",))
+    out = {"design_best": None if d is None else {"reading_id": d[2], "reading": holdout.label(space, d[3]),
+                                                  "objective": d[0]}}
+    if found is not None:
+        out["optuna"] = {"n_trials": found["n_trials"], "n_pruned": found["n_pruned"],
+                         "n_evaluated": len(found["readings"]), "seconds": found["seconds"],
+                         "best": None if o is None else {"reading_id": o[2], "reading": holdout.label(space, o[3]),
+                                                         "objective": o[0]}}
+    return out
+
+
+def heldout_files(space, readings, design_of: dict, cbr, claims, reach, d: Path, objective=None, found=None) -> dict:
     """Write the held-out files; returns the meta.json entries."""
     cands = [r for r in readings if design_of.get(r.rid) in holdout.CANDIDATE_DESIGNS]
     folds = holdout.cross_validate(space, cands, cbr, claims, space.calibration)
@@ -75,5 +93,6 @@ def heldout_files(space, readings, design_of: dict, cbr, claims, reach, d: Path)
     _csv(ch, d / "calibration_chosen.csv")
     _csv(folds, d / "holdout_folds.csv")
     _csv(rt, d / "holdout.csv")
-    return {"calibration_chosen": {r.plant: r.reading for r in ch.itertuples()},
+    return {"search": search_vs_design(space, readings, design_of, objective or {}, found),
+            "calibration_chosen": {r.plant: r.reading for r in ch.itertuples()},
             "heldout": {row["plant"]: row["held-out"] for row in rt.to_dict("records")}}

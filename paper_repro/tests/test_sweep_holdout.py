@@ -95,3 +95,33 @@ def test_measured_reach_is_used_by_the_findings_rule():
     vals2 = {r: vals[r] for r in part}
     rob2 = verdicts.robust(SPACE, part, _rows(vals2), LIT.rid, [], CLAIMS).set_index("claim_id")
     assert rob2.loc[cid, "robust_verdict"] == "open" and "gain57=direct" in rob2.loc[cid, "not_run"]
+
+
+def test_two_way_coverage_lists_every_pair_that_never_ran_together():
+    from paper_repro.sweep import coverage, engine
+
+    a, b = LIT.replace(gain57="direct"), LIT.replace(gain57="direct", event_shape="ramp_0.2")
+    per, _ = engine.plan_tasks(SPACE, [LIT, a, b], [JOB])
+    pairs = coverage.uncovered_pairs(SPACE, per)
+    keys = {(ax, o) for _, _, ax, o, _ in pairs}
+    assert ("event_shape+gain57", "ramp_0.2+direct") not in keys  # ran together in b
+    assert ("event_shape+gain57", "ramp_0.1+direct") in keys  # never ran together: listed
+    inc = [p for p in pairs if p[2] == "avic_input+avic_loss" and p[3] == "e_edot+lookahead_20ms"]
+    assert inc and "no declared law combines" in inc[0][4]  # an [[incompatible]] pair carries its reason
+    n_axes = [x for x in SPACE.axes if JOB in x.jobs]
+    want = sum((len(x.options) - 1) * (len(y.options) - 1) for i, x in enumerate(n_axes) for y in n_axes[i + 1:])
+    assert len(pairs) == want - 1  # every non-literal pair of the job's axes, but the one that ran
+
+
+def test_optuna_search_prunes_incompatible_readings_and_uses_the_cache(tmp_path):
+    from paper_repro import calibration
+    from paper_repro.sweep import search
+    from paper_repro.sweep.executor import SerialExecutor
+
+    cal = calibration.load()
+    found = search.search(SPACE, [JOB], tmp_path, SerialExecutor(), cal, CLAIMS, readings=3, seconds=120, seed=0)
+    assert 1 <= len(found["readings"]) <= 3 and found["n_trials"] >= len(found["readings"])
+    for r in found["readings"]:
+        assert not SPACE.not_run(r, JOB)  # nothing incompatible ran
+        assert found["values"][r.rid] <= len(SPACE.calibration) + holdout.TIE_WEIGHT
+    assert len(list(tmp_path.rglob("*.json"))) >= len({SPACE.projection(r, JOB).rid for r in found["readings"]})
