@@ -124,8 +124,10 @@ def test_sweep_files_and_cache_resume(tmp_path):
                                      "best_verdict", "robust_verdict", "readings"]
     role = {c.claim_id: c.role for c in load_claims()}
     assert set(rob[rob.claim_id.map(role).isin(["calibrate", "calibrate-derived"])].robust_verdict) <= {"calibration"}
-    for f in ("reach.csv", "calibration_reach.csv", "calibration_chosen.csv", "holdout_folds.csv", "holdout.csv"):
+    for f in ("reach.csv", "calibration_reach.csv", "calibration_chosen.csv", "holdout_folds.csv", "holdout.csv",
+              "keyclaims.md", "curves/fig10a.png"):
         assert (d / f).is_file(), f
+    assert "Specification curves" in (d / "SWEEP.md").read_text()
     # an axis of this tiny design leaves others unexplored: nothing may be promoted to deviates-everywhere
     # while a declared option that can move the claim was not run
     dev = rob[rob.robust_verdict == "deviates-everywhere"]
