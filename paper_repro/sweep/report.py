@@ -71,10 +71,14 @@ def _md(df: pd.DataFrame) -> str:
 def _findings(rob, sens, meta, nr) -> list[str]:
     v = _validation(rob)
     out = []
+    ho = meta.get("heldout") or {}
+    if ho:
+        out.append("Held-out reproduction rate (each claim family judged under the reading chosen on the other "
+                   "families' calibration rows): " + "; ".join(f"{k} {x}" for k, x in ho.items()) + ".")
     rt = rates(rob)
     if len(rt):
-        out.append("Validation reproduction rate, literal -> calibrated best reading: " + "; ".join(
-            f"{r.plant} {r.literal} -> {r.best}" for r in rt.itertuples()) + ".")
+        out.append("Validation reproduction rate, literal -> calibrated best reading (its calibration rows "
+                   "in-sample): " + "; ".join(f"{r.plant} {r.literal} -> {r.best}" for r in rt.itertuples()) + ".")
     dev = v[v.robust_verdict == "deviates-everywhere"]
     if len(dev):
         out.append(f"{len(dev)} claim rows deviate under every declared reading that was run and have no "
@@ -95,7 +99,7 @@ def _findings(rob, sens, meta, nr) -> list[str]:
                f"still has declared options that did not run there ({len(nr)} entries in not_run.csv; axes not "
                "implemented at all: " + (", ".join(f"`{a}`" for a in axes) or "none") + "); they are not counted "
                "as findings.")
-    return out[:5]
+    return out[:6]
 
 
 def best_run_note(out: Path, meta: dict) -> str:

@@ -1,8 +1,9 @@
 """A search that sees interactions (issue 20 item 3): an optuna study on the calibration objective.
 
 TPE (``optuna.samplers.TPESampler``, multivariate, seeded) over the categorical axes: every implemented
-axis, its options restricted to those that run on some job.  A sampled reading that an
-``[[incompatible]]`` entry or a declared-not-run option stops on any sweep job is *pruned* (told to the
+axis, its options restricted to those that run on every job of the axis (an option declared-not-run on
+one of its jobs would stop every reading holding it; it is listed in not_run.csv by the other designs).
+A sampled reading that an ``[[incompatible]]`` entry stops on any sweep job is *pruned* (told to the
 study as pruned, never run).  The others run through the sweep's engine: the same executor (dask) and
 the same content-keyed cache, in batches of the executor's worker count (``constant_liar`` keeps a
 batch's trials apart).  The value of a trial is the calibration objective of
@@ -26,7 +27,7 @@ DEFAULT_SECONDS = 240.0
 def _axes(space) -> list:
     out = []
     for a in space.axes:
-        opts = [o for o in a.options if any(a.runnable(o, j) for j in a.jobs)]
+        opts = [o for o in a.options if all(a.runnable(o, j) for j in a.jobs)]  # declared-not-run: never sampled
         if len(opts) > 1:
             out.append((a.name, opts))
     return out
