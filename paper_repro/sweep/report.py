@@ -207,8 +207,9 @@ def sweep_section(out) -> str:
     lines += [f"{i}. {f}" for i, f in enumerate(_findings(rob, sens, meta, nr), 1)]
     from paper_repro.sweep.coverage import NOT_IN_DESIGN
 
-    pairs = nr[nr.reason == NOT_IN_DESIGN]
-    nr = nr[nr.reason != NOT_IN_DESIGN]
+    is_pair = nr.reading_id.astype(str) == ""  # two-way coverage rows (coverage.py), summarised below
+    pairs, blocked_pairs = nr[is_pair & (nr.reason == NOT_IN_DESIGN)], nr[is_pair & (nr.reason != NOT_IN_DESIGN)]
+    nr = nr[~is_pair]
     if len(nr):
         dn = nr.groupby(["axis", "option", "reason"], sort=True).job.agg(lambda j: ", ".join(sorted(set(j))))
         lines += ["", "### Declared, not run (never dropped: these readings could not run yet)", "",
@@ -217,8 +218,9 @@ def sweep_section(out) -> str:
         pj = pairs.groupby("job").size()
         lines += ["", f"Two-way coverage: {len(pairs)} pairs of non-literal options of two axes of one job never ran "
                   "together (listed in `not_run.csv`, reason *not in the design*): "
-                  + ", ".join(f"{j} {n}" for j, n in pj.items()) + ". Every other option pair ran in some reading or "
-                  "is listed above with its reason."]
+                  + ", ".join(f"{j} {n}" for j, n in pj.items()) + f"; {len(blocked_pairs)} more pairs cannot run "
+                  "(an [[incompatible]] entry or a declared-not-run option, reason in the file). Every other option "
+                  "pair ran together in some reading."]
     lines += ["", best_run_note(Path(out), meta)]
     lines += heldout_lines(Path(out), meta)
     lines += ["", "### Sensitivity (validation verdicts changed when only one axis moves)", "",
