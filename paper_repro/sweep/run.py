@@ -163,7 +163,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     if todo:
         engine.warm(sorted({t.job for t in todo}))
     t_warm = time.perf_counter() - t0
-    ex = make_executor(executor if todo else "serial", jobs, None if not todo else scheduler)  # all cached: no cluster
+    busy = bool(todo) or (optuna_readings > 0 and optuna_seconds > 0)  # the study runs new readings
+    ex = make_executor(executor if busy else "serial", jobs, scheduler if busy else None)  # all cached: no cluster
     try:
         t0 = time.perf_counter()
         results, stats = engine.compute(tasks, cache, ex, cal, progress, robot)

@@ -4,7 +4,8 @@ TPE (``optuna.samplers.TPESampler``, multivariate, seeded) over the categorical 
 axis, its options restricted to those that run on every job of the axis (an option declared-not-run on
 one of its jobs would stop every reading holding it; it is listed in not_run.csv by the other designs).
 A sampled reading that an ``[[incompatible]]`` entry stops on any sweep job is *pruned* (told to the
-study as pruned, never run).  The others run through the sweep's engine: the same executor (dask) and
+study as pruned, never run); the first trial is the literal reading.
+The others run through the sweep's engine: the same executor (dask) and
 the same content-keyed cache, in batches of the executor's worker count (``constant_liar`` keeps a
 batch's trials apart).  The value of a trial is the calibration objective of
 :func:`paper_repro.sweep.holdout.objective` on the pre-registered calibration rows the sweep measures.
@@ -48,6 +49,7 @@ def search(space, job_list, cache, executor, cal, claims, readings=DEFAULT_READI
     study = optuna.create_study(direction="minimize", sampler=sampler)
     axes = _axes(space)
     lit = space.literal()
+    study.enqueue_trial({name: lit[name] for name, _ in axes})  # first trial: the literal reading (a cache hit)
     t0 = time.perf_counter()
     out = {"readings": [], "per_reading": {}, "results": {}, "values": {}, "n_pruned": 0, "n_trials": 0,
            "errors": []}
