@@ -19,7 +19,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from backends.reference import force1d
+from core import runner
 from core._io import write_json
+from paper_repro import calibration, scenarios
+from paper_repro.measure import evaluate, trace_file, write_trace
+from paper_repro.pipeline import plan
+from paper_repro.scenarios.context import RunContext
 
 __all__ = ["bench_jobs", "startup", "main"]
 
@@ -27,12 +33,6 @@ TARGETS = {"trace_share_pct": 5.0, "run_reference_jobs1_s": 12.0, "run_all_jobs2
 
 
 def bench_jobs(figures=None, backend_names=None) -> list[dict]:
-    from backends.reference import force1d
-    from core import runner
-    from paper_repro import calibration, scenarios
-    from paper_repro.measure import evaluate, trace_file, write_trace
-    from paper_repro.pipeline import plan
-
     cal = calibration.load()
     out = []
     tmp = Path(tempfile.mkdtemp(prefix="paper_repro-bench-"))
@@ -40,7 +40,7 @@ def bench_jobs(figures=None, backend_names=None) -> list[dict]:
         for mod, be, part in plan(figures, backend_names):
             s0 = runner.STATS["steps"], force1d.STATS["steps"]
             t0 = time.perf_counter()
-            res = scenarios.module(mod).run(be, part, {"cal": cal})
+            res = scenarios.registry()[mod].run(be, part, RunContext(cal=cal))
             t1 = time.perf_counter()
             stored = {name: write_trace(df, tmp / trace_file(name)) for name, df in res.traces.items()}
             t2 = time.perf_counter()

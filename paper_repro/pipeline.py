@@ -5,6 +5,7 @@ Everything a run writes goes into a temporary folder next to ``out`` that replac
 of its own, and an interrupted run leaves the previous ``out`` untouched."""
 from __future__ import annotations
 
+import difflib
 import math
 import os
 import shutil
@@ -13,18 +14,22 @@ import time
 import traceback
 from pathlib import Path
 
-from paper_repro import calibration, scenarios
+import backends
+from core.errors import InvalidParameter
+from paper_repro import calibration, manifest, report, scenarios, trace_store
+from paper_repro import figures as figmod
 from paper_repro.executor import Executor, make_executor
-from paper_repro.measure import evaluate, trace_file, write_trace
+from paper_repro.manifest import stride_of
+from paper_repro.measure import evaluate, trace_file
 from paper_repro.registry import load_claims
+from paper_repro.robot_plan import on_robot, preflight, skipped, write_robot_outputs
+from paper_repro.scenarios.context import RunContext
 from paper_repro.verdict import judge, tolerance_text
 
 __all__ = ["plan", "run_all", "claim_rows", "coverage_errors", "figure_ids"]
 
 
 def backends6(requested=None) -> list[str]:
-    import backends
-
     av = backends.available()
     return [b for b in av if requested is None or b in requested] + [  # ENGINE@PROFILE plants (--profile)
         b for b in requested or () if "@" in b and b.partition("@")[0] in av]
@@ -37,16 +42,13 @@ def figure_ids() -> list[str]:
 
 def plan(figures=None, backend_names=None, robot=None) -> list[tuple[str, str, str]]:
     """Jobs ``(scenario, backend, part)``, slowest first.  ``robot`` (a ``--robot`` run): only the jobs
-    that run on another arm (``robot_task.ROBOT_SCENARIOS``); :func:`robot_skipped` says which not and why."""
+    that run on another arm (each scenario's ``@SUITE.add(robot=...)``); :func:`robot_skipped` says which not
+    and why."""
     figs = None if not figures else {f.lower().rstrip("abcd") if f.lower().startswith("fig10") else f.lower()
                                      for f in figures}
     if figs is not None:
         known = figure_ids()
         for f in sorted(figs - set(known)):
-            import difflib
-
-            from core.errors import InvalidParameter
-
             close = difflib.get_close_matches(f, known, n=1)
             hint = f"did you mean {close[0]!r}?" if close else ""
             raise InvalidParameter("figure", f, "one of " + ", ".join(known) + " (fig10a-d select fig10)", hint)
@@ -57,35 +59,30 @@ def plan(figures=None, backend_names=None, robot=None) -> list[tuple[str, str, s
         if figs is not None and not (set(spec.figures) & figs):
             continue
         for be, part in spec.jobs(b6):
-            if robot is not None and not _on_robot(name, be, part):
+            if robot is not None and not on_robot(name, be, part):
                 continue
             out.append((name, be, part))
     out.sort(key=lambda j: -reg[j[0]].cost_of(j[2]))  # slowest first (stable: registry order otherwise)
     return out
 
 
-def _on_robot(mod, be, part) -> bool:
-    from paper_repro.robot_task import ROBOT_SCENARIOS
-
-    parts = ROBOT_SCENARIOS.get(mod, ())
-    return be not in ("force1d", "model") and (parts is None or part in parts)
-
-
 def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
     """[(job, why)] of the planned jobs a ``--robot`` run skips (printed by the CLI, listed in REPORT.md)."""
-    from paper_repro.robot_task import skipped
-
     return skipped(plan(figures, backend_names), plan(figures, backend_names, robot=True))
 
 
 def _worker(args):
-    mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
+    # extra: (ctx,) of a sweep reading (run --reading; None: the main run's), then optionally the reading id
+    mod, be, part, tracedir, cal, robot, *extra = args
+    reading = extra[1] if len(extra) > 1 else "literal"
+    extra = [x for x in extra[:1] if x is not None]
     t0 = time.perf_counter()
     try:
-        ctx = extra[0] if extra else ({"cal": cal} if robot is None else {"cal": cal, "robot": robot})
+        ctx = extra[0] if extra else RunContext(cal=cal, robot=robot)
         res = scenarios.registry()[mod].run(be, part, ctx)
-        meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
-        stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
+        meta = trace_store.provenance(mod, be, part, ctx, reading)
+        stored = {name: trace_store.write(df, Path(tracedir) / trace_file(name), meta, stride_of(name, mod))
+                  for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
@@ -186,7 +183,8 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
-            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None) -> dict:
+            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
+            reading: str = "literal", baseline=None, baseline_name: str = "") -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -195,7 +193,9 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     remote cluster needs ``out``'s folder on a shared file system), or an
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
     ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
-    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
+    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading); ``reading``: its id, in
+    every trace's provenance.  Before the swap the folder is checked against the scenarios' manifest
+    (``paper_repro.manifest``): a missing promised output fails the run (``MissingOutput``).
     """
     out = Path(out)
     t_start = time.perf_counter()
@@ -205,8 +205,6 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     todo = plan(figures, backend_names, robot) if planned is None else list(planned)
     skipped = []
     if robot is not None:  # every home pose solved (and every target checked for reach) before any job
-        from paper_repro.robot_task import preflight
-
         robot = preflight(robot, {j[0] for j in todo})
         skipped = robot_skipped(figures, backend_names)
     own = not isinstance(executor, Executor)
@@ -215,7 +213,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
+    args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
+            for mod, be, part, *ctx in todo]
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
@@ -223,19 +222,19 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
             if own:
                 ex.close()
         results.sort(key=lambda r: r["job"])
+        import backends as _backends
+
+        trace_store.delta_pass(tmp / "traces", [b for b in _backends.registered() if b != "reference"])
         rows = claim_rows(results, robot=robot)
         results += coverage_errors(results)
-        from paper_repro import figures as figmod
-        from paper_repro import report
-
         figmod.make_all(tmp, rows)
         wall = time.perf_counter() - t_start
-        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs)
+        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs, baseline, baseline_name)
         if robot is not None:
-            from paper_repro.robot_task import write_robot_outputs
-
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
+        if not summary["errors"]:  # a failed job already fails the run; its outputs are not promised
+            manifest.require(tmp)
         # swap the finished folder in (never leaves a half-written results/)
         old = None
         if out.exists():

@@ -23,7 +23,7 @@ import pandas as pd
 from paper_repro.registry import load_claims
 from paper_repro.verdict import judge
 
-__all__ = ["KEY_CLAIMS", "table", "markdown", "write"]
+__all__ = ["KEY_CLAIMS", "table", "markdown", "write", "key_claims_table"]
 
 KEY_CLAIMS = (
     ("AVIC: smaller overshoot than AIC", ("fig10.avic.smaller_overshoot", "fig10a.reduction.overshoot")),
@@ -151,3 +151,19 @@ def write(sweep_dir, path, results_dir=None) -> str:
     text = markdown(sweep_dir, results_dir)
     Path(path).write_text(text)
     return text
+
+
+def key_claims_table(rows, out=None) -> list[str]:
+    """REPORT.md's key-claims slot (``paper_repro.report_pages.KEY_CLAIMS_HOOK``): the table from the sweep in
+    ``out/sweep`` when there is one, else the literal verdicts of the run's own rows (``rows``, primary variant)."""
+    d = Path(out) / "sweep" if out is not None else None
+    if d is not None and (d / "claims_by_reading.csv").is_file():
+        return markdown(d, out).splitlines()[2:]
+    ids = {cid: label for label, cids in KEY_CLAIMS for cid in cids}
+    L = ["No sweep in this folder: literal verdicts of this run only (held-out verdicts and fractions of readings "
+         "come with `python -m paper_repro sweep --out` this folder).", "",
+         "| claim | row | plant | literal |", "|---|---|---|---|"]
+    for r in rows:
+        if r["claim_id"] in ids and r.get("variant", "primary") in ("primary", ""):
+            L.append(f"| {ids[r['claim_id']]} | {r['claim_id']} | {r['backend']} | {r['verdict']} |")
+    return L
