@@ -125,3 +125,13 @@ def test_optuna_search_prunes_incompatible_readings_and_uses_the_cache(tmp_path)
         assert not SPACE.not_run(r, JOB)  # nothing incompatible ran
         assert found["values"][r.rid] <= len(SPACE.calibration) + holdout.TIE_WEIGHT
     assert len(list(tmp_path.rglob("*.json"))) >= len({SPACE.projection(r, JOB).rid for r in found["readings"]})
+
+
+def test_key_claims_slot_without_a_sweep_lists_the_literal_verdicts(tmp_path):
+    from paper_repro.sweep import keyclaims
+
+    rows = [{"claim_id": "abstract.force_error", "backend": "reference", "variant": "primary", "verdict": "reproduced"},
+            {"claim_id": "fig3.fal.continuous", "backend": "model", "variant": "primary", "verdict": "reproduced"}]
+    lines = keyclaims.key_claims_table(rows, tmp_path)
+    assert any("abstract.force_error" in x and "reproduced" in x for x in lines)
+    assert not any("fig3.fal.continuous" in x for x in lines)  # not a key claim
