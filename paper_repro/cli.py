@@ -61,8 +61,11 @@ def _run(a) -> int:
     for conv, why in stale.items():
         print(f"WARNING: {calibration.CAL_FILE} is stale for the {conv!r} convention: {why}", file=sys.stderr)
     chk.sigterm_as_interrupt()
+    from paper_repro.seeds import SeedSet
+
     try:
-        s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet, robot=robot)
+        s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet, robot=robot,
+                    seedset=None if a.seeds == 1 else SeedSet(a.seeds))
     except KeyboardInterrupt:
         print("interrupted: nothing written (the temporary folder was removed)", file=sys.stderr)
         return 130
@@ -244,6 +247,11 @@ def main(argv=None) -> int:
     r.add_argument("--force", action="store_true",
                    help="replace --out even if it holds results of plants/figures this run does not run")
     r.add_argument("--jobs", type=_jobs, default=1, help="worker processes, an integer >= 1 (default: 1)")
+    r.add_argument("--seeds", type=_jobs, default=1, metavar="N",
+                   help="run every stochastic job under the first N seeds of the declared seed set "
+                        "(paper_repro/seeds.py); verdicts over seeds: reproduced >= 90 %%, deviates <= 10 %%, "
+                        "fragile otherwise; traces of the first seed only, every seed's values in seeds.csv "
+                        "(default: 1)")
     r.add_argument("--check", action="store_true",
                    help="exit 1 if any verdict differs from the baseline (either direction), a requested plant "
                         "or a registered simulable claim produced no row, or a claim expected to reproduce "

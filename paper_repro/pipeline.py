@@ -13,7 +13,7 @@ import time
 import traceback
 from pathlib import Path
 
-from paper_repro import calibration, scenarios
+from paper_repro import calibration, ensemble, scenarios, seeds
 from paper_repro.executor import Executor, make_executor
 from paper_repro.measure import evaluate, trace_file, write_trace
 from paper_repro.registry import load_claims
@@ -79,21 +79,38 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 
 def _worker(args):
+    """One job.  ``args``: (module, backend, part, trace folder, calibration, robot, [ctx of a sweep reading],
+    [a paper_repro.seeds.Draw]).  A draw other than the first seed's writes no trace (its values are
+    computed on the in-memory trace, equal to the stored float64 one) and returns ``draw``."""
     mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
+    draw = next((e for e in extra if isinstance(e, seeds.Draw)), seeds.FIRST)
+    extra = [e for e in extra if not isinstance(e, seeds.Draw)]
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else ({"cal": cal} if robot is None else {"cal": cal, "robot": robot})
-        res = scenarios.registry()[mod].run(be, part, ctx)
+        if draw.index:
+            ctx = {**ctx, "seed": draw}
+        seeds.reset_consumed()
+        spec = scenarios.registry()[mod]
+        res = spec.run(be, part, ctx)
+        used = seeds.consumed()
+        if set(used) - set(spec.seeds):
+            raise RuntimeError(f"scenario {mod!r} consumed the seed stream(s) {sorted(set(used) - set(spec.seeds))} "
+                               f"that it does not declare (@SUITE.add(seeds=...): {spec.seeds})")
         meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
-        stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
+        if draw.index:
+            stored = res.traces  # only the first seed's traces are stored
+        else:
+            stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
-        return {"job": (mod, be, part), "rows": rows, "info": res.info, "error": None,
-                "seconds": time.perf_counter() - t0}
+        info = {**res.info, "seed_streams": list(used)}
+        return {"job": (mod, be, part), "rows": rows, "info": info, "error": None,
+                "seconds": time.perf_counter() - t0, "draw": draw}
     except Exception:  # noqa: BLE001 - reported, makes the run fail
         return {"job": (mod, be, part), "rows": [], "info": {}, "error": traceback.format_exc(),
-                "seconds": time.perf_counter() - t0}
+                "seconds": time.perf_counter() - t0, "draw": draw}
 
 
 def _fmt(v) -> str:
@@ -186,7 +203,8 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
-            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None) -> dict:
+            executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
+            seedset: seeds.SeedSet | None = None) -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -196,6 +214,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
     ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
     (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
+    ``seedset`` (``run --seeds N``): every stochastic job runs under each of its N seeds
+    (:mod:`paper_repro.ensemble`); the traces are the first seed's, every seed's values go to seeds.csv.
     """
     out = Path(out)
     t_start = time.perf_counter()
@@ -216,14 +236,23 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
     args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
+    args += [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx, d)
+             for (mod, be, part, *ctx), d in ensemble.seeded_jobs(todo, seedset, scenarios.registry())]
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
         finally:
             if own:
                 ex.close()
+        seed_results = [r for r in results if r["draw"].index]
+        results = [r for r in results if not r["draw"].index]
+        results += [{**r, "job": ("seeds", f"{r['job'][0]}/{r['job'][1]}/{r['job'][2]}", f"seed {r['draw'].index}")}
+                    for r in seed_results if r["error"]]  # a failing seed fails the run
         results.sort(key=lambda r: r["job"])
-        rows = claim_rows(results, robot=robot)
+        rows = ensemble.apply(claim_rows(results, robot=robot), results, [r for r in seed_results if not r["error"]])
+        from paper_repro.report import _csv
+
+        (tmp / "seeds.csv").write_text(_csv(ensemble.seed_table(results, seed_results), ensemble.SEED_COLUMNS))
         results += coverage_errors(results)
         from paper_repro import figures as figmod
         from paper_repro import report

@@ -25,7 +25,7 @@ __all__ = ["Claim", "load_claims", "CLAIMS_FILE", "KINDS", "ROLES", "VERDICTS", 
 CLAIMS_FILE = Path(__file__).with_name("claims.csv")
 KINDS = ("quantitative", "ordinal", "qualitative", "not-simulable")
 ROLES = ("validate", "calibrate", "calibrate-derived", "none")
-VERDICTS = ("reproduced", "deviates", "not-simulable")
+VERDICTS = ("reproduced", "deviates", "not-simulable", "fragile")  # fragile: paper_repro.seeds.ensemble_verdict
 BACKEND_SETS = ("model", "force1d", "6dof", "force1d+6dof", "none")
 COLUMNS = ("claim_id", "source", "sentence", "quantity", "paper_value", "unit", "tolerance", "tol_reason", "kind",
            "scenario", "backends", "role", "expect", "note")

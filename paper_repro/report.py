@@ -16,7 +16,8 @@ from paper_repro.audit import audit
 __all__ = ["write_all", "rewrite", "CLAIM_COLUMNS", "headline_counts", "distinct_rows"]
 
 CLAIM_COLUMNS = ("claim_id", "source", "quantity", "backend", "paper_value", "measured", "unit", "tolerance",
-                 "verdict", "trace", "signal", "variant", "expected", "kind", "role", "recipe", "note")
+                 "verdict", "trace", "signal", "variant", "expected", "kind", "role", "recipe", "note",
+                 "n_seeds", "seed_fraction", "median", "p05", "p95", "first_seed_verdict", "seeds")  # issue 19: seeds
 
 
 def _write(path: Path, text: str) -> None:  # the pipeline's folder swap makes the run's files atomic

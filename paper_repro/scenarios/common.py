@@ -49,7 +49,8 @@ M = Measurement
 
 
 def force_controller(kind: str, dt: float, conv: str = "inverse", cal: dict | None = None, rnn_seed: int = 0):
-    """basic / aic / avic with the calibrated impedance and initial estimates (same for all three)."""
+    """basic / aic / avic with the calibrated impedance and initial estimates (same for all three);
+    ``rnn_seed``: the network's initial-weight seed (a run's ``paper_repro.seeds.seed(ctx, "network")``)."""
     cal = calibration.load() if cal is None else cal
     imp, est = calibration.params(cal, conv)
     if kind == "avic":

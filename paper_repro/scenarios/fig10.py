@@ -31,6 +31,7 @@ import pandas as pd
 
 from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, run_force_1d
 from core.force.params import ContactParams
+from paper_repro import seeds
 from paper_repro.scenarios import _fig10_theory
 from paper_repro.scenarios.common import Result, force_controller, initial_configuration, make_plant, place, robot_model
 from paper_repro.scenarios.suite import SUITE
@@ -47,6 +48,10 @@ CLAIMS = tuple(
 CASES = ("a", "b", "c", "d")
 T, T_EV, RAMP = 3.0, 1.5, 0.2
 KE, KE2, XE, XE2, FD, FD2 = 3500.0, 5500.0, 0.055, 0.065, 15.0, 30.0
+#: the declared non-literal options of space.toml the main run takes, per part (the press ramps its events
+#: over RAMP; the literal reading is the ideal step).  REPORT.md's headline states them (report.main_run_line)
+#: and paper_repro/tests/test_sweep_literal_is_main_run.py runs the main run against that reading.
+MAIN_RUN_OPTIONS = {"press": {"event_shape": f"ramp_{RAMP:g}"}}
 PRESS_CENTRE = (0.50, 0.11, 0.20)  # the press point of the project arm (placed for a --robot run)
 VARIANTS_1D = {("inverse", "step"): "primary", ("inverse", "ramp"): "inverse/ramp",
                ("direct", "step"): "direct/step", ("direct", "ramp"): "direct/ramp"}
@@ -79,10 +84,11 @@ def _run_1d(case, kind, conv, shape, ctx):
 def _controller(ctx, kind, dt, conv):
     """The force controller of this run: ``ctx["force_controller"](kind, dt, conv)`` if the caller
     (e.g. the reconstruction sweep) gives one, else the calibrated defaults of ``ctx["cal"]``."""
+    rnn_seed = seeds.seed(ctx, "network") if kind == "avic" else 0  # the declared seed set (paper_repro.seeds)
     make = ctx.get("force_controller")
     if make is not None:
-        return make(kind, dt, conv)
-    return force_controller(kind, dt, conv, ctx.get("cal"))
+        return make(kind, dt, conv, rnn_seed=rnn_seed)
+    return force_controller(kind, dt, conv, ctx.get("cal"), rnn_seed=rnn_seed)
 
 
 def press_task(ctx, f_d=FD):
@@ -181,7 +187,8 @@ def _measure_case(r, backend, variant, case, tr, t, scen):
                   combine="diff", target=FD, window=0.2, **kw)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost={"inverse": 6.0, "direct": 6.0, "press": 7.0})
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost={"inverse": 6.0, "direct": 6.0, "press": 7.0},
+           seeds=("network",))
 def run(backend, part, ctx) -> Result:
     r = Result()
     if backend == "force1d":

@@ -77,7 +77,7 @@ def run_grinding(backend, friction: str, ctx=None) -> pd.DataFrame:
     normal pull) with the plant friction ``friction``: ``grinding_setup.run_one`` itself."""
     from paper_repro.scenarios import grinding_setup as gs
 
-    rd = gs.reading({"cal": (ctx or {}).get("cal")})
+    rd = gs.reading({"cal": (ctx or {}).get("cal"), "seed": (ctx or {}).get("seed")})
     return gs.run_one(backend, "avic", rd, friction=plant_friction(friction))[0]
 
 
@@ -91,7 +91,7 @@ def fig8_9_emax(df) -> np.ndarray:
     return _emax_deg(df[[f"q{j + 1}" for j in range(6)]].to_numpy() - qd_ref)
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=12.0, seeds=("network", "sensor"))
 def run(backend, part, ctx) -> Result:
     r = Result()
     cols: dict = {}

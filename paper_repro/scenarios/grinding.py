@@ -73,7 +73,7 @@ def _emax(df):
     return e, np.max(np.abs(e), axis=1), np.sqrt(np.mean(e * e, axis=1))
 
 
-@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0)
+@SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0, seeds=("network", "sensor"))
 def run(backend, part, ctx) -> Result:
     from paper_repro.scenarios.common import robot_model
 

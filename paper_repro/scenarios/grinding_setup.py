@@ -36,6 +36,7 @@ import time
 import numpy as np
 
 from core.errors import InvalidParameter
+from paper_repro import seeds
 
 __all__ = ["PATHS", "DISTURBANCES", "task", "reading", "disturbances", "run_one", "R_CURVED", "sweep_ctx",
            "SWEEP_AXES"]
@@ -95,7 +96,7 @@ def task(path: str = "straight", ctx=None):
     return _TASKS[key]
 
 
-_KEYS = ("cal", "grinding_disturbance", "grinding_path", "process", "nftsmc", "variants", "robot")
+_KEYS = ("cal", "grinding_disturbance", "grinding_path", "process", "nftsmc", "variants", "robot", "seed")
 
 
 def reading(ctx) -> dict:
@@ -107,7 +108,8 @@ def reading(ctx) -> dict:
     out = {"cal": ctx.get("cal"), "disturbance": ctx.get("grinding_disturbance", "normal"),
            "path": ctx.get("grinding_path", "straight"), "process": ctx.get("process"),
            "nftsmc": dict(ctx.get("nftsmc") or {}), "variants": ctx.get("variants", True),
-           "robot": ctx.get("robot")}  # --robot: paper_repro.robot_task.RobotSpec (None: the project arm)
+           "robot": ctx.get("robot"),  # --robot: paper_repro.robot_task.RobotSpec (None: the project arm)
+           "seed": seeds.draw_of(ctx)}  # the run's draw of the declared seed set (paper_repro.seeds)
     if not isinstance(out["variants"], bool):
         raise InvalidParameter("variants", out["variants"], "True or False (run the other-path variant runs)")
     if out["disturbance"] not in DISTURBANCES:
@@ -165,10 +167,14 @@ def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, dis
         jp = PIDParams.paper_fig8()
     else:
         raise InvalidParameter("joint", joint, "'nftsmc' or 'pid'")
-    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", rd["cal"]), jp, DOBParams(), dt=DT)
+    sctx = {"seed": rd.get("seed")}  # the declared seed set (paper_repro.seeds): network weights, sensor noise
+    rnn_seed = seeds.seed(sctx, "network") if kind == "avic" else 0
+    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", rd["cal"], rnn_seed=rnn_seed), jp,
+                            DOBParams(), dt=DT)
     surface, on_step = removal.process_surface(tk, rd["process"], DT)  # process disturbances (opt-in)
     plant = make_plant(backend, rctx, dt=DT, contact=backends.Contact(surface, KE, 0.0),
-                       sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
+                       sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1,
+                                           seed=seeds.seed(sctx, "sensor")),
                        friction=FrictionParams.ur5_like() if friction is None else friction)
     try:
         dist = disturbances(tk, rd["disturbance"]) if (disturbed and T > D1) else []

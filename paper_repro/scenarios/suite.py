@@ -9,7 +9,9 @@ Each scenario module registers itself with a decorator on its ``run`` function::
 ``claims``: every claim id its ``run`` measures (checked against
 ``paper_repro/claims.csv`` when the module is imported: an unknown id raises
 :class:`UnknownClaim`); ``cost``: the estimated cost of one job (seconds on one
-core), a number or a ``{part: seconds}`` map, used to start the slowest jobs first.
+core), a number or a ``{part: seconds}`` map, used to start the slowest jobs first;
+``seeds``: the random streams of :mod:`paper_repro.seeds` its jobs consume (``()``: deterministic,
+run once under ``run --seeds N``; a job that consumes an undeclared stream fails).
 The pipeline plans from :func:`paper_repro.scenarios.registry`; after a run, a
 declared claim that got no measurement, or a measured claim the scenario did not
 declare, is an error of the run (see ``paper_repro.pipeline.coverage_errors``).
@@ -53,6 +55,7 @@ class ScenarioSpec:
     run: Callable
     claims: frozenset[str]
     cost: Mapping[str, float] | float
+    seeds: tuple[str, ...] = ()  # the paper_repro.seeds streams its jobs consume (() : deterministic)
 
     def cost_of(self, part: str) -> float:
         if isinstance(self.cost, Mapping):
@@ -68,7 +71,7 @@ class Suite:
     def __init__(self) -> None:
         self._specs: dict[str, ScenarioSpec] = {}
 
-    def add(self, *, figures, jobs, claims, cost) -> Callable:
+    def add(self, *, figures, jobs, claims, cost, seeds=()) -> Callable:
         figures = tuple(figures)
         if not figures or not all(isinstance(f, str) and f for f in figures):
             raise InvalidParameter("figures", figures, "a non-empty tuple of figure ids")
@@ -78,6 +81,11 @@ class Suite:
         if not all(isinstance(c, (int, float)) and c > 0 for c in costs):
             raise InvalidParameter("cost", cost, "a positive number of seconds, or {part: seconds}")
         claims = tuple(claims)
+        from paper_repro.seeds import STREAMS
+
+        seeds = tuple(seeds)
+        if not all(s in STREAMS for s in seeds):
+            raise InvalidParameter("seeds", seeds, f"a tuple of streams among {STREAMS}")
 
         def deco(run: Callable) -> Callable:
             name = run.__module__.rsplit(".", 1)[-1]
@@ -86,7 +94,7 @@ class Suite:
             if name in self._specs and self._specs[name].run is not run:
                 raise RegistryError(f"scenario {name!r} registered twice")
             self._specs[name] = ScenarioSpec(name, figures, jobs, run, frozenset(claims),
-                                             MappingProxyType(dict(cost)) if isinstance(cost, Mapping) else cost)
+                                             MappingProxyType(dict(cost)) if isinstance(cost, Mapping) else cost, seeds)
             return run
 
         return deco

@@ -137,7 +137,7 @@ class ForceSetup:
         return "avic_net", {"net": AVICNetParams(activation=self.activation, net_input=self.net_input,
                                                  outputs=self.outputs)}
 
-    def __call__(self, kind: str, dt: float, conv: str):
+    def __call__(self, kind: str, dt: float, conv: str, rnn_seed: int = 0):
         if conv != self.conv:
             raise ValueError(f"scenario asked for convention {conv!r} under a reading with {self.conv!r}")
         est = EstimatorParams(lambdas=self.lambdas, gain_convention=self.conv, x_e0=self.x_e0, k_e0=self.k_e0)
@@ -150,7 +150,7 @@ class ForceSetup:
             # rates (rate_unit) and floor (avic_start) set explicitly, whatever RNNParams' defaults are
             rnn = RNNParams(K_d0=self.k, B_d0=self.b, M_d=self.m, eta=eta, momentum=mom,
                             damping_floor=self.damping_floor, n_in=self.n_in, rate_basis=basis,
-                            floor_reference=self.floor_reference)
+                            floor_reference=self.floor_reference, seed=rnn_seed)
             law_kind, law_kw = self._avic_law()
             ctrl = make_force_controller(law_kind, dt, estimator=est, rnn=rnn, **law_kw)
         else:

@@ -1,11 +1,21 @@
-"""The sweep's literal reading is the main run (issue 8: a reading is the same code as `run`).
+"""The sweep's literal reading is the main run, on every job of the main run (issue 8; issue 19 item 2).
 
-Bitwise, through the same pipeline worker: the 1-DOF Fig. 10 runs (inverse convention, ideal
-steps: the main run's primary variant) under the literal reading, and the 6-DOF press under the
-literal reading with ``event_shape = ramp_0.2`` -- the main run's press ramps its events over
-0.2 s (``fig10.RAMP``), which is that declared option, not the literal ideal step.  Before this
-test the sweep's literal AVIC used another damping floor and per-step rates than the main run
-(1-DOF Fig. 10a AVIC peak 23.87 N against 19.08 N); space.toml's avic_start / rate_unit now map
+Bitwise, through the same pipeline worker: each job of ``pipeline.plan`` on the reference plant runs
+once as the main run does it and once with the ctx that ``run --reading literal`` / the sweep build
+for it (``best_run.plan_reading`` -> ``engine.job_ctx``), and every common trace is compared column
+by column.  Where the main run takes a *declared* non-literal option (``MAIN_RUN_OPTIONS`` of the
+scenario module: the press ramps its events over 0.2 s, option ``event_shape = ramp_0.2``), the reading
+is the literal one with that option; REPORT.md's headline says so (``report.main_run_line``).
+The 1-DOF ``direct`` part is the main run's gain-convention variant: the reading ``gain57 = direct``.
+
+Two jobs are too slow to run whole in a fast test (grinding, 30 s of 1 kHz closed loop, seven runs;
+friction, which calls the same grinding run): there the validated inputs are compared (the
+scenario is a function of ``grinding_setup.reading(ctx)`` and the plant), and ``run_one`` -- the
+function both paths call -- is run for every controller on a 1 s horizon under both inputs and
+compared bit for bit.
+
+Before this test the sweep's literal AVIC used another damping floor and per-step rates than the main
+run (1-DOF Fig. 10a AVIC peak 23.87 N against 19.08 N); space.toml's avic_start / rate_unit now map
 the literal options to the main run's RNNParams defaults.
 """
 from __future__ import annotations
@@ -14,31 +24,78 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from paper_repro import calibration
-from paper_repro.pipeline import _worker
+from paper_repro import calibration, scenarios
+from paper_repro.pipeline import _worker, plan
 from paper_repro.sweep import best_run
 from paper_repro.sweep.space import load_space
 
+SLOW = {"grinding", "friction"}  # compared on their inputs + a short run of the shared run function
+DEVIATION = {("fig10", "force1d", "direct"): {"gain57": "direct"}}  # the main run's gain-convention variant
 
-@pytest.mark.parametrize("job, deviation", [(("fig10", "force1d", "inverse"), {}),
-                                            (("fig10", "reference", "press"), {"event_shape": "ramp_0.2"})],
-                         ids=["force1d", "press"])
-def test_literal_reading_is_the_main_run(tmp_path, job, deviation):
+
+def _jobs():
+    return plan(None, ["reference"])
+
+
+def _reading(space, job):
+    opts = dict(getattr(scenarios.module(job[0]), "MAIN_RUN_OPTIONS", {}).get(job[2], {}))
+    opts.update(DEVIATION.get(job, {}))
+    return space.literal().replace(**opts)
+
+
+def test_every_main_run_job_is_covered():
+    mods = {j[0] for j in _jobs()}
+    assert mods == set(scenarios.registry()), "a scenario with no job on the reference plant is not compared"
+
+
+def _same_traces(a_dir, b_dir, min_common=1):
+    common = sorted({p.name for p in a_dir.iterdir()} & {p.name for p in b_dir.iterdir()})
+    assert len(common) >= min_common, common
+    for n in common:
+        a, b = pd.read_parquet(a_dir / n), pd.read_parquet(b_dir / n)
+        assert list(a.columns) == list(b.columns), n
+        for c in a.columns:
+            if "latency" in c or c == "step_ms":  # wall-clock
+                continue
+            assert np.array_equal(a[c].to_numpy(), b[c].to_numpy(), equal_nan=True), (n, c)
+
+
+@pytest.mark.parametrize("job", [j for j in _jobs() if j[0] not in SLOW], ids=lambda j: "/".join(j))
+def test_literal_reading_is_the_main_run(tmp_path, job):
     space, cal = load_space(), calibration.load()
-    (planned,), app = best_run.plan_reading([job], space.literal().replace(**deviation), cal, space)
+    (planned,), app = best_run.plan_reading([job], _reading(space, job), cal, space)
     assert all(r["applied"] for r in app)
     main, via = tmp_path / "main", tmp_path / "via"
     main.mkdir()
     via.mkdir()
     r0 = _worker((*job, str(main), cal, None))
     r1 = _worker((*planned[:3], str(via), cal, None, planned[3]))
-    assert r0["error"] is None and r1["error"] is None
-    common = sorted({p.name for p in main.iterdir()} & {p.name for p in via.iterdir()})
-    assert len(common) >= 5, common  # fig10a-d + the steady-state trace at least
-    for n in common:
-        a, b = pd.read_parquet(main / n), pd.read_parquet(via / n)
-        assert list(a.columns) == list(b.columns), n
-        for c in a.columns:
-            if "latency" in c:  # wall-clock
-                continue
-            assert np.array_equal(a[c].to_numpy(), b[c].to_numpy(), equal_nan=True), (n, c)
+    assert r0["error"] is None and r1["error"] is None, (r0["error"], r1["error"])
+    _same_traces(main, via, min_common=5 if job[0] == "fig10" and job[2] != "direct" else 1)
+    m0 = {(r["m"].claim_id, r["m"].variant, r["m"].trace): r["value"] for r in r0["rows"] if r["m"].claim_id}
+    m1 = {(r["m"].claim_id, r["m"].variant, r["m"].trace): r["value"] for r in r1["rows"] if r["m"].claim_id}
+    common = set(m0) & set(m1)
+    assert common
+    assert all(m0[k] == m1[k] or (np.isnan(m0[k]) and np.isnan(m1[k])) for k in common)
+
+
+@pytest.mark.parametrize("job", [j for j in _jobs() if j[0] in SLOW], ids=lambda j: "/".join(j))
+def test_literal_reading_is_the_main_run_slow_jobs(job):
+    from paper_repro.scenarios import grinding, grinding_setup as gs
+
+    space, cal = load_space(), calibration.load()
+    (planned,), app = best_run.plan_reading([job], _reading(space, job), cal, space)
+    assert all(r["applied"] for r in app) and planned[:3] == job
+    main_ctx, ctx = {"cal": cal}, planned[3]
+    if job[0] == "friction":  # friction.run_grinding builds gs.reading({"cal", "seed"}) from its ctx
+        assert ctx == main_ctx
+        return
+    a, b = gs.reading(main_ctx), gs.reading(ctx)
+    assert a["process"] is None and b["process"] is not None  # different objects, the same process (tested below)
+    assert {k: v for k, v in a.items() if k != "process"} == {k: v for k, v in b.items() if k != "process"}
+    for _name, kind, path, joint in grinding.RUNS[:4]:
+        d0, _ = gs.run_one(job[1], kind, a, path=path, joint=joint, T=1.0)
+        d1, _ = gs.run_one(job[1], kind, b, path=path, joint=joint, T=1.0)
+        assert list(d0.columns) == list(d1.columns)
+        for c in d0.columns:
+            assert np.array_equal(d0[c].to_numpy(), d1[c].to_numpy(), equal_nan=True), (kind, c)
