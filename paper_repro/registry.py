@@ -5,7 +5,10 @@ One row per checkable statement of the article.  Columns:
 ``claim_id`` (starts with the figure/section it comes from), ``source``, ``sentence``
 (the paper's own words), ``quantity`` (how we measure it), ``paper_value``, ``unit``,
 ``tolerance`` (``rel:x``, ``abs:x``, ``factor:x``, ``lt:/le:/gt:/ge:x`` inequalities,
-``range:lo:hi``, ``none``), ``tol_reason`` (justification, declared up front),
+``range:lo:hi``, ``none``), ``tol_reason`` (justification, declared up front; a band that departs
+from its rule starts with ``departs from rule:``), ``tol_rule`` (the tolerance rule of
+:mod:`paper_repro.tolerance` the band follows: printed / printed-difference / as-worded / ordinal /
+zero / derived / none; checked on load),
 ``kind`` (quantitative / ordinal / qualitative / not-simulable), ``scenario``,
 ``backends`` (``model``, ``force1d``, ``6dof``, ``force1d+6dof``, ``none``), ``role``
 (``validate``, ``calibrate``, ``calibrate-derived``, ``none``), ``expect`` (a verdict,
@@ -27,7 +30,8 @@ KINDS = ("quantitative", "ordinal", "qualitative", "not-simulable")
 ROLES = ("validate", "calibrate", "calibrate-derived", "none")
 VERDICTS = ("reproduced", "deviates", "not-simulable", "fragile")  # fragile: paper_repro.seeds.ensemble_verdict
 BACKEND_SETS = ("model", "force1d", "6dof", "force1d+6dof", "none")
-COLUMNS = ("claim_id", "source", "sentence", "quantity", "paper_value", "unit", "tolerance", "tol_reason", "kind",
+COLUMNS = ("claim_id", "source", "sentence", "quantity", "paper_value", "unit", "tolerance", "tol_reason", "tol_rule",
+           "kind",
            "scenario", "backends", "role", "expect", "note")
 
 
@@ -79,6 +83,7 @@ class Claim:
     unit: str
     tolerance: str
     tol_reason: str
+    tol_rule: str
     kind: str
     scenario: str
     backends: str
@@ -123,5 +128,11 @@ def load_claims(path: str | Path = CLAIMS_FILE) -> list[Claim]:
         except RegistryError as e:
             raise RegistryError(f"{path}:{i}: {e}") from None
         pv = float(r["paper_value"]) if r["paper_value"] not in ("", None) else math.nan
-        out.append(Claim(**{**r, "paper_value": pv}))
+        claim = Claim(**{**r, "paper_value": pv})
+        from paper_repro.tolerance import check
+
+        why = check(claim)
+        if why:
+            raise RegistryError(f"{path}:{i}: {cid}: {why} (the tolerance rule: paper_repro/tolerance.py)")
+        out.append(claim)
     return out

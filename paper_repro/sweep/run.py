@@ -48,9 +48,12 @@ DESIGNS = ("default", "oat", "factorial", "random")
 
 
 def preregistration() -> dict:
+    from paper_repro import prereg  # the tolerance columns of claims.csv (issue 19 item 4)
+
     return {"space_toml": {"path": "paper_repro/space.toml", "blob": blob_hash(SPACE_FILE), "dirty": dirty(SPACE_FILE)},
             "calibration_set": {"path": "paper_repro/sweep/calibration_set.toml", "blob": blob_hash(CALSET_FILE),
-                                "dirty": dirty(CALSET_FILE)}}
+                                "dirty": dirty(CALSET_FILE)},
+            "tolerances": prereg.state()}
 
 
 def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0) -> list[tuple[str, object]]:
@@ -110,9 +113,11 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         if p not in PLANTS:
             raise InvalidParameter("backend", p, "one of " + ", ".join(PLANTS))
     pre = preregistration()
-    if _inside_results(out) and not exploratory and (pre["space_toml"]["dirty"] or pre["calibration_set"]["dirty"]):
+    if _inside_results(out) and not exploratory and any(v["dirty"] for v in pre.values()):
         raise InvalidParameter("out", str(out), "a folder outside results/ while space.toml or calibration_set.toml "
-                               "has uncommitted changes (commit them first: pre-registration), or --exploratory")
+                               "has uncommitted changes, or the tolerance columns of claims.csv differ from "
+                               "sweep/tolerances_prereg.csv (python -m paper_repro.prereg) (commit them first: "
+                               "pre-registration), or --exploratory")
     space = load_space()
     tagged = design_readings(space, design, axes, n, seed)
     readings = [r for _, r in tagged]

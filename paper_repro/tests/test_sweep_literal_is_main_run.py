@@ -81,7 +81,8 @@ def test_literal_reading_is_the_main_run(tmp_path, job):
 
 @pytest.mark.parametrize("job", [j for j in _jobs() if j[0] in SLOW], ids=lambda j: "/".join(j))
 def test_literal_reading_is_the_main_run_slow_jobs(job):
-    from paper_repro.scenarios import grinding, grinding_setup as gs
+    from paper_repro.scenarios import grinding
+    from paper_repro.scenarios import grinding_setup as gs
 
     space, cal = load_space(), calibration.load()
     (planned,), app = best_run.plan_reading([job], _reading(space, job), cal, space)
