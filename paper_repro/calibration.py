@@ -39,6 +39,9 @@ GRID = {"b": (10.0, 15.0, 20.0, 30.0, 45.0, 60.0, 90.0), "k": (10.0, 25.0, 50.0,
         "x_e0": (0.045, 0.048, 0.050, 0.052, 0.054), "k_e0": (2000.0, 3000.0, 4000.0, 5000.0)}
 SUBSET = {"fig10a.aic.max": 20.76, "fig10a.aic.settling": 0.63}
 CONVENTIONS = ("inverse", "direct")
+#: the plant the calibration is fitted on (the Fig. 10a AIC run of the 1-DOF plant, fig10 scenario): a claim of
+#: role calibrate / calibrate-derived is calibration there only, a validation on every other plant (issue 19)
+PLANT = "force1d"
 
 
 def _estimator(conv: str, x_e0: float, k_e0: float = 3000.0) -> EstimatorParams:

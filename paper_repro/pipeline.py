@@ -143,11 +143,13 @@ def claim_rows(results: list[dict], claims=None, robot=None) -> list[dict]:
             m = r["m"]
             v = judge(c, r["value"])
             exp = c.expected(m.backend) if m.variant == "primary" else "info"
-            if c.role in ("calibrate", "calibrate-derived") and exp not in ("info",):
+            # calibration only on the plant it was fitted on (calibration.PLANT); a validation elsewhere
+            role = c.role if m.backend == calibration.PLANT else "validate"
+            if role in ("calibrate", "calibrate-derived") and exp not in ("info",):
                 exp = "info"
             if robot is not None:  # the paper's values are for its own arm
                 v, exp = (v if v == "not-simulable" else f"other-robot:{v}"), "other-robot"
-            out.append({**base, "backend": m.backend, "variant": m.variant, "measured": _fmt(r["value"]),
+            out.append({**base, "role": role, "backend": m.backend, "variant": m.variant, "measured": _fmt(r["value"]),
                         "verdict": v, "expected": exp, "trace": f"traces/{trace_file(m.trace)}",
                         "signal": ";".join(m.signals), "recipe": m.recipe(), "note": c.note})
     if robot is not None:  # the registry's notes describe the project arm's results

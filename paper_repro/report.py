@@ -12,6 +12,7 @@ import numpy as np
 
 from paper_repro import calibration, removal
 from paper_repro.audit import audit
+from paper_repro.verdict import headline_lines as verdict_lines
 
 __all__ = ["write_all", "rewrite", "CLAIM_COLUMNS", "headline_counts", "distinct_rows"]
 
@@ -319,16 +320,17 @@ def render(rows, run, cal) -> str:
     L += ["## Headline", "",
           f"Distinct validation results: **{hc['reproduced']} reproduced**, {hc['deviates']} deviate, "
           f"{hc['not-simulable']} not simulable. Calibration rows are not counted; a claim whose rows are identical on "
-          "every 6-DOF plant (same value and verdict, as the shared analytic contact makes them) counts once.", ""]
+          "every 6-DOF plant (same value and verdict, as the shared analytic contact makes them) counts once.", "",
+          *verdict_lines(rows), ""]  # issue 19: fragile, main run vs literal, tolerances (helper verdicts)
     prim = [r for r in rows if r["variant"] in ("primary", "") and r["role"] not in _CAL_ROLES
             and not r.get("source", "").lower().startswith("ours")]  # the suite's own sanity checks
     backs = sorted({r["backend"] for r in prim})
     L += ["## Verdicts per plant (primary variant, calibration rows excluded)", "",
-          "| plant | reproduced | deviates | not-simulable |", "|---|---|---|---|"]
+          "| plant | reproduced | fragile | deviates | not-simulable |", "|---|---|---|---|---|"]
     for b in backs:
         rb = [r for r in prim if r["backend"] == b]
         L.append(f"| {b} | " + " | ".join(str(sum(r['verdict'] == v for r in rb))
-                                          for v in ("reproduced", "deviates", "not-simulable")) + " |")
+                                          for v in ("reproduced", "fragile", "deviates", "not-simulable")) + " |")
     L += ["", "Plants: `model` = closed forms / double integrator; `force1d` = the 1-DOF normal-direction force "
           "plant (backends/reference/force1d.py); the others are the 6-DOF plants (same controller code).", ""]
     varis = sorted({r["variant"] for r in rows if r["variant"] not in ("primary", "")})

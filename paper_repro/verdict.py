@@ -44,3 +44,38 @@ def tolerance_text(claim: Claim) -> str:
     return {"rel": lambda: f"±{100 * a[0]:g} %", "abs": lambda: f"±{a[0]:g}", "factor": lambda: f"×/÷{a[0]:g}",
             "lt": lambda: f"< {a[0]:g}", "le": lambda: f"≤ {a[0]:g}", "gt": lambda: f"> {a[0]:g}",
             "ge": lambda: f"≥ {a[0]:g}", "range": lambda: f"in [{a[0]:g}, {a[1]:g}]", "none": lambda: "-"}[op]()
+
+
+def main_run_options() -> list[tuple[str, str, dict]]:
+    """[(scenario, part, {axis: option})] of the declared non-literal options the main run takes
+    (a scenario module's ``MAIN_RUN_OPTIONS``; the sweep's literal reading differs there)."""
+    from paper_repro import scenarios
+
+    out = []
+    for name in scenarios.registry():
+        for part, opts in sorted(getattr(scenarios.module(name), "MAIN_RUN_OPTIONS", {}).items()):
+            out.append((name, part, dict(opts)))
+    return out
+
+
+def headline_lines(rows) -> list[str]:
+    """Generated headline lines of REPORT.md (issue 19): fragile rows over seeds, the main run's declared
+    non-literal options, the tolerance pre-registration."""
+    from paper_repro import prereg, seeds
+
+    L = []
+    nseed = sorted({int(r["n_seeds"]) for r in rows if str(r.get("n_seeds", "")) not in ("", "nan")})
+    frag = [r for r in rows if r["verdict"].endswith("fragile")]
+    if nseed:
+        L.append(f"Seeds: stochastic jobs ran under {max(nseed)} seed(s) of the declared seed set "
+                 f"(paper_repro/seeds.py, base {seeds.BASE}); a row reproduces when >= "
+                 f"{100 * seeds.REPRODUCED_AT:g} % of its seeds do, deviates when <= {100 * seeds.DEVIATES_AT:g} %, "
+                 f"else it is fragile: {len(frag)} fragile row(s)"
+                 + (" (" + ", ".join(f"`{r['claim_id']}`@{r['backend']} {float(r['seed_fraction']):.2f}"
+                                     for r in frag[:12]) + (", ..." if len(frag) > 12 else "") + ")" if frag else "")
+                 + ". Deterministic jobs run once (`seeds` = deterministic in claims.csv).")
+    for name, part, opts in main_run_options():
+        L.append(f"Main run vs the literal reading: `{name}` part `{part}` runs the declared non-literal option(s) "
+                 + ", ".join(f"`{k} = {v}`" for k, v in opts.items())
+                 + " (the sweep's literal reading is the ideal step there; its verdicts are that reading's).")
+    return L + prereg.report_lines()

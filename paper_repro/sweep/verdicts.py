@@ -8,7 +8,8 @@
   as registered; nothing is changed here).
 * Readings per claim are counted as distinct projections on the claim's job (two readings
   that differ only in axes the job ignores are one computation, counted and listed once).
-* Robust verdict of a (claim, plant): ``calibration`` (role calibrate / calibrate-derived),
+* Robust verdict of a (claim, plant): ``calibration`` (role calibrate / calibrate-derived, on the
+  plant the calibration was fitted on, ``calibration.PLANT``; a validation on the others),
   ``not-simulable``, ``reproduced-literal``, ``reproduced-best``, ``reproduced-somewhere``
   (only under readings calibration did not choose; listed), ``deviates-everywhere`` (no
   declared reading reproduces it, every declared option of every axis that can move it was
@@ -23,6 +24,7 @@ import math
 
 import pandas as pd
 
+from paper_repro import calibration
 from paper_repro.registry import load_claims
 from paper_repro.sweep.space import Space
 from paper_repro.verdict import judge
@@ -31,7 +33,7 @@ __all__ = ["claims_by_reading", "best_reading", "robust", "sensitivity", "heatma
 
 ROBUST = ("reproduced-literal", "reproduced-best", "reproduced-somewhere", "deviates-everywhere",
           "deviates-where-run", "not-simulable", "calibration")
-CAL_PLANT = "force1d"
+CAL_PLANT = calibration.PLANT  # a calibration claim is calibration on this plant only, a validation elsewhere
 
 
 def _fmt(v) -> str:
@@ -124,7 +126,7 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
                 "n_readings": int(runs.nunique()), "n_reproduced": int(runs[g.verdict == "reproduced"].nunique()),
                 "best_verdict": bv.iloc[0] if len(bv) else "not-run", "readings": ";".join(labels),
                 "not_run": ";".join(blocked), "cause": ""}
-        if c.role in ("calibrate", "calibrate-derived"):
+        if c.role in ("calibrate", "calibrate-derived") and be == CAL_PLANT:
             v = "calibration"
         elif not c.simulable:
             v = "not-simulable"
@@ -185,7 +187,8 @@ def sensitivity(space: Space, readings, cbr: pd.DataFrame, not_run: list, claims
             run.append(o)
             for row in g.itertuples():
                 key = (row.claim_id, row.backend)
-                if byid[row.claim_id].role == "validate" and key in base and base[key] != row.verdict:
+                validates = byid[row.claim_id].role == "validate" or row.backend != CAL_PLANT
+                if validates and key in base and base[key] != row.verdict:
                     changed.add(f"{row.claim_id}@{row.backend}")
         out.append({"axis": a.name, "options_run": ";".join(run), "options_not_run": ";".join(sorted(set(blocked))),
                     "n_changed": len(changed), "claims_changed": ";".join(sorted(changed))})

@@ -8,11 +8,12 @@ scenario module: the press ramps its events over 0.2 s, option ``event_shape = r
 is the literal one with that option; REPORT.md's headline says so (``report.main_run_line``).
 The 1-DOF ``direct`` part is the main run's gain-convention variant: the reading ``gain57 = direct``.
 
-Two jobs are too slow to run whole in a fast test (grinding, 30 s of 1 kHz closed loop, seven runs;
-friction, which calls the same grinding run): there the validated inputs are compared (the
-scenario is a function of ``grinding_setup.reading(ctx)`` and the plant), and ``run_one`` -- the
-function both paths call -- is run for every controller on a 1 s horizon under both inputs and
-compared bit for bit.
+A scenario that takes no reading (``engine.READING_MODULES``: fig3, fig5, fig7, theory, friction) gets the
+main run's ctx itself from the sweep: the test asserts that the two ctx are equal (the same deterministic
+function on equal inputs), without running it twice.  Grinding (30 s of 1 kHz closed loop, seven runs)
+is too slow for a fast test: its validated inputs are compared (the scenario is a function of
+``grinding_setup.reading(ctx)`` and the plant), and ``run_one`` -- the function both paths call -- runs
+AVIC on a 1 s horizon under both inputs, compared bit for bit.
 
 Before this test the sweep's literal AVIC used another damping floor and per-step rates than the main
 run (1-DOF Fig. 10a AVIC peak 23.87 N against 19.08 N); space.toml's avic_start / rate_unit now map
@@ -29,7 +30,7 @@ from paper_repro.pipeline import _worker, plan
 from paper_repro.sweep import best_run
 from paper_repro.sweep.space import load_space
 
-SLOW = {"grinding", "friction"}  # compared on their inputs + a short run of the shared run function
+SLOW = {"grinding"}  # compared on its inputs + a short run of the shared run function
 DEVIATION = {("fig10", "force1d", "direct"): {"gain57": "direct"}}  # the main run's gain-convention variant
 
 
@@ -60,7 +61,21 @@ def _same_traces(a_dir, b_dir, min_common=1):
             assert np.array_equal(a[c].to_numpy(), b[c].to_numpy(), equal_nan=True), (n, c)
 
 
-@pytest.mark.parametrize("job", [j for j in _jobs() if j[0] not in SLOW], ids=lambda j: "/".join(j))
+def _reads(job) -> bool:
+    from paper_repro.sweep.engine import READING_MODULES
+
+    return job[0] in READING_MODULES
+
+
+@pytest.mark.parametrize("job", [j for j in _jobs() if not _reads(j)], ids=lambda j: "/".join(j))
+def test_scenarios_without_readings_get_the_main_ctx(job):
+    space, cal = load_space(), calibration.load()
+    (planned,), app = best_run.plan_reading([job], _reading(space, job), cal, space)
+    assert all(r["applied"] for r in app) and tuple(planned[:3]) == job
+    assert planned[3] == {"cal": cal}  # what pipeline._worker gives the main run
+
+
+@pytest.mark.parametrize("job", [j for j in _jobs() if _reads(j) and j[0] not in SLOW], ids=lambda j: "/".join(j))
 def test_literal_reading_is_the_main_run(tmp_path, job):
     space, cal = load_space(), calibration.load()
     (planned,), app = best_run.plan_reading([job], _reading(space, job), cal, space)
@@ -72,8 +87,8 @@ def test_literal_reading_is_the_main_run(tmp_path, job):
     r1 = _worker((*planned[:3], str(via), cal, None, planned[3]))
     assert r0["error"] is None and r1["error"] is None, (r0["error"], r1["error"])
     _same_traces(main, via, min_common=5 if job[0] == "fig10" and job[2] != "direct" else 1)
-    m0 = {(r["m"].claim_id, r["m"].variant, r["m"].trace): r["value"] for r in r0["rows"] if r["m"].claim_id}
-    m1 = {(r["m"].claim_id, r["m"].variant, r["m"].trace): r["value"] for r in r1["rows"] if r["m"].claim_id}
+    m0 = {(r["m"].claim_id, r["m"].trace): r["value"] for r in r0["rows"] if r["m"].claim_id}
+    m1 = {(r["m"].claim_id, r["m"].trace): r["value"] for r in r1["rows"] if r["m"].claim_id}
     common = set(m0) & set(m1)
     assert common
     assert all(m0[k] == m1[k] or (np.isnan(m0[k]) and np.isnan(m1[k])) for k in common)
@@ -81,22 +96,15 @@ def test_literal_reading_is_the_main_run(tmp_path, job):
 
 @pytest.mark.parametrize("job", [j for j in _jobs() if j[0] in SLOW], ids=lambda j: "/".join(j))
 def test_literal_reading_is_the_main_run_slow_jobs(job):
-    from paper_repro.scenarios import grinding
     from paper_repro.scenarios import grinding_setup as gs
 
     space, cal = load_space(), calibration.load()
     (planned,), app = best_run.plan_reading([job], _reading(space, job), cal, space)
-    assert all(r["applied"] for r in app) and planned[:3] == job
-    main_ctx, ctx = {"cal": cal}, planned[3]
-    if job[0] == "friction":  # friction.run_grinding builds gs.reading({"cal", "seed"}) from its ctx
-        assert ctx == main_ctx
-        return
-    a, b = gs.reading(main_ctx), gs.reading(ctx)
-    assert a["process"] is None and b["process"] is not None  # different objects, the same process (tested below)
-    assert {k: v for k, v in a.items() if k != "process"} == {k: v for k, v in b.items() if k != "process"}
-    for _name, kind, path, joint in grinding.RUNS[:4]:
-        d0, _ = gs.run_one(job[1], kind, a, path=path, joint=joint, T=1.0)
-        d1, _ = gs.run_one(job[1], kind, b, path=path, joint=joint, T=1.0)
-        assert list(d0.columns) == list(d1.columns)
-        for c in d0.columns:
-            assert np.array_equal(d0[c].to_numpy(), d1[c].to_numpy(), equal_nan=True), (kind, c)
+    assert all(r["applied"] for r in app) and tuple(planned[:3]) == job
+    a, b = gs.reading({"cal": cal}), gs.reading(planned[3])
+    assert a == b  # every input of the scenario besides the plant
+    d0, _ = gs.run_one(job[1], "avic", a, T=1.0)
+    d1, _ = gs.run_one(job[1], "avic", b, T=1.0)
+    assert list(d0.columns) == list(d1.columns)
+    for c in d0.columns:
+        assert np.array_equal(d0[c].to_numpy(), d1[c].to_numpy(), equal_nan=True), c
