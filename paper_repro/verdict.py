@@ -78,4 +78,30 @@ def headline_lines(rows) -> list[str]:
         L.append(f"Main run vs the literal reading: `{name}` part `{part}` runs the declared non-literal option(s) "
                  + ", ".join(f"`{k} = {v}`" for k, v in opts.items())
                  + " (the sweep's literal reading is the ideal step there; its verdicts are that reading's).")
-    return L + prereg.report_lines()
+    return L + window_lines(rows) + prereg.report_lines()
+
+
+def window_lines(rows) -> list[str]:
+    """One line per (claim, plant) whose verdict depends on the declared recovery window
+    (paper_repro/windows.py: the primary row is the literal 1 s, variant rows ``recovery_<x>s``)."""
+    from paper_repro import windows
+
+    lit = f"recovery_{windows.option(windows.RECOVERY_LITERAL)}"
+    by: dict = {}
+    for r in rows:
+        v = r["variant"]
+        if v.startswith("recovery_") or v == "primary":
+            by.setdefault((r["claim_id"], r["backend"]), {})[lit if v == "primary" else v] = r["verdict"]
+    out = []
+    for (cid, be), vs in sorted(by.items()):
+        if len(vs) < 2 or len(set(vs.values())) < 2:
+            continue
+        opts = sorted(vs, key=lambda k: windows.recovery_of(k[len("recovery_"):]))
+        ok = [o[len("recovery_"):] for o in opts if vs[o] == "reproduced"]
+        out.append(f"Window-sensitive: `{cid}`@{be} " + ", ".join(f"{o[len('recovery_'):]}: {vs[o]}" for o in opts)
+                   + (f" (reproduces only with a recovery of {', '.join(ok)})" if vs.get(lit) != "reproduced" and ok
+                      else "") + ".")
+    if out:
+        out.insert(0, "Recovery windows (measured contact onset and logged disturbance edges, plus the recovery the "
+                      "words allow; literal 1 s; paper_repro/windows.py): the verdicts below change with the window.")
+    return out

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from paper_repro import windows
 from paper_repro.scenarios import fig8_9 as f89
 from paper_repro.scenarios import grinding as gr
 from paper_repro.scenarios.common import Result
@@ -109,15 +110,21 @@ def run(backend, part, ctx) -> Result:
         df = run_grinding(backend, fr, ctx).iloc[::gr.LONG_STRIDE].reset_index(drop=True)
         g["t"] = df["t"].to_numpy()
         g[f"emax_{fr}"] = _emax_deg(df[[f"e{j}" for j in range(1, 7)]].to_numpy())
+        g[f"f_n_{fr}"], g[f"dist_{fr}"] = df["f_n"].to_numpy(), df["dist"].to_numpy()  # paper_repro.windows
         if fr == "mismatch":
             g["dtau"] = unmodelled_torque(g["t"], _qd(df))
     tr2 = r.add_trace(f"friction_grinding_{backend}", pd.DataFrame(g))
     sc, cid = "friction", "friction.unmodelled.tracking"
-    dom = dict(t0=0.0, t1=gr.T_LONG, exclude=gr.DOMAIN_EXCLUDE)
-    r.measure(cid, backend, tr2, "emax_mismatch", "peak_abs_domain", scenario=sc, controller="avic",
-              label="max |e| outside approach/disturbances, mismatched friction [deg]", **dom)
-    r.measure(None, backend, tr2, "emax_nominal", "peak_abs_domain", scenario=sc, controller="avic",
-              label="max |e| outside approach/disturbances, nominal friction (2) [deg]", **dom)
+    for rec in windows.RECOVERY_OPTIONS:  # the grinding claims' windows, from this run's trace (paper_repro.windows)
+        vr = "primary" if rec == windows.RECOVERY_LITERAL else f"recovery_{windows.option(rec)}"
+        dm = {fr: dict(t0=0.0, t1=gr.T_LONG, exclude=windows.exclude(g["t"], g[f"f_n_{fr}"], g[f"dist_{fr}"], rec))
+              for fr in ("mismatch", "nominal")}
+        r.measure(cid, backend, tr2, "emax_mismatch", "peak_abs_domain", scenario=sc, controller="avic",
+                  label="max |e| outside approach/disturbances, mismatched friction [deg]", variant=vr,
+                  **dm["mismatch"])
+        r.measure(None, backend, tr2, "emax_nominal", "peak_abs_domain", scenario=sc, controller="avic",
+                  label="max |e| outside approach/disturbances, nominal friction (2) [deg]", variant=vr,
+                  **dm["nominal"])
     r.measure(None, backend, tr2, "dtau", "peak", scenario=sc, controller="avic",
               label="max unmodelled friction torque |F_plant - F_(2)| [N m]")
     f89dom = dict(t0=0.0, t1=f89.T, exclude=F89_EXCLUDE)

@@ -19,14 +19,15 @@ Disturbance (literal reading): a 20 N pull along the surface normal (away from t
 the tool; the grinding_disturbance axis selects the others.  Quiet window for the first-contact
 means and fluctuations: [2.5, 4.0) s.  The claims' domain ("outside the approach and
 disturbance windows": tracking, force error, smoothness, PID improvement, curved face) is the
-whole run minus DOMAIN_EXCLUDE.
+whole run minus the named windows of paper_repro.windows (measured contact onset and logged disturbance
+edges, each plus a recovery of 0.5, 1 (literal) or 2 s; the other lengths are variant rows).
 """
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from paper_repro import removal
+from paper_repro import removal, windows
 from paper_repro.scenarios import grinding_metrics as gm
 from paper_repro.scenarios import grinding_setup as gs
 from paper_repro.scenarios.common import Result
@@ -45,9 +46,10 @@ CLAIMS = ("fig15.basic.mean_force", "fig15.basic.fluctuation", "fig15.aic.peak",
 T_SHORT = 4.0  # the first-contact trace (1 kHz)
 LONG_STRIDE = 2  # long traces at 500 Hz
 QUIET = (2.5, T_SHORT - DT)
-# The domain of the "outside the approach and disturbance windows" claims (issue 15): every transient
-# event (contact onset at the end of the 1 s approach, each disturbance) is excluded from its start
-# until RECOVERY seconds after it ends; one rule for all of them, declared before measuring.
+# The nominal windows of the "outside the approach and disturbance windows" claims (issue 15), drawn in the
+# figures: every transient event is excluded from its start until RECOVERY seconds after it ends.  The
+# claims themselves are measured from the trace (issue 19: paper_repro.windows -- the measured contact
+# onset, which is 18 ms into the run, not the end of the 1 s approach, and the logged disturbance edges).
 RECOVERY = 1.0
 DOMAIN_EXCLUDE = ((0.0, T_APPROACH + RECOVERY), (D1, D1 + D1_LEN + RECOVERY), (D2, D2 + D2_LEN + RECOVERY))
 RUNS = (("basic", "basic", None, "nftsmc"), ("aic", "aic", None, "nftsmc"), ("avic", "avic", None, "nftsmc"),
@@ -105,7 +107,7 @@ def run(backend, part, ctx) -> Result:
     tr1 = r.add_trace(f"grinding_first_contact_{backend}", pd.DataFrame(first))
     sl = slice(None, None, LONG_STRIDE)
     dfa = runs["avic"]
-    full = {c: dfa[c].to_numpy()[sl] for c in ("t", "f_n", "f_d", "K_d", "B_d")}
+    full = {c: dfa[c].to_numpy()[sl] for c in ("t", "f_n", "f_d", "K_d", "B_d", "dist")}
     e, emax, _ = _emax(dfa)
     for j in range(6):
         full[f"q{j + 1}"] = dfa[f"q{j + 1}"].to_numpy()[sl]
@@ -147,16 +149,26 @@ def run(backend, part, ctx) -> Result:
     dwin = dict(t0=D1, t1=D1 + D1_LEN + 0.5)
     r.measure("fig17.joints34.largest", backend, tr2, tuple(f"e{j}_deg" for j in range(1, 7)), "max_abs_error",
               combine="top2_margin", scenario=sc, controller="avic", **dwin)
-    # The words: "outside the approach and disturbance windows" -> the whole run minus the declared
-    # DOMAIN_EXCLUDE windows (approach + contact onset, each disturbance, each with RECOVERY after it).
-    dom = dict(t0=0.0, t1=T_LONG, exclude=[list(w) for w in DOMAIN_EXCLUDE])
-    r.measure("abstract.tracking_error", backend, tr2, "emax_deg", "peak_abs_domain", scenario=sc,
-              controller="avic", label="max |e| outside approach/disturbances [deg]", **dom)
-    r.measure("conclusion.tracking_error", backend, tr2, "emax_deg", "peak_abs_domain", scenario=sc,
-              controller="avic", scale=np.pi / 180.0, **dom)
-    for cid in ("abstract.force_error", "conclusion.ss_force_error"):
-        r.measure(cid, backend, tr2, "f_n", "mean_abs_dev_domain", scenario=sc, controller="avic",
-                  label="mean |f_n - f_d| outside approach/disturbances [N]", target=FD, **dom)
+    # The words: "outside the approach and disturbance windows" -> the whole run minus the named windows of
+    # paper_repro.windows, from the trace: the measured contact onset and the logged disturbance edges, each
+    # with the reading's recovery (literal 1 s); every other declared recovery length is a variant row.
+    def domain(rec):
+        return dict(t0=0.0, t1=T_LONG, exclude=windows.exclude(full["t"], full["f_n"], full["dist"], rec))
+
+    dom = domain(rd["recovery"])
+    for rec in windows.RECOVERY_OPTIONS:
+        vr = "primary" if rec == rd["recovery"] else f"recovery_{windows.option(rec)}"
+        dm = dom if rec == rd["recovery"] else domain(rec)
+        r.measure("abstract.tracking_error", backend, tr2, "emax_deg", "peak_abs_domain", scenario=sc,
+                  controller="avic", label="max |e| outside approach/disturbances [deg]", variant=vr, **dm)
+        r.measure("conclusion.tracking_error", backend, tr2, "emax_deg", "peak_abs_domain", scenario=sc,
+                  controller="avic", scale=np.pi / 180.0, variant=vr, **dm)
+        for cid in ("abstract.force_error", "conclusion.ss_force_error"):
+            r.measure(cid, backend, tr2, "f_n", "mean_abs_dev_domain", scenario=sc, controller="avic",
+                      label="mean |f_n - f_d| outside approach/disturbances [N]", target=FD, variant=vr, **dm)
+    r.info["windows"] = {"contact_onset": windows.contact_onset(full["t"], full["f_n"]),
+                         "disturbances": windows.edges(full["t"], full["dist"]), "recovery": rd["recovery"],
+                         "exclude": dom["exclude"], "words": windows.WORDS}
     r.measure(None, backend, tr2, "emax_deg", "peak", scenario=sc, controller="avic",
               label="max |e| quiet window [2.5, 4) s [deg] (the earlier, narrower recipe)", t0=q0, t1=q1)
     r.measure("conclusion.adjust_62pct", backend, tr1, ("f_n_avic", "f_n_aic"), "settling_time",
@@ -164,7 +176,7 @@ def run(backend, part, ctx) -> Result:
     r.measure("conclusion.latency", backend, tr3, "step_ms", "mean", scenario=sc, controller="avic",
               label="controller step [ms]")
     gm.measure_issue15(r, backend, tr_ctl=tr_ctl, tr_avic=tr2, tr_var=tr_var, dom=dom,
-                       windows=[w for w in DOMAIN_EXCLUDE[1:]],
+                       windows=[tuple(w) for w in dom["exclude"][1:]],
                        d_ends=((D1 + D1_LEN, D2 - DT), (D2 + D2_LEN, T_LONG)), variants=rd["variants"],
                        variant=variant_path, curved="curved" in runs)
     r.info["choices"] = {"grinding": __doc__.split("\n\n", 1)[1].replace("\n", " ")}

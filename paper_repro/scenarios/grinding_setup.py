@@ -36,7 +36,7 @@ import time
 import numpy as np
 
 from core.errors import InvalidParameter
-from paper_repro import seeds
+from paper_repro import seeds, windows
 
 __all__ = ["PATHS", "DISTURBANCES", "task", "reading", "disturbances", "run_one", "R_CURVED", "sweep_ctx",
            "SWEEP_AXES"]
@@ -96,7 +96,7 @@ def task(path: str = "straight", ctx=None):
     return _TASKS[key]
 
 
-_KEYS = ("cal", "grinding_disturbance", "grinding_path", "process", "nftsmc", "variants", "robot", "seed")
+_KEYS = ("cal", "grinding_disturbance", "grinding_path", "process", "nftsmc", "variants", "robot", "seed", "recovery")
 
 
 def reading(ctx) -> dict:
@@ -109,7 +109,10 @@ def reading(ctx) -> dict:
            "path": ctx.get("grinding_path", "straight"), "process": ctx.get("process"),
            "nftsmc": dict(ctx.get("nftsmc") or {}), "variants": ctx.get("variants", True),
            "robot": ctx.get("robot"),  # --robot: paper_repro.robot_task.RobotSpec (None: the project arm)
-           "seed": seeds.draw_of(ctx)}  # the run's draw of the declared seed set (paper_repro.seeds)
+           "seed": seeds.draw_of(ctx),  # the run's draw of the declared seed set (paper_repro.seeds)
+           "recovery": ctx.get("recovery", windows.RECOVERY_LITERAL)}  # s after each event (paper_repro.windows)
+    if out["recovery"] not in windows.RECOVERY_OPTIONS:
+        raise InvalidParameter("recovery", out["recovery"], f"one of {windows.RECOVERY_OPTIONS} s")
     if not isinstance(out["variants"], bool):
         raise InvalidParameter("variants", out["variants"], "True or False (run the other-path variant runs)")
     if out["disturbance"] not in DISTURBANCES:
@@ -179,6 +182,7 @@ def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, dis
     try:
         dist = disturbances(tk, rd["disturbance"]) if (disturbed and T > D1) else []
         df = run_closed_loop(plant, ctrl, T, q0, disturbances=dist, on_step=on_step)
+        df["dist"] = _logged_disturbance(dist, len(df), model.dof)
         lat = None
         if latency:
             st = plant.state()
@@ -194,10 +198,21 @@ def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, dis
     return df, lat
 
 
+def _logged_disturbance(dist, steps: int, dof: int) -> np.ndarray:
+    """|tau_d| + |w_ext| per step, from the runner's own disturbance schedule (what it applied): the
+    logged disturbance whose edges paper_repro.windows reads."""
+    if not dist:
+        return np.zeros(steps)
+    from core.runner import _disturbance_schedule
+
+    tau_d, w_ext, _ = _disturbance_schedule(dist, steps, DT, dof)
+    return np.linalg.norm(tau_d, axis=1) + np.linalg.norm(w_ext, axis=1)
+
+
 #: space.toml axes this scenario reads (axis -> literal option) and the process axes' units
 SWEEP_AXES = {"grinding_disturbance": "normal", "grinding_path": "straight", "process_spindle": "none",
               "process_waviness": "none", "process_stiffness": "none", "conv13": "literal",
-              "nftsmc_fig8": "m5_n5_h0.5"}
+              "nftsmc_fig8": "m5_n5_h0.5", "recovery_window": windows.option(windows.RECOVERY_LITERAL)}
 PROCESS_WAVELENGTH = 2e-3  # m, the wavelength the process_waviness / process_stiffness axes declare
 SPINDLE_RPM = 10_000.0  # the paper's maximum spindle speed: the process_spindle axis runs at it (1st harmonic)
 
@@ -241,6 +256,7 @@ def sweep_ctx(options: dict, cal) -> dict:
     elif r["nftsmc_fig8"] != "m5_n5_h0.5":
         raise InvalidParameter("nftsmc_fig8", r["nftsmc_fig8"], "'m5_n5_h0.5' or 'm1_n1_h0.1'")
     ctx = {"cal": cal, "grinding_disturbance": r["grinding_disturbance"], "grinding_path": r["grinding_path"],
-           "process": proc if proc.active else None, "nftsmc": nf, "variants": False}
+           "process": proc if proc.active else None, "nftsmc": nf, "variants": False,
+           "recovery": windows.recovery_of(r["recovery_window"])}
     reading(ctx)  # validates the direction and the path
     return ctx
