@@ -19,6 +19,9 @@ def add_parser(sub) -> None:
     s.add_argument("--axes", help="comma-separated axes (oat: only these; factorial: these; random: sample these)")
     s.add_argument("--n", type=int, default=20, help="readings of the random design")
     s.add_argument("--seed", type=int, default=0, help="seed of the random design")
+    s.add_argument("--seeds", type=int, default=1, metavar="N",
+                   help="run every stochastic job of every reading under the first N seeds of the declared seed set "
+                        "(paper_repro/seeds.py); a reading's verdict is the verdict over its seeds (default: 1)")
     s.add_argument("--backend", default="force1d,reference", help="plants, comma-separated: force1d, reference")
     s.add_argument("--jobs", type=int, default=2, help="LocalCluster worker processes (no --scheduler)")
     s.add_argument("--scheduler", help="address of a running dask scheduler, e.g. tcp://host:8786")
@@ -50,7 +53,7 @@ def main(a) -> int:
                 raise CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
             robot = load_robot(a.robot, a.tool_frame, a.task_scale)
             print(f"robot: {robot.label()}; task scale {robot.scale:.4g} ({robot.scale_source})")
-        meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed,
+        meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed, seeds=a.seeds,
                          plants=tuple(_list(a.backend) or ()), jobs=a.jobs, scheduler=a.scheduler,
                          executor="serial" if a.serial else "dask", exploratory=a.exploratory,
                          progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot)

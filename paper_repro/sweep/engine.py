@@ -35,6 +35,7 @@ from paper_repro.sweep.executor import ROOT
 from paper_repro.sweep.space import Reading, Space, digest
 
 __all__ = ["JOB_PARTS", "jobs_for", "code_version", "run_task", "job_ctx", "READING_MODULES", "Task", "plan_tasks",
+           "seed_tasks",
            "compute", "warm"]
 
 #: job -> (scenario module, plant, part of the full run)
@@ -60,7 +61,7 @@ def jobs_for(backends, with_literal_only=True) -> list[str]:
 #: what the measured numbers depend on (the verdict side, claims.csv and the report code, is not cached)
 _CODE = ("core", "backends", "paper_repro/scenarios", "paper_repro/measure.py", "paper_repro/calibration.py",
          "paper_repro/data/calibration.json", "paper_repro/sweep/apply.py", "paper_repro/sweep/laws.py",
-         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py")
+         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py", "paper_repro/seeds.py", "paper_repro/windows.py")
 
 
 def code_version(root: Path = ROOT) -> str:
@@ -79,10 +80,24 @@ def code_version(root: Path = ROOT) -> str:
 class Task:
     job: str
     reading: Reading  # the projection of the requested reading(s) on ``job``
+    seed: int = 0  # index into the declared seed set (paper_repro.seeds); 0: the main run's seeds
 
     @property
     def key(self) -> str:
-        return digest(self.job + "|" + self.reading.rid)
+        base = self.job + "|" + self.reading.rid
+        return digest(base if not self.seed else f"{base}|seed{self.seed}")  # seed 0 keeps the old cache keys
+
+
+def seed_tasks(per_reading: dict, n: int) -> dict:
+    """{reading id: {job: [Task of seed 1..n-1]}} for every job whose scenario declares a seed stream
+    (``sweep --seeds N``; seed 0 is the task of ``per_reading`` itself)."""
+    from paper_repro import scenarios
+
+    if n <= 1:
+        return {}
+    reg = scenarios.registry()
+    return {rid: {job: [Task(t.job, t.reading, i) for i in range(1, n)] for job, t in d.items()
+                  if reg[JOB_PARTS[job][0]].seeds} for rid, d in per_reading.items()}
 
 
 #: scenario modules that take a reading through ctx (job_ctx); the others run with {"cal": cal} only
@@ -104,9 +119,10 @@ def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict) -> tuple:
     return part, {"cal": cal}
 
 
-def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
+def run_task(job: str, items: tuple, cal: dict, robot=None, seed: int = 0) -> dict:
     """Compute one job under one (projected) reading; returns metric rows (no traces).
-    ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's ctx."""
+    ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's ctx;
+    ``seed``: the index into the declared seed set (paper_repro.seeds) the run draws from."""
     from paper_repro import scenarios
     from paper_repro.measure import evaluate
 
@@ -116,6 +132,10 @@ def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
         part, ctx = job_ctx(mod, be, part, Reading(items), cal)
         if robot is not None:
             ctx = {**ctx, "robot": robot}
+        if seed:
+            from paper_repro.seeds import Draw
+
+            ctx = {**ctx, "seed": Draw(seed)}
         res = scenarios.module(mod).run(be, part, ctx)
         rows = []
         for m in res.measurements:
@@ -175,7 +195,7 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
     stats = {"tasks": len(uniq), "cached": len(results), "computed": len(todo), "errors": [], "pids": set()}
     futs = {}
     for t in todo:
-        futs[executor.submit(run_task, t.job, t.reading.items, cal, robot)] = t
+        futs[executor.submit(run_task, t.job, t.reading.items, cal, robot, t.seed)] = t
     bar = None
     if progress and todo:
         from tqdm import tqdm
@@ -184,7 +204,7 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
     for fut in executor.as_completed(list(futs)):
         t = futs[fut]
         res = fut.result()
-        res.update(job=t.job, reading=dict(t.reading.items))
+        res.update(job=t.job, reading=dict(t.reading.items), seed=t.seed)
         stats["pids"].add(res.get("pid"))
         if res["error"]:
             stats["errors"].append((t.job, t.reading.rid, res["error"]))

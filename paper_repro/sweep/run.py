@@ -106,7 +106,8 @@ def _inside_results(out: Path) -> bool:
 
 
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
-              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None) -> dict:
+              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None,
+              seeds: int = 1) -> dict:
     t_start = time.perf_counter()
     out = Path(out)
     for p in plants:
@@ -134,7 +135,9 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     cal = calibration.load()
     version = engine.code_version()
     cache = out / "sweep" / "cache" / (version if robot is None else f"{version}-{robot.key()}")
+    seeded = engine.seed_tasks(per_reading, int(seeds))  # sweep --seeds N: seeds 1..N-1 of the stochastic jobs
     tasks = [t for d in per_reading.values() for t in d.values()]
+    tasks += [t for d in seeded.values() for ts in d.values() for t in ts]
     todo = [t for t in {t.key: t for t in tasks}.values() if not engine._cache_path(cache, t).exists()]
     t0 = time.perf_counter()
     if todo:
@@ -149,7 +152,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     finally:
         ex.close()
     claims = verdicts.load_registry()
-    cbr = verdicts.claims_by_reading(per_reading, results, claims)
+    cbr = verdicts.claims_by_reading(per_reading, results, claims, seeded)
     best, objective = verdicts.best_reading(space, readings, cbr, claims)
     t0 = time.perf_counter()
     pruned = _prune(space, best, readings, objective, cache, cal, claims) if best else None
@@ -159,11 +162,13 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         per2, nr2 = engine.plan_tasks(space, [pruned], job_list)
         per_reading.update(per2)
         not_run += nr2
-        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()], cache, SerialExecutor(), cal, False,
-                                   robot)
+        seeded.update(engine.seed_tasks(per2, int(seeds)))
+        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()]
+                                   + [t for ts in seeded.get(pruned.rid, {}).values() for t in ts], cache,
+                                   SerialExecutor(), cal, False, robot)
         results.update(res2)
         stats["errors"] += st2["errors"]
-        cbr = verdicts.claims_by_reading(per_reading, results, claims)
+        cbr = verdicts.claims_by_reading(per_reading, results, claims, seeded)
         best, objective = verdicts.best_reading(space, readings, cbr, claims)
     t_prune = time.perf_counter() - t0
     rob = verdicts.robust(space, readings, cbr, best, not_run, claims)
@@ -186,7 +191,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     _csv(label_frame(sens, robot), d / "sensitivity.csv")
     _csv(pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"]), d / "not_run.csv")
     verdicts.heatmap(cbr, rob, readings, d / "heatmap.png")
-    meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "plants": list(plants),
+    meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "seeds": int(seeds),
+            "plants": list(plants),
             "jobs_requested": jobs, "workers": n_workers, "executor": ex.name, "scheduler": scheduler or "",
             "exploratory": bool(exploratory), "preregistration": pre, "code_version": version,
             "n_readings": len(readings), "literal": space.literal().rid, "best": best,

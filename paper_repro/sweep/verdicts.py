@@ -26,6 +26,7 @@ import pandas as pd
 
 from paper_repro import calibration
 from paper_repro.registry import load_claims
+from paper_repro.seeds import ensemble_verdict
 from paper_repro.sweep.space import Space
 from paper_repro.verdict import judge
 
@@ -40,31 +41,49 @@ def _fmt(v) -> str:
     return "" if v is None or (isinstance(v, float) and math.isnan(v)) else repr(float(v))
 
 
-def claims_by_reading(per_reading: dict, results: dict, claims) -> pd.DataFrame:
-    """reading_id, claim_id, backend, variant, measured, verdict (one row per reading and measured claim).
+def claims_by_reading(per_reading: dict, results: dict, claims, seeded: dict | None = None) -> pd.DataFrame:
+    """reading_id, claim_id, backend, variant, measured, verdict (one row per reading and measured claim),
+    n_seeds, seed_fraction.
 
     A run that diverged (``SimulationDiverged``) gives every claim its job measures elsewhere,
-    with no value, verdict ``deviates`` and variant ``diverged``."""
+    with no value, verdict ``deviates`` and variant ``diverged``.  ``seeded`` (``sweep --seeds N``:
+    ``engine.seed_tasks``): the row's verdict is :func:`paper_repro.seeds.ensemble_verdict` over the
+    seeds of its (reading, job) -- the per-reading seed fraction the robust verdict then uses; ``measured``
+    stays the first seed's (the main run's)."""
     byid = {c.claim_id: c for c in claims}
     per_job = {}  # the rows a job gives when it runs (for readings under which it diverged)
     for res in results.values():
         if res.get("rows") and res.get("job"):
             per_job.setdefault(res["job"], [{**r, "measured": None, "variant": "diverged"} for r in res["rows"]])
     out = []
+
+    def rows_of(t, job):
+        res = results.get(t.key)
+        if res is None or res.get("error"):
+            return None
+        return per_job.get(job, []) if res.get("diverged") else res["rows"]
+
     for rid, tasks in per_reading.items():
         for job, t in tasks.items():
-            res = results.get(t.key)
-            if res is None or res.get("error"):
+            rows = rows_of(t, job)
+            if rows is None:
                 continue
-            for row in (per_job.get(job, []) if res.get("diverged") else res["rows"]):
+            later = [rows_of(ts, job) for ts in (seeded or {}).get(rid, {}).get(job, [])]
+            later = [{(r["claim_id"], r["backend"], r["variant"]): r["measured"] for r in rs} for rs in later if rs]
+            for row in rows:
                 c = byid.get(row["claim_id"])
                 if c is None:
                     continue
                 m = row["measured"]
+                key = (row["claim_id"], row["backend"], row["variant"])
+                vals = [m] + [d[key] for d in later if key in d]
+                vs = [judge(c, math.nan if v is None else v) for v in vals]
                 out.append({"reading_id": rid, "claim_id": row["claim_id"], "backend": row["backend"],
-                            "variant": row["variant"], "measured": _fmt(m),
-                            "verdict": judge(c, math.nan if m is None else m), "job": job})
-    return pd.DataFrame(out, columns=["reading_id", "claim_id", "backend", "variant", "measured", "verdict", "job"])
+                            "variant": row["variant"], "measured": _fmt(m), "verdict": ensemble_verdict(vs),
+                            "job": job, "n_seeds": len(vs),
+                            "seed_fraction": sum(v == "reproduced" for v in vs) / len(vs)})
+    return pd.DataFrame(out, columns=["reading_id", "claim_id", "backend", "variant", "measured", "verdict", "job",
+                                      "n_seeds", "seed_fraction"])
 
 
 def best_reading(space: Space, readings, cbr: pd.DataFrame, claims) -> tuple[str, dict]:

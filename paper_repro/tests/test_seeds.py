@@ -92,3 +92,30 @@ def test_ensemble_columns_and_seed_table():
     assert ensemble.seeded_jobs([("fig10", "force1d", "inverse"), ("fig3", "model", "fig3")], seeds.SeedSet(3),
                                 scenarios.registry()) == [(("fig10", "force1d", "inverse"), seeds.Draw(1)),
                                                           (("fig10", "force1d", "inverse"), seeds.Draw(2))]
+
+
+def test_sweep_verdict_per_reading_is_over_its_seeds():
+    from paper_repro.registry import load_claims
+    from paper_repro.sweep import engine, verdicts
+    from paper_repro.sweep.space import load_space
+
+    space = load_space()
+    lit = space.literal()
+    per, _ = engine.plan_tasks(space, [lit], ["fig10/force1d", "fig3/model"])
+    seeded = engine.seed_tasks(per, 3)
+    assert set(seeded[lit.rid]) == {"fig10/force1d"}  # fig3 is deterministic: one run
+    ts = seeded[lit.rid]["fig10/force1d"]
+    assert [t.seed for t in ts] == [1, 2] and len({t.key for t in ts} | {per[lit.rid]["fig10/force1d"].key}) == 3
+    assert engine.Task("j", lit).key == engine.Task("j", lit, 0).key  # seed 0 keeps the cached keys
+
+    def res(v):
+        return {"rows": [{"claim_id": "fig10a.avic.max", "backend": "force1d", "variant": "primary", "measured": v}],
+                "error": None}
+
+    t0 = per[lit.rid]["fig10/force1d"]
+    results = {t0.key: res(16.1), ts[0].key: res(16.3), ts[1].key: res(25.0)}
+    cbr = verdicts.claims_by_reading({lit.rid: {"fig10/force1d": t0}}, results, load_claims(),
+                                     {lit.rid: {"fig10/force1d": ts}})
+    (row,) = cbr.itertuples()
+    assert row.n_seeds == 3 and abs(row.seed_fraction - 2 / 3) < 1e-12 and row.verdict == "fragile"
+    assert row.measured == repr(16.1)
