@@ -68,7 +68,8 @@ def test_reading_rejects_bad_ctx():
 def test_sweep_ctx_maps_every_grinding_axis():
     lit = gs.sweep_ctx({}, None)
     assert lit == {"cal": None, "grinding_disturbance": "normal", "grinding_path": "straight", "process": None,
-                   "nftsmc": {}, "variants": False}
+                   "nftsmc": {}, "variants": False, "recovery": 1.0}
+    assert gs.sweep_ctx({"recovery_window": "2s"}, None)["recovery"] == 2.0
     c = gs.sweep_ctx({"process_spindle": "0.36N", "process_waviness": "10um", "process_stiffness": "5pct",
                       "conv13": "reciprocal", "nftsmc_fig8": "m1_n1_h0.1", "grinding_disturbance": "joint_torque",
                       "grinding_path": "spline_bulge", "avic_eta": "ignored here"}, None)
@@ -80,7 +81,8 @@ def test_sweep_ctx_maps_every_grinding_axis():
     assert c["nftsmc"] == {"convention": "reciprocal", "m": 1.0, "n": 1.0, "h": 0.1}
     assert (c["grinding_disturbance"], c["grinding_path"]) == ("joint_torque", "spline_bulge")
     for axis, bad in (("process_spindle", "0.36"), ("process_waviness", "tenum"), ("conv13", "inverse"),
-                      ("nftsmc_fig8", "m2"), ("grinding_disturbance", "up"), ("process_spindle", "99N")):
+                      ("nftsmc_fig8", "m2"), ("grinding_disturbance", "up"), ("process_spindle", "99N"),
+                      ("recovery_window", "3s")):
         with pytest.raises(InvalidParameter):
             gs.sweep_ctx({axis: bad}, None)
 
