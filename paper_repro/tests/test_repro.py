@@ -109,11 +109,27 @@ def test_committed_rows_recompute_exactly_from_traces():
 
 
 def test_committed_verdicts_match_expectations():
+    """The first seed's verdict is the registry's judgement of the stored value; the row's verdict is the
+    declared rule over every seed of seeds.csv (issue 19; one seed: the same verdict)."""
+    import csv
+
+    from paper_repro.seeds import ensemble_verdict
+
     claims = {c.claim_id: c for c in load_claims()}
+    per_seed = {}
+    if (RESULTS / "seeds.csv").is_file():
+        with open(RESULTS / "seeds.csv", newline="") as f:
+            for s in csv.DictReader(f):
+                per_seed.setdefault((s["claim_id"], s["backend"], s["variant"], s["trace"]), []).append(s["measured"])
     for r in _results_rows():
         c = claims[r["claim_id"]]
+        first = r.get("first_seed_verdict") or r["verdict"]
         if r["measured"]:
-            assert judge(c, float(r["measured"])) == r["verdict"]
+            assert judge(c, float(r["measured"])) == first, r
+        key = (r["claim_id"], r["backend"], r["variant"], r["trace"].rpartition("/")[2].removesuffix(".parquet"))
+        if key in per_seed and r["verdict"] != "not-simulable":
+            vs = [judge(c, float(v) if v else math.nan) for v in per_seed[key]]
+            assert ensemble_verdict(vs) == r["verdict"], r
         if r["expected"] == "reproduced":
             assert r["verdict"] == "reproduced", r
 
