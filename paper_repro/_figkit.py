@@ -12,7 +12,7 @@ __all__ = ["STYLE", "VERDICT_COLOR", "overlay", "paper_band", "window", "legend"
            "overlapping_texts", "plant_handles"]
 
 STYLE = {"reference": "-", "mujoco": "--", "pybullet": "-.", "dart": ":"}
-VERDICT_COLOR = {"reproduced": "tab:green", "deviates": "tab:red", "mixed": "tab:orange"}
+VERDICT_COLOR = {"reproduced": "tab:green", "deviates": "tab:red", "mixed": "tab:orange", "fragile": "tab:olive"}
 
 
 #: ENGINE@PROFILE plants (``python -m paper_repro profiles``): one dash pattern per engine and profile
