@@ -11,7 +11,8 @@
 * Robust verdict of a (claim, plant): ``calibration`` (role calibrate / calibrate-derived, on the
   plant the calibration was fitted on, ``calibration.PLANT``; a validation on the others),
   ``not-simulable``, ``reproduced-literal``, ``reproduced-best``, ``reproduced-somewhere``
-  (only under readings calibration did not choose; listed), ``deviates-everywhere`` (no
+  (only under readings calibration did not choose; listed), ``fragile`` (``sweep --seeds N``: no
+  reading reproduces on >= 90 % of its seeds, and some reproduce on more than 10 %), ``deviates-everywhere`` (no
   declared reading reproduces it, every declared option of every axis that can move it was
   run; the cause names the closest reading), and ``deviates-where-run`` (as before, but some
   declared option of an axis that can move it was not run: declared-not-run, or not in the
@@ -32,7 +33,7 @@ from paper_repro.verdict import judge
 
 __all__ = ["claims_by_reading", "best_reading", "robust", "sensitivity", "heatmap", "ROBUST", "CAL_PLANT"]
 
-ROBUST = ("reproduced-literal", "reproduced-best", "reproduced-somewhere", "deviates-everywhere",
+ROBUST = ("reproduced-literal", "reproduced-best", "reproduced-somewhere", "fragile", "deviates-everywhere",
           "deviates-where-run", "not-simulable", "calibration")
 CAL_PLANT = calibration.PLANT  # a calibration claim is calibration on this plant only, a validation elsewhere
 
@@ -155,6 +156,10 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
             v = "reproduced-best"
         elif len(rep):
             v = "reproduced-somewhere"
+        elif (g.verdict == "fragile").any():  # sweep --seeds: no reading reproduces on >= 90 % of its seeds
+            v = "fragile"
+            base["cause"] = "fragile over seeds under " + ";".join(
+                sorted({_label(space, rmap[rid]) for rid in g[g.verdict == "fragile"].reading_id}))
         else:
             v = "deviates-where-run" if blocked else "deviates-everywhere"
             base["cause"] = _cause(space, c, g, rmap) + ("" if moving else "; no declared axis moves it")
