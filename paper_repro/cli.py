@@ -63,6 +63,13 @@ def _run(a) -> int:
     chk.sigterm_as_interrupt()
     from paper_repro.seeds import SeedSet
 
+    if a.seeds > 1:  # which jobs repeat (declared seed streams) and which run once
+        from paper_repro import scenarios
+
+        sto = [j for j in todo if scenarios.registry()[j[0]].seeds]
+        print(f"seeds: {len(sto)} stochastic job(s) x {a.seeds} seeds; {len(todo) - len(sto)} deterministic job(s) "
+              "run once")
+
     try:
         s = run_all(out, a.figure, requested, a.jobs, progress=not a.quiet, robot=robot,
                     seedset=None if a.seeds == 1 else SeedSet(a.seeds))
