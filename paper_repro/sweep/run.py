@@ -113,6 +113,9 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     for p in plants:
         if p not in PLANTS:
             raise InvalidParameter("backend", p, "one of " + ", ".join(PLANTS))
+    from paper_repro.seeds import SeedSet
+
+    SeedSet(seeds)  # --seeds: an integer >= 1 (InvalidParameter otherwise)
     pre = preregistration()
     if _inside_results(out) and not exploratory and any(v["dirty"] for v in pre.values()):
         raise InvalidParameter("out", str(out), "a folder outside results/ while space.toml or calibration_set.toml "
