@@ -82,8 +82,9 @@ def _run_1d(case, kind, conv, shape, ctx):
 
 
 def _controller(ctx, kind, dt, conv):
-    """The force controller of this run: ``ctx["force_controller"](kind, dt, conv)`` if the caller
-    (e.g. the reconstruction sweep) gives one, else the calibrated defaults of ``ctx["cal"]``."""
+    """The force controller of this run: ``ctx["force_controller"](kind, dt, conv, rnn_seed=...)`` if the
+    caller (e.g. the reconstruction sweep) gives one, else the calibrated defaults of ``ctx["cal"]``; the
+    network seed comes from the declared seed set (``paper_repro.seeds.seed(ctx, "network")``)."""
     rnn_seed = seeds.seed(ctx, "network") if kind == "avic" else 0  # the declared seed set (paper_repro.seeds)
     make = ctx.get("force_controller")
     if make is not None:

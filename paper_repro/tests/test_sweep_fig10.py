@@ -45,9 +45,9 @@ def test_press_run_uses_its_ctx_not_a_module_global(monkeypatch):
     seen = []
     monkeypatch.setattr(fig10, "T", 0.004)  # four control steps are enough to build and step everything
 
-    def fake(kind, dt, conv, cal):
+    def fake(kind, dt, conv, cal, rnn_seed=0):  # rnn_seed: the declared seed set's network seed (paper_repro.seeds)
         seen.append((kind, dt, conv, cal["marker"]))
-        return real(kind, dt, conv, {k: v for k, v in cal.items() if k != "marker"})
+        return real(kind, dt, conv, {k: v for k, v in cal.items() if k != "marker"}, rnn_seed=rnn_seed)
 
     real = fig10.force_controller
     monkeypatch.setattr(fig10, "force_controller", fake)
@@ -64,9 +64,9 @@ def test_press_run_takes_a_controller_factory_from_ctx(monkeypatch):
     monkeypatch.setattr(fig10, "T", 0.003)
     calls = []
 
-    def make(kind, dt, conv):
+    def make(kind, dt, conv, rnn_seed=0):  # the factory protocol: (kind, dt, conv, rnn_seed=) (paper_repro.seeds)
         calls.append((kind, dt, conv))
-        return fig10.force_controller(kind, dt, conv, calibration.load())
+        return fig10.force_controller(kind, dt, conv, calibration.load(), rnn_seed=rnn_seed)
 
     fig10._press_run("reference", "b", "aic", {"force_controller": make, "press_convention": "direct",
                                                "press_ramp": 0.0})
