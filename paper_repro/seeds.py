@@ -36,7 +36,7 @@ import numpy as np
 
 from core.errors import InvalidParameter
 
-__all__ = ["BASE", "STREAMS", "FIRST_SEEDS", "SeedSet", "Draw", "FIRST", "draw_of", "seed", "consumed",
+__all__ = ["BASE", "STREAMS", "FIRST_SEEDS", "SeedSet", "Draw", "FIRST", "seed", "consumed",
            "reset_consumed", "ensemble_verdict", "summary", "REPRODUCED_AT", "DEVIATES_AT"]
 
 BASE = 20260419  # the committed base seed of the declared seed set (any fixed integer; never tuned)
@@ -76,6 +76,12 @@ class Draw:
     def as_dict(self) -> dict:
         return {s: self.seed(s) for s in STREAMS}
 
+    def context_seeds(self):
+        """This draw as the RunContext's :class:`~paper_repro.scenarios.context.Seeds`."""
+        from paper_repro.scenarios.context import Seeds
+
+        return Seeds(rnn=self.seed("network"), sensor=self.seed("sensor"))
+
 
 FIRST = Draw(0)
 
@@ -96,21 +102,14 @@ class SeedSet:
         return [Draw(i, self.base) for i in range(self.n)]
 
 
-def draw_of(ctx) -> Draw:
-    """The :class:`Draw` of a scenario's ``ctx`` (``ctx["seed"]``, or attribute ``seed``); :data:`FIRST` if absent."""
-    d = ctx.get("seed") if isinstance(ctx, dict) else getattr(ctx, "seed", None)
-    if d is None:
-        return FIRST
-    if not isinstance(d, Draw):
-        raise InvalidParameter("ctx['seed']", d, "a paper_repro.seeds.Draw")
-    return d
-
-
 def seed(ctx, stream: str) -> int:
-    """The seed of ``stream`` for the run described by ``ctx`` (recorded as consumed by this job)."""
-    s = draw_of(ctx).seed(stream)
+    """The seed of ``stream`` of the job described by ``ctx`` (a RunContext: ``ctx.seeds``), recorded as
+    consumed by this job (the pipeline fails a job that consumes a stream its scenario does not declare)."""
+    _stream(stream)
+    s = ctx.seeds
+    v = s.rnn if stream == "network" else s.sensor
     _CONSUMED.add(stream)
-    return s
+    return int(v)
 
 
 def reset_consumed() -> None:

@@ -14,7 +14,10 @@ from paper_repro.pipeline import _worker
 
 
 def test_first_seed_is_the_committed_seeds_and_later_ones_are_fixed():
+    from paper_repro.scenarios.context import Seeds
+
     assert seeds.Draw(0).as_dict() == {"network": 0, "sensor": 7}
+    assert seeds.Draw(0).context_seeds() == Seeds()  # the RunContext default is the first seed
     d1, d2 = seeds.Draw(1).as_dict(), seeds.Draw(2).as_dict()
     assert d1 == seeds.Draw(1).as_dict() and d1 != d2 and d1["network"] != d1["sensor"]
     assert seeds.SeedSet(3).draws()[2] == seeds.Draw(2)
@@ -39,9 +42,12 @@ def test_every_scenario_that_draws_declares_it():
 
 
 def _fig10(draw):
-    ctx = {"cal": calibration.load(), "shapes": ("step",)}
+    from paper_repro.scenarios.context import RunContext
+    from paper_repro.scenarios.fig10 import Fig10Reading
+
+    ctx = RunContext(cal=calibration.load(), reading=Fig10Reading(shapes=("step",)))
     if draw is not None:
-        ctx["seed"] = draw
+        ctx = ctx.replace(seeds=draw.context_seeds())
     return scenarios.registry()["fig10"].run("force1d", "inverse", ctx).traces["fig10a_inverse_step"]
 
 

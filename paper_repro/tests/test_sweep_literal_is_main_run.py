@@ -8,7 +8,7 @@ scenario module: the press ramps its events over 0.2 s, option ``event_shape = r
 is the literal one with that option; REPORT.md's headline says so (``report.main_run_line``).
 The 1-DOF ``direct`` part is the main run's gain-convention variant: the reading ``gain57 = direct``.
 
-A scenario that takes no reading (``engine.READING_MODULES``: fig3, fig5, fig7, theory, friction) gets the
+A scenario that takes no reading (``@SUITE.add(reading=None)``: fig3, fig5, fig7, theory, friction) gets the
 main run's ctx itself from the sweep: the test asserts that the two ctx are equal (the same deterministic
 function on equal inputs), without running it twice.  Grinding (30 s of 1 kHz closed loop, seven runs)
 is too slow for a fast test: its validated inputs are compared (the scenario is a function of
@@ -27,6 +27,7 @@ import pytest
 
 from paper_repro import calibration, scenarios
 from paper_repro.pipeline import _worker, plan
+from paper_repro.scenarios.context import RunContext
 from paper_repro.sweep import best_run
 from paper_repro.sweep.space import load_space
 
@@ -62,9 +63,7 @@ def _same_traces(a_dir, b_dir, min_common=1):
 
 
 def _reads(job) -> bool:
-    from paper_repro.sweep.engine import READING_MODULES
-
-    return job[0] in READING_MODULES
+    return scenarios.registry()[job[0]].reading is not None  # the scenario takes a sweep reading
 
 
 @pytest.mark.parametrize("job", [j for j in _jobs() if not _reads(j)], ids=lambda j: "/".join(j))
@@ -72,7 +71,7 @@ def test_scenarios_without_readings_get_the_main_ctx(job):
     space, cal = load_space(), calibration.load()
     (planned,), app = best_run.plan_reading([job], _reading(space, job), cal, space)
     assert all(r["applied"] for r in app) and tuple(planned[:3]) == job
-    assert planned[3] == {"cal": cal}  # what pipeline._worker gives the main run
+    assert planned[3] == RunContext(cal=cal)  # what pipeline._worker gives the main run
 
 
 @pytest.mark.parametrize("job", [j for j in _jobs() if _reads(j) and j[0] not in SLOW], ids=lambda j: "/".join(j))
@@ -101,10 +100,11 @@ def test_literal_reading_is_the_main_run_slow_jobs(job):
     space, cal = load_space(), calibration.load()
     (planned,), app = best_run.plan_reading([job], _reading(space, job), cal, space)
     assert all(r["applied"] for r in app) and tuple(planned[:3]) == job
-    a, b = gs.reading({"cal": cal}), gs.reading(planned[3])
-    assert a == b  # every input of the scenario besides the plant
-    d0, _ = gs.run_one(job[1], "avic", a, T=1.0)
-    d1, _ = gs.run_one(job[1], "avic", b, T=1.0)
+    main_ctx = RunContext(cal=cal)
+    assert gs.reading(main_ctx) == gs.reading(planned[3])  # the scenario's reading
+    assert planned[3].replace(reading=None) == main_ctx  # and every other input besides the plant
+    d0, _ = gs.run_one(job[1], "avic", main_ctx, T=1.0)
+    d1, _ = gs.run_one(job[1], "avic", planned[3], T=1.0)
     assert list(d0.columns) == list(d1.columns)
     for c in d0.columns:
         assert np.array_equal(d0[c].to_numpy(), d1[c].to_numpy(), equal_nan=True), c
