@@ -34,7 +34,8 @@ def jobs(backends6):
 
 @SUITE.add(figures={"fig7": fp.fig7}, jobs=jobs, claims=CLAIMS, cost=4.0,
            sweep={"fig7/model": SweepJob("model", "fig7")},
-           outputs=Outputs(traces=("fig7_surfaces_literal", "fig7_surfaces_reciprocal"), figures=("fig7",)))
+           outputs=Outputs(traces=("fig7_surfaces_literal", "fig7_surfaces_reciprocal", "fig7_singular_probe_literal",
+                                   "fig7_singular_probe_reciprocal"), figures=("fig7",)))
 def run(backend, part, ctx) -> Result:
     r = Result()
     for conv, variant in (("literal", "primary"), ("reciprocal", "reciprocal")):
