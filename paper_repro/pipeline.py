@@ -16,10 +16,11 @@ from pathlib import Path
 
 import backends
 from core.errors import InvalidParameter
-from paper_repro import calibration, ensemble, report, scenarios, seeds
+from paper_repro import calibration, ensemble, manifest, report, scenarios, seeds, trace_store
 from paper_repro import figures as figmod
 from paper_repro.executor import Executor, make_executor
-from paper_repro.measure import evaluate, trace_file, write_trace
+from paper_repro.manifest import stride_of
+from paper_repro.measure import evaluate, trace_file
 from paper_repro.registry import load_claims
 from paper_repro.robot_plan import on_robot, preflight, skipped, write_robot_outputs
 from paper_repro.scenarios.context import RunContext
@@ -71,12 +72,15 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 
 def _worker(args):
-    """One job.  ``args``: (module, backend, part, trace folder, calibration, robot, [ctx of a sweep reading],
-    [a paper_repro.seeds.Draw]).  A draw other than the first seed's writes no trace (its values are
-    computed on the in-memory trace, equal to the stored float64 one) and returns ``draw``."""
-    mod, be, part, tracedir, cal, robot, *extra = args  # extra: (ctx,) of a sweep reading (run --reading)
+    """One job.  ``args``: (module, backend, part, trace folder, calibration, robot, ctx of a sweep reading or
+    None, [reading id], [a paper_repro.seeds.Draw]).  A draw other than the first seed's writes no trace: its
+    values are computed on the trace as the run would store it (``trace_store.as_stored``)."""
+    # extra: (ctx,) of a sweep reading (run --reading; None: the main run's), then optionally the reading id
+    mod, be, part, tracedir, cal, robot, *extra = args
     draw = next((e for e in extra if isinstance(e, seeds.Draw)), seeds.FIRST)
     extra = [e for e in extra if not isinstance(e, seeds.Draw)]
+    reading = extra[1] if len(extra) > 1 else "literal"
+    extra = [x for x in extra[:1] if x is not None]
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else RunContext(cal=cal, robot=robot)
@@ -89,11 +93,12 @@ def _worker(args):
         if set(used) - set(spec.seeds):
             raise RuntimeError(f"scenario {mod!r} consumed the seed stream(s) {sorted(set(used) - set(spec.seeds))} "
                                f"that it does not declare (@SUITE.add(seeds=...): {spec.seeds})")
-        meta = None if robot is None else {"robot": robot.urdf, "tool_frame": robot.tool_frame, "dof": robot.dof}
-        if draw.index:
-            stored = res.traces  # only the first seed's traces are stored
+        if draw.index:  # only the first seed's traces are stored
+            stored = {name: trace_store.as_stored(df, stride_of(name, mod)) for name, df in res.traces.items()}
         else:
-            stored = {name: write_trace(df, Path(tracedir) / trace_file(name), meta) for name, df in res.traces.items()}
+            meta = trace_store.provenance(mod, be, part, ctx, reading)
+            stored = {name: trace_store.write(df, Path(tracedir) / trace_file(name), meta, stride_of(name, mod))
+                      for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
@@ -198,6 +203,7 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
             executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
+            reading: str = "literal", baseline=None, baseline_name: str = "",
             seedset: seeds.SeedSet | None = None) -> dict:
     """Run the planned jobs and write ``out``.
 
@@ -207,7 +213,9 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     remote cluster needs ``out``'s folder on a shared file system), or an
     :class:`~paper_repro.executor.Executor` (left open).  The numbers do not depend on it.
     ``planned``: jobs ``(module, backend, part, ctx)`` to run instead of ``plan(figures, backend_names)``
-    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading).
+    (``python -m paper_repro run --reading``: each job's ctx under a sweep reading); ``reading``: its id, in
+    every trace's provenance.  Before the swap the folder is checked against the scenarios' manifest
+    (``paper_repro.manifest``): a missing promised output fails the run (``MissingOutput``).
     ``seedset`` (``run --seeds N``): every stochastic job runs under each of its N seeds
     (:mod:`paper_repro.ensemble`); the traces are the first seed's, every seed's values go to seeds.csv.
     """
@@ -227,8 +235,9 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     (tmp / "traces").mkdir()
     (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx) for mod, be, part, *ctx in todo]
-    args += [(mod, be, part, str(tmp / "traces"), cal, robot, *ctx, d)
+    args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
+            for mod, be, part, *ctx in todo]
+    args += [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading, d)
              for (mod, be, part, *ctx), d in ensemble.seeded_jobs(todo, seedset, scenarios.registry())]
     try:
         try:
@@ -241,17 +250,20 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         results += [{**r, "job": ("seeds", f"{r['job'][0]}/{r['job'][1]}/{r['job'][2]}", f"seed {r['draw'].index}")}
                     for r in seed_results if r["error"]]  # a failing seed fails the run
         results.sort(key=lambda r: r["job"])
-        rows = ensemble.apply(claim_rows(results, robot=robot), results, [r for r in seed_results if not r["error"]])
-        from paper_repro.report import _csv
+        import backends as _backends
 
-        (tmp / "seeds.csv").write_text(_csv(ensemble.seed_table(results, seed_results), ensemble.SEED_COLUMNS))
+        trace_store.delta_pass(tmp / "traces", [b for b in _backends.registered() if b != "reference"])
+        rows = ensemble.apply(claim_rows(results, robot=robot), results, [r for r in seed_results if not r["error"]])
+        (tmp / "seeds.csv").write_text(report._csv(ensemble.seed_table(results, seed_results), ensemble.SEED_COLUMNS))
         results += coverage_errors(results)
         figmod.make_all(tmp, rows)
         wall = time.perf_counter() - t_start
-        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs)
+        summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs, baseline, baseline_name)
         if robot is not None:
             write_robot_outputs(tmp, rows, robot, skipped)
         summary["skipped"] = skipped
+        if not summary["errors"]:  # a failed job already fails the run; its outputs are not promised
+            manifest.require(tmp)
         # swap the finished folder in (never leaves a half-written results/)
         old = None
         if out.exists():
