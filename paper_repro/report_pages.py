@@ -87,11 +87,15 @@ def front_page(rows, run, changes, out) -> str:
     L += ["## Headline", "",
           f"Distinct validation results: **{hc['reproduced']} reproduced**, {hc['deviates']} deviate, "
           f"{hc['not-simulable']} not simulable (calibration rows not counted; a claim identical on every 6-DOF "
-          "plant counts once).", "", "| plant | reproduced | deviates | not-simulable |", "|---|---|---|---|"]
+          "plant counts once).", "", "| plant | reproduced | fragile | deviates | not-simulable |",
+          "|---|---|---|---|---|"]
     for b in sorted({r["backend"] for r in prim}):
         rb = [r for r in prim if r["backend"] == b]
         L.append(f"| {b} | " + " | ".join(str(sum(r["verdict"] == v for r in rb))
-                                          for v in ("reproduced", "deviates", "not-simulable")) + " |")
+                                          for v in ("reproduced", "fragile", "deviates", "not-simulable")) + " |")
+    from paper_repro.verdict import headline_lines  # issue 19 (helper verdicts): seeds, main run vs literal,
+
+    L += ["", *headline_lines(rows)]  # windows, tolerance pre-registration
     L += ["", "## Key claims of the paper", ""] + (key_claims_lines(rows, out) or ["(none in this run)"])
     L += ["", "## Changes since the committed run", ""]
     cw = run.get("compared_with")

@@ -41,6 +41,7 @@ from core.params import DOBParams, NFTSMCParams
 from core.plant_models import FrictionParams, SensorParams
 from core.runner import run_closed_loop
 from paper_repro import figures_paper as fp
+from paper_repro import seeds
 from paper_repro.scenarios import _fig10_theory
 from paper_repro.scenarios.common import (
     Result,
@@ -68,6 +69,10 @@ CLAIMS = tuple(
 CASES = ("a", "b", "c", "d")
 T, T_EV, RAMP = 3.0, 1.5, 0.2
 KE, KE2, XE, XE2, FD, FD2 = 3500.0, 5500.0, 0.055, 0.065, 15.0, 30.0
+#: the declared non-literal options of space.toml the main run takes, per part (the press ramps its events
+#: over RAMP; the literal reading is the ideal step).  REPORT.md's headline states them (report.main_run_line)
+#: and paper_repro/tests/test_sweep_literal_is_main_run.py runs the main run against that reading.
+MAIN_RUN_OPTIONS = {"press": {"event_shape": f"ramp_{RAMP:g}"}}
 PRESS_CENTRE = (0.50, 0.11, 0.20)  # the press point of the project arm (placed for a --robot run)
 VARIANTS_1D = {("inverse", "step"): "primary", ("inverse", "ramp"): "inverse/ramp",
                ("direct", "step"): "direct/step", ("direct", "ramp"): "direct/ramp"}
@@ -159,11 +164,13 @@ def _run_1d(case, kind, conv, shape, ctx: RunContext):
 
 
 def _controller(ctx: RunContext, kind, dt, conv):
-    """The force controller of this run: ``ctx.force_controller(kind, dt, conv)`` if the caller
-    (e.g. the reconstruction sweep) gives one, else the calibrated defaults of ``ctx.cal``."""
+    """The force controller of this run: ``ctx.force_controller(kind, dt, conv, rnn_seed=...)`` if the
+    caller (e.g. the reconstruction sweep) gives one, else the calibrated defaults of ``ctx.cal``; the
+    network seed comes from the declared seed set (``paper_repro.seeds.seed(ctx, "network")``)."""
+    rnn_seed = seeds.seed(ctx, "network") if kind == "avic" else 0  # the declared seed set (paper_repro.seeds)
     if ctx.force_controller is not None:
-        return ctx.force_controller(kind, dt, conv)
-    return force_controller(kind, dt, conv, ctx.cal, rnn_seed=ctx.seeds.rnn)
+        return ctx.force_controller(kind, dt, conv, rnn_seed=rnn_seed)
+    return force_controller(kind, dt, conv, ctx.cal, rnn_seed=rnn_seed)
 
 
 def press_task(ctx, f_d=FD):
@@ -266,7 +273,8 @@ def _robot_home(spec, model):
            windows={"run": (0.0, T), "after_event": (T_EV, T)}, events={"event": T_EV},
            # tag: the plant, or convention_shape on the 1-DOF plant
            outputs=Outputs(traces=("fig10{case}_{tag}", "fig10all_{tag}", "fig10_sserr_{tag}",
-                                   Trace("fig10a_native_{backend}", on="engines")), figures=("fig10",)))
+                                   Trace("fig10a_native_{backend}", on="engines")), figures=("fig10",)),
+           seeds=("network",))
 def run(backend, part, ctx: RunContext) -> Result:
     r = Result()
     ctx = as_context(ctx)

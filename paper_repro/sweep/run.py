@@ -54,9 +54,12 @@ DESIGNS = ("default", "oat", "factorial", "random")
 
 
 def preregistration() -> dict:
+    from paper_repro import prereg  # the tolerance columns of claims.csv (issue 19 item 4)
+
     return {"space_toml": {"path": "paper_repro/space.toml", "blob": blob_hash(SPACE_FILE), "dirty": dirty(SPACE_FILE)},
             "calibration_set": {"path": "paper_repro/sweep/calibration_set.toml", "blob": blob_hash(CALSET_FILE),
-                                "dirty": dirty(CALSET_FILE)}}
+                                "dirty": dirty(CALSET_FILE)},
+            "tolerances": prereg.state()}
 
 
 def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0) -> list[tuple[str, object]]:
@@ -134,16 +137,21 @@ def _inside_results(out: Path) -> bool:
 
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
               executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None,
-              optuna_readings=0, optuna_seconds=0.0) -> dict:
+              optuna_readings=0, optuna_seconds=0.0, seeds: int = 1) -> dict:
     t_start = time.perf_counter()
     out = Path(out)
     for p in plants:
         if p not in PLANTS:
             raise InvalidParameter("backend", p, "one of " + ", ".join(PLANTS))
+    from paper_repro.seeds import SeedSet
+
+    SeedSet(seeds)  # --seeds: an integer >= 1 (InvalidParameter otherwise)
     pre = preregistration()
-    if _inside_results(out) and not exploratory and (pre["space_toml"]["dirty"] or pre["calibration_set"]["dirty"]):
+    if _inside_results(out) and not exploratory and any(v["dirty"] for v in pre.values()):
         raise InvalidParameter("out", str(out), "a folder outside results/ while space.toml or calibration_set.toml "
-                               "has uncommitted changes (commit them first: pre-registration), or --exploratory")
+                               "has uncommitted changes, or the tolerance columns of claims.csv differ from "
+                               "sweep/tolerances_prereg.csv (python -m paper_repro.prereg) (commit them first: "
+                               "pre-registration), or --exploratory")
     space = load_space()
     tagged = design_readings(space, design, axes, n, seed)
     readings = [r for _, r in tagged]
@@ -157,7 +165,9 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     cal = calibration.load()
     version = engine.code_version()
     cache = out / "sweep" / "cache" / (version if robot is None else f"{version}-{robot.key()}")
+    seeded = engine.seed_tasks(per_reading, int(seeds))  # sweep --seeds N: seeds 1..N-1 of the stochastic jobs
     tasks = [t for d in per_reading.values() for t in d.values()]
+    tasks += [t for d in seeded.values() for ts in d.values() for t in ts]
     todo = [t for t in {t.key: t for t in tasks}.values() if not engine._cache_path(cache, t).exists()]
     t0 = time.perf_counter()
     if todo:
@@ -186,7 +196,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     finally:
         ex.close()
     claims = verdicts.load_registry()
-    cbr = verdicts.claims_by_reading(per_reading, results, claims)
+    cbr = verdicts.claims_by_reading(per_reading, results, claims, seeded)
     best, objective = verdicts.best_reading(space, readings, cbr, claims)
     t0 = time.perf_counter()
     cal_jobs = sorted(set(cbr[[k in set(space.calibration) for k in zip(cbr.claim_id, cbr.backend)]].job))
@@ -197,11 +207,13 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         per2, nr2 = engine.plan_tasks(space, [pruned], job_list)
         per_reading.update(per2)
         not_run += nr2
-        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()], cache, SerialExecutor(), cal, False,
-                                   robot)
+        seeded.update(engine.seed_tasks(per2, int(seeds)))
+        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()]
+                                   + [t for ts in seeded.get(pruned.rid, {}).values() for t in ts], cache,
+                                   SerialExecutor(), cal, False, robot)
         results.update(res2)
         stats["errors"] += st2["errors"]
-        cbr = verdicts.claims_by_reading(per_reading, results, claims)
+        cbr = verdicts.claims_by_reading(per_reading, results, claims, seeded)
         best, objective = verdicts.best_reading(space, readings, cbr, claims)
     t_prune = time.perf_counter() - t0
     reach = reach_mod.measure_reach(space, readings, cbr)
@@ -233,7 +245,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     t0 = time.perf_counter()
     held = heldout_files(space, readings, design_of, cbr, claims, reach, d, objective, found)
     t_holdout = time.perf_counter() - t0
-    meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "plants": list(plants),
+    meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "seeds": int(seeds),
+            "plants": list(plants),
             "jobs_requested": jobs, "workers": n_workers, "executor": ex.name, "scheduler": scheduler or "",
             "exploratory": bool(exploratory), "preregistration": pre, "code_version": version,
             "n_readings": len(readings), "literal": space.literal().rid, "best": best,

@@ -8,9 +8,11 @@
   as registered; nothing is changed here).
 * Readings per claim are counted as distinct projections on the claim's job (two readings
   that differ only in axes the job ignores are one computation, counted and listed once).
-* Robust verdict of a (claim, plant): ``calibration`` (role calibrate / calibrate-derived),
+* Robust verdict of a (claim, plant): ``calibration`` (role calibrate / calibrate-derived, on the
+  plant the calibration was fitted on, ``calibration.PLANT``; a validation on the others),
   ``not-simulable``, ``reproduced-literal``, ``reproduced-best``, ``reproduced-somewhere``
-  (only under readings calibration did not choose; listed), ``deviates-everywhere`` (no
+  (only under readings calibration did not choose; listed), ``fragile`` (``sweep --seeds N``: no
+  reading reproduces on >= 90 % of its seeds, and some reproduce on more than 10 %), ``deviates-everywhere`` (no
   declared reading reproduces it, every declared option of every axis that can move it was
   run; the cause names the closest reading), and ``open`` (as before, but some declared option
   of an axis that can reach the row's job did not run there: declared-not-run, or not in the
@@ -25,46 +27,67 @@ import math
 
 import pandas as pd
 
+from paper_repro import calibration
 from paper_repro.registry import load_claims
+from paper_repro.seeds import ensemble_verdict
 from paper_repro.sweep import reach as reach_mod
 from paper_repro.sweep.space import Space
 from paper_repro.verdict import judge
 
 __all__ = ["claims_by_reading", "best_reading", "robust", "sensitivity", "heatmap", "ROBUST"]
 
-ROBUST = ("reproduced-literal", "reproduced-best", "reproduced-somewhere", "deviates-everywhere",
+ROBUST = ("reproduced-literal", "reproduced-best", "reproduced-somewhere", "fragile", "deviates-everywhere",
           "open", "not-simulable", "calibration")
+CAL_PLANT = calibration.PLANT  # a calibration claim is calibration on this plant only, a validation elsewhere
 
 
 def _fmt(v) -> str:
     return "" if v is None or (isinstance(v, float) and math.isnan(v)) else repr(float(v))
 
 
-def claims_by_reading(per_reading: dict, results: dict, claims) -> pd.DataFrame:
-    """reading_id, claim_id, backend, variant, measured, verdict (one row per reading and measured claim).
+def claims_by_reading(per_reading: dict, results: dict, claims, seeded: dict | None = None) -> pd.DataFrame:
+    """reading_id, claim_id, backend, variant, measured, verdict (one row per reading and measured claim),
+    n_seeds, seed_fraction.
 
     A run that diverged (``SimulationDiverged``) gives every claim its job measures elsewhere,
-    with no value, verdict ``deviates`` and variant ``diverged``."""
+    with no value, verdict ``deviates`` and variant ``diverged``.  ``seeded`` (``sweep --seeds N``:
+    ``engine.seed_tasks``): the row's verdict is :func:`paper_repro.seeds.ensemble_verdict` over the
+    seeds of its (reading, job) -- the per-reading seed fraction the robust verdict then uses; ``measured``
+    stays the first seed's (the main run's)."""
     byid = {c.claim_id: c for c in claims}
     per_job = {}  # the rows a job gives when it runs (for readings under which it diverged)
     for res in results.values():
         if res.get("rows") and res.get("job"):
             per_job.setdefault(res["job"], [{**r, "measured": None, "variant": "diverged"} for r in res["rows"]])
     out = []
+
+    def rows_of(t, job):
+        res = results.get(t.key)
+        if res is None or res.get("error"):
+            return None
+        return per_job.get(job, []) if res.get("diverged") else res["rows"]
+
     for rid, tasks in per_reading.items():
         for job, t in tasks.items():
-            res = results.get(t.key)
-            if res is None or res.get("error"):
+            rows = rows_of(t, job)
+            if rows is None:
                 continue
-            for row in (per_job.get(job, []) if res.get("diverged") else res["rows"]):
+            later = [rows_of(ts, job) for ts in (seeded or {}).get(rid, {}).get(job, [])]
+            later = [{(r["claim_id"], r["backend"], r["variant"]): r["measured"] for r in rs} for rs in later if rs]
+            for row in rows:
                 c = byid.get(row["claim_id"])
                 if c is None:
                     continue
                 m = row["measured"]
+                key = (row["claim_id"], row["backend"], row["variant"])
+                vals = [m] + [d[key] for d in later if key in d]
+                vs = [judge(c, math.nan if v is None else v) for v in vals]
                 out.append({"reading_id": rid, "claim_id": row["claim_id"], "backend": row["backend"],
-                            "variant": row["variant"], "measured": _fmt(m),
-                            "verdict": judge(c, math.nan if m is None else m), "job": job})
-    return pd.DataFrame(out, columns=["reading_id", "claim_id", "backend", "variant", "measured", "verdict", "job"])
+                            "variant": row["variant"], "measured": _fmt(m), "verdict": ensemble_verdict(vs),
+                            "job": job, "n_seeds": len(vs),
+                            "seed_fraction": sum(v == "reproduced" for v in vs) / len(vs)})
+    return pd.DataFrame(out, columns=["reading_id", "claim_id", "backend", "variant", "measured", "verdict", "job",
+                                      "n_seeds", "seed_fraction"])
 
 
 def best_reading(space: Space, readings, cbr: pd.DataFrame, claims) -> tuple[str, dict]:
@@ -114,7 +137,7 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
                 "n_readings": int(runs.nunique()), "n_reproduced": int(runs[g.verdict == "reproduced"].nunique()),
                 "best_verdict": bv.iloc[0] if len(bv) else "not-run", "readings": ";".join(labels),
                 "not_run": ";".join(blocked), "moved_by": ";".join(moved_by), "cause": ""}
-        if c.role in ("calibrate", "calibrate-derived"):
+        if c.role in ("calibrate", "calibrate-derived") and be == CAL_PLANT:
             v = "calibration"
         elif not c.simulable:
             v = "not-simulable"
@@ -124,6 +147,10 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
             v = "reproduced-best"
         elif len(rep):
             v = "reproduced-somewhere"
+        elif (g.verdict == "fragile").any():  # sweep --seeds: no reading reproduces on >= 90 % of its seeds
+            v = "fragile"
+            base["cause"] = "fragile over seeds under " + ";".join(
+                sorted({_label(space, rmap[rid]) for rid in g[g.verdict == "fragile"].reading_id}))
         else:
             v = "open" if blocked else "deviates-everywhere"
             base["cause"] = _cause(space, c, g, rmap) + ("" if moved_by else "; no axis moved it one at a time")
@@ -175,7 +202,8 @@ def sensitivity(space: Space, readings, cbr: pd.DataFrame, not_run: list, claims
             run.append(o)
             for row in g.itertuples():
                 key = (row.claim_id, row.backend)
-                if byid[row.claim_id].role == "validate" and key in base and base[key] != row.verdict:
+                validates = byid[row.claim_id].role == "validate" or row.backend != CAL_PLANT
+                if validates and key in base and base[key] != row.verdict:
                     changed.add(f"{row.claim_id}@{row.backend}")
         out.append({"axis": a.name, "options_run": ";".join(run), "options_not_run": ";".join(sorted(set(blocked))),
                     "n_changed": len(changed), "claims_changed": ";".join(sorted(changed))})
