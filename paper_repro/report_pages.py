@@ -17,9 +17,9 @@ from paper_repro.audit import audit
 
 __all__ = ["front_page", "claims_page", "details_page", "trace_link", "key_claims_lines", "KEY_CLAIMS_HOOK"]
 
-#: the slot for the key-claims table (helper "heldout"): ``"module:function"``, ``function(rows) -> [md lines]``.
+#: the slot for the key-claims table (helper "heldout"): ``"module:function"``, ``function(rows, out) -> [md lines]``.
 #: When the module does not exist yet, :func:`key_claims_lines` lists the abstract's claims from claims.csv.
-KEY_CLAIMS_HOOK = "paper_repro.sweep.key_claims:key_claims_table"
+KEY_CLAIMS_HOOK = "paper_repro.sweep.keyclaims:key_claims_table"
 FRONT_LINES = 60
 CHANGES_SHOWN = 12
 
@@ -49,7 +49,7 @@ def trace_link(out, trace: str, text: str) -> str:
     return f"`{text}`"
 
 
-def key_claims_lines(rows) -> list[str]:
+def key_claims_lines(rows, out=None) -> list[str]:
     """The key-claims table: the hook's, or the abstract's claims (primary rows) per plant."""
     mod, _, fn = KEY_CLAIMS_HOOK.partition(":")
     try:
@@ -57,7 +57,7 @@ def key_claims_lines(rows) -> list[str]:
     except (ImportError, AttributeError):
         hook = None
     if hook is not None:
-        return list(hook(rows))
+        return list(hook(rows, out))
     key = [r for r in rows if r.get("source", "").lower().startswith("abstract") and r["variant"] in ("primary", "")
            and r["role"] not in ("calibrate", "calibrate-derived")]
     from paper_repro.report import distinct_rows
@@ -87,12 +87,16 @@ def front_page(rows, run, changes, out) -> str:
     L += ["## Headline", "",
           f"Distinct validation results: **{hc['reproduced']} reproduced**, {hc['deviates']} deviate, "
           f"{hc['not-simulable']} not simulable (calibration rows not counted; a claim identical on every 6-DOF "
-          "plant counts once).", "", "| plant | reproduced | deviates | not-simulable |", "|---|---|---|---|"]
+          "plant counts once).", "", "| plant | reproduced | fragile | deviates | not-simulable |",
+          "|---|---|---|---|---|"]
     for b in sorted({r["backend"] for r in prim}):
         rb = [r for r in prim if r["backend"] == b]
         L.append(f"| {b} | " + " | ".join(str(sum(r["verdict"] == v for r in rb))
-                                          for v in ("reproduced", "deviates", "not-simulable")) + " |")
-    L += ["", "## Key claims of the paper", ""] + (key_claims_lines(rows) or ["(none in this run)"])
+                                          for v in ("reproduced", "fragile", "deviates", "not-simulable")) + " |")
+    from paper_repro.verdict import headline_lines  # issue 19 (helper verdicts): seeds, main run vs literal,
+
+    L += ["", *headline_lines(rows)]  # windows, tolerance pre-registration
+    L += ["", "## Key claims of the paper", ""] + (key_claims_lines(rows, out) or ["(none in this run)"])
     L += ["", "## Changes since the committed run", ""]
     cw = run.get("compared_with")
     if cw is None:

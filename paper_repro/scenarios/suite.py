@@ -23,7 +23,9 @@ every table of the suite is derived from :data:`SUITE` (no side table keyed by m
 * ``windows`` (``{name: (t0, t1)}``) and ``events`` (``{name: t}``): the named time windows and
   event times the figures and reports shade (read from the spec, not from module constants);
 * ``outputs``: :class:`Outputs`, the traces, figures and report sections the scenario writes
-  (the manifest of a results folder).
+  (the manifest of a results folder);
+* ``seeds``: the random streams of :mod:`paper_repro.seeds` its jobs consume (``()``: deterministic,
+  run once under ``run --seeds N``; a job that consumes an undeclared stream fails).
 
 The pipeline plans from :func:`paper_repro.scenarios.registry`; after a run, a declared claim
 that got no measurement, or a measured claim the scenario did not declare, is an error of the
@@ -147,6 +149,7 @@ class ScenarioSpec:
     windows: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     events: Mapping[str, float] = field(default_factory=dict)
     outputs: Outputs = field(default_factory=Outputs)
+    seeds: tuple[str, ...] = ()  # the paper_repro.seeds streams its jobs consume (() : deterministic)
 
     def cost_of(self, part: str) -> float:
         if isinstance(self.cost, Mapping):
@@ -173,7 +176,7 @@ class Suite:
         self._specs: dict[str, ScenarioSpec] = {}
 
     def add(self, *, figures, jobs, claims, cost, selected_by=None, sweep=None, reading=None, robot=None,
-            windows=None, events=None, outputs=None) -> Callable:
+            windows=None, events=None, outputs=None, seeds=()) -> Callable:
         builders = dict(figures) if isinstance(figures, Mapping) else {f: None for f in tuple(figures)}
         if not builders or not all(isinstance(f, str) and f for f in builders):
             raise InvalidParameter("figures", figures, "a non-empty tuple of figure ids or {figure id: builder}")
@@ -195,6 +198,11 @@ class Suite:
         if robot is not None and not isinstance(robot, RobotParts):
             raise InvalidParameter("robot", robot, "None or a RobotParts")
         outputs = Outputs() if outputs is None else outputs
+        from paper_repro.seeds import STREAMS
+
+        seeds = tuple(seeds)
+        if not all(x in STREAMS for x in seeds):
+            raise InvalidParameter("seeds", seeds, f"a tuple of streams among {STREAMS}")
         if not isinstance(outputs, Outputs):
             raise InvalidParameter("outputs", outputs, "an Outputs")
         wins, evs = _windows("windows", windows), _events(events)
@@ -214,7 +222,7 @@ class Suite:
                 name, ids, jobs, run, frozenset(claims),
                 MappingProxyType(dict(cost)) if isinstance(cost, Mapping) else cost,
                 MappingProxyType({k: b for k, b in builders.items() if b is not None}), MappingProxyType(sweep),
-                reading, robot, wins, evs, outputs)
+                reading, robot, wins, evs, outputs, seeds)
             return run
 
         return deco

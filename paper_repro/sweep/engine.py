@@ -40,7 +40,8 @@ from paper_repro.sweep.cache import read_entry
 from paper_repro.sweep.executor import ROOT
 from paper_repro.sweep.space import Reading, Space, digest
 
-__all__ = ["job_parts", "jobs_for", "code_version", "run_task", "job_ctx", "Task", "plan_tasks", "compute", "warm"]
+__all__ = ["job_parts", "jobs_for", "code_version", "run_task", "job_ctx", "Task", "plan_tasks", "seed_tasks",
+           "compute", "warm"]
 
 CAL_JOB = "fig10/force1d"  # where the calibration claims are measured (verdicts.CAL_PLANT)
 
@@ -88,10 +89,24 @@ def code_version(root: Path | None = None) -> str:
 class Task:
     job: str
     reading: Reading  # the projection of the requested reading(s) on ``job``
+    seed: int = 0  # index into the declared seed set (paper_repro.seeds); 0: the main run's seeds
 
     @property
     def key(self) -> str:
-        return digest(self.job + "|" + self.reading.rid)
+        base = self.job + "|" + self.reading.rid
+        return digest(base if not self.seed else f"{base}|seed{self.seed}")  # seed 0 keeps the old cache keys
+
+
+def seed_tasks(per_reading: dict, n: int) -> dict:
+    """{reading id: {job: [Task of seed 1..n-1]}} for every job whose scenario declares a seed stream
+    (``sweep --seeds N``; seed 0 is the task of ``per_reading`` itself)."""
+    from paper_repro import scenarios
+
+    if n <= 1:
+        return {}
+    reg = scenarios.registry()
+    return {rid: {job: [Task(t.job, t.reading, i) for i in range(1, n)] for job, t in d.items()
+                  if reg[job_parts()[job][0]].seeds} for rid, d in per_reading.items()}
 
 
 def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict, full_run: bool = False) -> tuple:
@@ -104,9 +119,10 @@ def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict, full_run: bool
     return spec.reading(reading, cal, be, part, full_run=full_run)
 
 
-def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
+def run_task(job: str, items: tuple, cal: dict, robot=None, seed: int = 0) -> dict:
     """Compute one job under one (projected) reading; returns metric rows (no traces).
-    ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's context."""
+    ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's context;
+    ``seed``: the index into the declared seed set (paper_repro.seeds) the run draws from."""
     from paper_repro.manifest import stride_of
     from paper_repro.trace_store import as_stored
 
@@ -116,6 +132,10 @@ def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
         part, ctx = job_ctx(mod, be, part, Reading(items), cal)
         if robot is not None:
             ctx = ctx.replace(robot=robot)
+        if seed:
+            from paper_repro.seeds import Draw
+
+            ctx = ctx.replace(seeds=Draw(seed).context_seeds())
         res = scenarios.registry()[mod].run(be, part, ctx)
         rows = []
         for m in res.measurements:
@@ -171,7 +191,7 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
     stats = {"tasks": len(uniq), "cached": len(results), "computed": len(todo), "errors": [], "pids": set()}
     futs = {}
     for t in todo:
-        futs[executor.submit(run_task, t.job, t.reading.items, cal, robot)] = t
+        futs[executor.submit(run_task, t.job, t.reading.items, cal, robot, t.seed)] = t
     bar = None
     if progress and todo:
         from tqdm import tqdm
@@ -183,7 +203,7 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
             res = fut.result()
         except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker) is this run's error, not a crash
             res = {"rows": [], "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0, "pid": None}
-        res.update(job=t.job, reading=dict(t.reading.items))
+        res.update(job=t.job, reading=dict(t.reading.items), seed=t.seed)
         stats["pids"].add(res.get("pid"))
         if res["error"]:
             stats["errors"].append((t.job, t.reading.rid, res["error"]))

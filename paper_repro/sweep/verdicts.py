@@ -1,21 +1,25 @@
 """Calibration discipline and robust verdicts of a sweep; the files of ``DIR/sweep/``.
 
 * Best reading: the reading that minimises the pre-registered objective on the calibration
-  claims only (``calibration_set.toml``: sum of squared relative errors on the 1-DOF plant);
-  ties go to the reading with the fewest axes away from the literal one, then to the
-  smaller id.  Validation claims never choose.
+  rows only (``calibration_set.toml``, drawn by the rule of :mod:`paper_repro.sweep.calset`;
+  objective :func:`paper_repro.sweep.holdout.objective`); ties go to the reading with the fewest
+  axes away from the literal one, then to the smaller id.  Other rows never choose.
 * Verdicts: :func:`paper_repro.verdict.judge` on each measured value (tolerances and windows
   as registered; nothing is changed here).
 * Readings per claim are counted as distinct projections on the claim's job (two readings
   that differ only in axes the job ignores are one computation, counted and listed once).
-* Robust verdict of a (claim, plant): ``calibration`` (role calibrate / calibrate-derived),
+* Robust verdict of a (claim, plant): ``calibration`` (role calibrate / calibrate-derived, on the
+  plant the calibration was fitted on, ``calibration.PLANT``; a validation on the others),
   ``not-simulable``, ``reproduced-literal``, ``reproduced-best``, ``reproduced-somewhere``
-  (only under readings calibration did not choose; listed), ``deviates-everywhere`` (no
+  (only under readings calibration did not choose; listed), ``fragile`` (``sweep --seeds N``: no
+  reading reproduces on >= 90 % of its seeds, and some reproduce on more than 10 %), ``deviates-everywhere`` (no
   declared reading reproduces it, every declared option of every axis that can move it was
-  run; the cause names the closest reading), and ``deviates-where-run`` (as before, but some
-  declared option of an axis that can move it was not run: declared-not-run, or not in the
-  design; they are named in ``not_run``, and the verdict is not promoted to a finding about
-  the paper).
+  run; the cause names the closest reading), and ``open`` (as before, but some declared option
+  of an axis that can reach the row's job did not run there: declared-not-run, or not in the
+  design; they are named in ``not_run`` and the verdict is not promoted to a finding about the
+  paper).  Which axes can reach a row comes from the measured axis reach
+  (:mod:`paper_repro.sweep.reach`, ``reach.csv``), never from the hand-written claim lists of
+  space.toml (``moved_by``: the axes measured to move the row one at a time).
 """
 from __future__ import annotations
 
@@ -23,68 +27,77 @@ import math
 
 import pandas as pd
 
+from paper_repro import calibration
 from paper_repro.registry import load_claims
+from paper_repro.seeds import ensemble_verdict
+from paper_repro.sweep import reach as reach_mod
 from paper_repro.sweep.space import Space
 from paper_repro.verdict import judge
 
-__all__ = ["claims_by_reading", "best_reading", "robust", "sensitivity", "heatmap", "ROBUST", "CAL_PLANT"]
+__all__ = ["claims_by_reading", "best_reading", "robust", "sensitivity", "heatmap", "ROBUST"]
 
-ROBUST = ("reproduced-literal", "reproduced-best", "reproduced-somewhere", "deviates-everywhere",
-          "deviates-where-run", "not-simulable", "calibration")
-CAL_PLANT = "force1d"
+ROBUST = ("reproduced-literal", "reproduced-best", "reproduced-somewhere", "fragile", "deviates-everywhere",
+          "open", "not-simulable", "calibration")
+CAL_PLANT = calibration.PLANT  # a calibration claim is calibration on this plant only, a validation elsewhere
 
 
 def _fmt(v) -> str:
     return "" if v is None or (isinstance(v, float) and math.isnan(v)) else repr(float(v))
 
 
-def claims_by_reading(per_reading: dict, results: dict, claims) -> pd.DataFrame:
-    """reading_id, claim_id, backend, variant, measured, verdict (one row per reading and measured claim).
+def claims_by_reading(per_reading: dict, results: dict, claims, seeded: dict | None = None) -> pd.DataFrame:
+    """reading_id, claim_id, backend, variant, measured, verdict (one row per reading and measured claim),
+    n_seeds, seed_fraction.
 
     A run that diverged (``SimulationDiverged``) gives every claim its job measures elsewhere,
-    with no value, verdict ``deviates`` and variant ``diverged``."""
+    with no value, verdict ``deviates`` and variant ``diverged``.  ``seeded`` (``sweep --seeds N``:
+    ``engine.seed_tasks``): the row's verdict is :func:`paper_repro.seeds.ensemble_verdict` over the
+    seeds of its (reading, job) -- the per-reading seed fraction the robust verdict then uses; ``measured``
+    stays the first seed's (the main run's)."""
     byid = {c.claim_id: c for c in claims}
     per_job = {}  # the rows a job gives when it runs (for readings under which it diverged)
     for res in results.values():
         if res.get("rows") and res.get("job"):
             per_job.setdefault(res["job"], [{**r, "measured": None, "variant": "diverged"} for r in res["rows"]])
     out = []
+
+    def rows_of(t, job):
+        res = results.get(t.key)
+        if res is None or res.get("error"):
+            return None
+        return per_job.get(job, []) if res.get("diverged") else res["rows"]
+
     for rid, tasks in per_reading.items():
         for job, t in tasks.items():
-            res = results.get(t.key)
-            if res is None or res.get("error"):
+            rows = rows_of(t, job)
+            if rows is None:
                 continue
-            for row in (per_job.get(job, []) if res.get("diverged") else res["rows"]):
+            later = [rows_of(ts, job) for ts in (seeded or {}).get(rid, {}).get(job, [])]
+            later = [{(r["claim_id"], r["backend"], r["variant"]): r["measured"] for r in rs} for rs in later if rs]
+            for row in rows:
                 c = byid.get(row["claim_id"])
                 if c is None:
                     continue
                 m = row["measured"]
+                key = (row["claim_id"], row["backend"], row["variant"])
+                vals = [m] + [d[key] for d in later if key in d]
+                vs = [judge(c, math.nan if v is None else v) for v in vals]
                 out.append({"reading_id": rid, "claim_id": row["claim_id"], "backend": row["backend"],
-                            "variant": row["variant"], "measured": _fmt(m),
-                            "verdict": judge(c, math.nan if m is None else m), "job": job})
-    return pd.DataFrame(out, columns=["reading_id", "claim_id", "backend", "variant", "measured", "verdict", "job"])
+                            "variant": row["variant"], "measured": _fmt(m), "verdict": ensemble_verdict(vs),
+                            "job": job, "n_seeds": len(vs),
+                            "seed_fraction": sum(v == "reproduced" for v in vs) / len(vs)})
+    return pd.DataFrame(out, columns=["reading_id", "claim_id", "backend", "variant", "measured", "verdict", "job",
+                                      "n_seeds", "seed_fraction"])
 
 
 def best_reading(space: Space, readings, cbr: pd.DataFrame, claims) -> tuple[str, dict]:
-    """(best reading id, {reading id: objective}) on the calibration claims only."""
-    byid = {c.claim_id: c for c in claims}
-    cal = cbr[cbr.claim_id.isin(space.calibration) & (cbr.backend == CAL_PLANT)]
-    obj = {}
-    for r in readings:
-        rows = cal[cal.reading_id == r.rid]
-        if set(rows.claim_id) != set(space.calibration):
-            continue
-        J = 0.0
-        for _, row in rows.iterrows():
-            p = byid[row.claim_id].paper_value
-            m = float(row.measured) if row.measured != "" else math.nan
-            J += ((m - p) / p) ** 2 if math.isfinite(m) else math.inf
-        obj[r.rid] = J
-    if not obj:
-        return "", obj
-    ndev = {r.rid: len(space.deviations(r)) for r in readings}
-    best = min(obj, key=lambda rid: (obj[rid], ndev[rid], rid))
-    return best, obj
+    """(best reading id, {reading id: objective}) on the pre-registered calibration rows only
+    (``space.calibration``, those this sweep measures: a sweep on fewer plants calibrates on their rows;
+    objective and ties: :mod:`paper_repro.sweep.holdout`)."""
+    from paper_repro.sweep.holdout import choose
+
+    here = set(zip(cbr.claim_id, cbr.backend))
+    return choose(space, readings, cbr, claims, [k for k in space.calibration if k in here])
 
 
 def _label(space: Space, reading_items: dict) -> str:
@@ -92,7 +105,11 @@ def _label(space: Space, reading_items: dict) -> str:
     return "+".join(f"{k}={v}" for k, v in sorted(dev.items())) or "literal"
 
 
-def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, claims) -> pd.DataFrame:
+def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, claims, reach=None) -> pd.DataFrame:
+    """``reach``: the measured axis reach (:func:`paper_repro.sweep.reach.measure_reach`; measured here when
+    not given).  ``not_run`` is kept for the callers; the open axes come from the runs themselves."""
+    if reach is None:
+        reach = reach_mod.measure_reach(space, readings, cbr)
     byid = {c.claim_id: c for c in claims}
     robj = {r.rid: r for r in readings}
     proj = {}  # (reading id, job) -> the reading's projection on the job (what was computed)
@@ -103,7 +120,6 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
         return proj[(rid, job)]
 
     lit = space.literal().rid
-    nr = pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"])
     out = []
     for (cid, be), g in cbr.groupby(["claim_id", "backend"], sort=True):
         c = byid[cid]
@@ -114,17 +130,14 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
         runs = g.reading_id.map(lambda rid, job=job: pj(rid, job).rid)  # distinct computations of this claim's job
         rep = g[g.verdict == "reproduced"]
         labels = sorted({_label(space, rmap[rid]) for rid in rep.reading_id})
-        moving = [a for a in space.axes if job in a.jobs and cid in a.claims]
         ran = {(k, v) for rid in g.reading_id.unique() for k, v in rmap[rid].items()}
-        blocked = sorted({f"{a}={o}" for a, o in nr[nr.job == job][["axis", "option"]].itertuples(index=False)
-                          if a in {m.name for m in moving}})
-        blocked += sorted(f"{a.name}={o} (not in design)" for a in moving for o in a.options
-                          if (a.name, o) not in ran and f"{a.name}={o}" not in blocked)
+        blocked = reach_mod.open_axes(space, reach, job, cid, ran)  # measured reach, not the hand lists
+        moved_by = reach_mod.axes_moving(reach, cid, be)
         base = {"claim_id": cid, "backend": be, "literal_verdict": lv.iloc[0] if len(lv) else "not-run",
                 "n_readings": int(runs.nunique()), "n_reproduced": int(runs[g.verdict == "reproduced"].nunique()),
                 "best_verdict": bv.iloc[0] if len(bv) else "not-run", "readings": ";".join(labels),
-                "not_run": ";".join(blocked), "cause": ""}
-        if c.role in ("calibrate", "calibrate-derived"):
+                "not_run": ";".join(blocked), "moved_by": ";".join(moved_by), "cause": ""}
+        if c.role in ("calibrate", "calibrate-derived") and be == CAL_PLANT:
             v = "calibration"
         elif not c.simulable:
             v = "not-simulable"
@@ -134,18 +147,22 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
             v = "reproduced-best"
         elif len(rep):
             v = "reproduced-somewhere"
+        elif (g.verdict == "fragile").any():  # sweep --seeds: no reading reproduces on >= 90 % of its seeds
+            v = "fragile"
+            base["cause"] = "fragile over seeds under " + ";".join(
+                sorted({_label(space, rmap[rid]) for rid in g[g.verdict == "fragile"].reading_id}))
         else:
-            v = "deviates-where-run" if blocked else "deviates-everywhere"
-            base["cause"] = _cause(space, c, g, rmap) + ("" if moving else "; no declared axis moves it")
+            v = "open" if blocked else "deviates-everywhere"
+            base["cause"] = _cause(space, c, g, rmap) + ("" if moved_by else "; no axis moved it one at a time")
         out.append({**base, "robust_verdict": v})
     seen = {r["claim_id"] for r in out}
     for c in claims:  # registered claims no scenario measures (roughness, repeatability, Table 1)
         if c.claim_id not in seen and not c.simulable:
             out.append({"claim_id": c.claim_id, "backend": "none", "literal_verdict": "not-simulable", "n_readings": 0,
                         "n_reproduced": 0, "best_verdict": "not-simulable", "readings": "", "not_run": "",
-                        "cause": c.note, "robust_verdict": "not-simulable"})
+                        "moved_by": "", "cause": c.note, "robust_verdict": "not-simulable"})
     cols = ["claim_id", "backend", "literal_verdict", "n_readings", "n_reproduced", "best_verdict", "robust_verdict",
-            "readings", "not_run", "cause"]
+            "readings", "not_run", "moved_by", "cause"]
     return pd.DataFrame(out, columns=cols)
 
 
@@ -185,7 +202,8 @@ def sensitivity(space: Space, readings, cbr: pd.DataFrame, not_run: list, claims
             run.append(o)
             for row in g.itertuples():
                 key = (row.claim_id, row.backend)
-                if byid[row.claim_id].role == "validate" and key in base and base[key] != row.verdict:
+                validates = byid[row.claim_id].role == "validate" or row.backend != CAL_PLANT
+                if validates and key in base and base[key] != row.verdict:
                     changed.add(f"{row.claim_id}@{row.backend}")
         out.append({"axis": a.name, "options_run": ";".join(run), "options_not_run": ";".join(sorted(set(blocked))),
                     "n_changed": len(changed), "claims_changed": ";".join(sorted(changed))})
