@@ -92,6 +92,9 @@ def draw(seed: int, fraction: float, claims=None, rows=None) -> list[tuple[str, 
     for cid, be in rows:
         fams.setdefault(family(byid[cid]), []).append((cid, be))
     quota = _largest_remainder({f: len(v) for f, v in fams.items()}, round(fraction * len(rows)))
+    # every family of two or more rows calibrates at least one (a family the rounding leaves out could not
+    # move its axes); a one-row family keeps its row for validation
+    quota = {f: max(q, 1) if len(fams[f]) >= 2 else q for f, q in quota.items()}
     rng = np.random.default_rng(int(seed))
     out = []
     for f in sorted(fams):
