@@ -146,7 +146,11 @@ def cross_validate(space, candidates, rows: pd.DataFrame, claims, cal_rows, plan
             test = [k for k in prow if fam[k[0]] == f]
             used = [k for k in cal_rows if k[1] == be and fam.get(k[0]) != f]
             rid, _ = choose(space, cands, g, claims, used)
-            r = next(x for x in cands if x.rid == rid)
+            if not rid:  # no calibration row outside F on this plant: nothing to choose on, the literal reading
+                rid = space.literal().rid
+            r = next((x for x in cands if x.rid == rid), None)
+            if r is None:  # the literal reading did not run every row of F: no held-out verdict for F
+                continue
             rep = sum(sc.get((rid, c, b), 0.0) for c, b in test)
             out.append({"plant": be, "family": f, "n_rows": len(test), "n_cal_used": len(used), "reading_id": rid,
                         "reading": label(space, r), "reproduced": rep, "rate": rep / len(test)})
