@@ -10,6 +10,7 @@ else to ``pkg`` itself.
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -43,8 +44,9 @@ def _skipped_blocks(tree) -> set[int]:
     return out
 
 
+@functools.lru_cache(maxsize=None)
 def imports(path: Path):
-    """[(imported module, lineno, local: inside a function)] of the project imports of one file."""
+    """[(imported module names, lineno, local: inside a function)] of the project imports of one file."""
     tree = ast.parse(path.read_text(), str(path))
     skip = _skipped_blocks(tree)
     local = {id(n) for f in ast.walk(tree) if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef))
