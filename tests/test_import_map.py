@@ -44,7 +44,7 @@ def _skipped_blocks(tree) -> set[int]:
     return out
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def imports(path: Path):
     """[(imported module names, lineno, local: inside a function)] of the project imports of one file."""
     tree = ast.parse(path.read_text(), str(path))
