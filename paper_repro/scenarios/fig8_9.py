@@ -46,7 +46,7 @@ from core.runner import Disturbance, run_closed_loop
 from core.task import GrindingTask
 from paper_repro import figures_paper as fp
 from paper_repro.scenarios.common import Result, RunContext, as_context, joint_home, make_plant, robot_model
-from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob
+from paper_repro.scenarios.suite import SUITE, Outputs, RobotParts, SweepJob, Trace
 from paper_repro.sweep.apply import dob_beta, nftsmc_overrides
 
 FIGURES = ("fig8", "fig9")
@@ -179,7 +179,8 @@ def _robot_home(spec, model):
            windows={"convergence": (0.0, T_DIST), "disturbance": (T_DIST, T_DIST + D_DIST),
                     "peak_error": (T_DIST, T_DIST + D_DIST + 1.0), "run": (0.0, T)},
            events={"disturbance": T_DIST},
-           outputs=Outputs(traces=("fig8_9_{backend}", "fig8_9_{backend}_recovery"), figures=("fig8", "fig9")))
+           outputs=Outputs(traces=("fig8_9_{backend}", Trace("fig8_9_{backend}_recovery", optional=True)),
+                           figures=("fig8", "fig9")))
 def run(backend, part, ctx: RunContext) -> Result:
     r = Result()
     ctx = as_context(ctx)
