@@ -16,6 +16,7 @@ from pathlib import Path
 from core.errors import HfpcError
 from paper_repro import _cli_checks as chk
 from paper_repro._cli_checks import positive_jobs
+from paper_repro.diff import main as _diff
 from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
 from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
 from paper_repro.registry import load_claims
@@ -314,8 +315,6 @@ def main(argv=None) -> int:
     d.add_argument("--sweep", action="store_true", help="compare the sweep tables (claims_by_reading, robust)")
     a = p.parse_args(argv)
     if a.cmd == "diff":
-        from paper_repro.diff import main as _diff
-
         return _diff([a.a, a.b, *(["--csv", a.csv] if a.csv else []), *(["--sweep"] if a.sweep else [])])
     if a.cmd in ("sweep", "profiles"):
         return a.func(a)

@@ -23,6 +23,9 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from paper_repro.registry import load_claims
+from paper_repro.trace_store import metadata
+
 __all__ = ["REGRESSION_TOL", "Change", "diff_rows", "diff_folders", "diff_sweeps", "provenance_of", "table",
            "to_csv", "main"]
 
@@ -56,8 +59,6 @@ def _read(path: Path) -> list[dict]:
 
 
 def _kind_of() -> dict:
-    from paper_repro.registry import load_claims
-
     return {c.claim_id: c.kind for c in load_claims()}
 
 
@@ -112,8 +113,6 @@ def diff_rows(a: list[dict], b: list[dict], keys=("claim_id", "backend", "varian
 
 def provenance_of(folder: Path) -> set[str]:
     """The code versions recorded in a results folder's traces (empty for older results)."""
-    from paper_repro.trace_store import metadata
-
     td = Path(folder) / "traces"
     out = set()
     for p in sorted(td.glob("*.parquet"))[:20]:  # every trace of one run carries the same code version

@@ -19,6 +19,7 @@ import pandas as pd
 
 from core import metrics
 from core.process.profile import PROFILE_METRICS
+from paper_repro.trace_store import read
 
 __all__ = ["Measurement", "evaluate", "METRICS", "COMBINE", "write_trace", "read_trace", "trace_file",
            "TRACE_SUFFIX"]
@@ -270,7 +271,5 @@ def read_trace(path) -> pd.DataFrame:
     import os
 
     if os.fspath(path).endswith(".parquet"):
-        from paper_repro.trace_store import read
-
         return read(path)
     return pd.read_csv(path)

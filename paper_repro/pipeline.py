@@ -227,9 +227,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
             if own:
                 ex.close()
         results.sort(key=lambda r: r["job"])
-        import backends as _backends
-
-        trace_store.delta_pass(tmp / "traces", [b for b in _backends.registered() if b != "reference"])
+        trace_store.delta_pass(tmp / "traces", [b for b in backends.registered() if b != "reference"])
         rows = claim_rows(results, robot=robot)
         results += coverage_errors(results)
         figmod.make_all(tmp, rows)

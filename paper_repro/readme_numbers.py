@@ -11,6 +11,8 @@ import re
 import sys
 from pathlib import Path
 
+from paper_repro.report import headline_counts
+
 __all__ = ["snippet", "blocks", "render_readme", "NAMES"]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,8 +37,6 @@ def snippet(name: str, results: Path = ROOT / "results") -> str:
     """The generated text of block ``name`` from the results folder ``results``."""
     if name != "summary":
         raise KeyError(name)
-    from paper_repro.report import headline_counts
-
     rows = _rows(results)
     hc = headline_counts(rows)
     L = [f"Distinct validation results of the committed run: **{hc['reproduced']} reproduced**, "

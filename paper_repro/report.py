@@ -13,8 +13,21 @@ import numpy as np
 import backends as _b
 from backends.accuracy import report_section
 from paper_repro import calibration, removal_report
+from paper_repro._cli_checks import _module
+from paper_repro.diff import Change, diff_rows, summary_line, to_csv
 from paper_repro.measure import trace_file
 from paper_repro.registry import load_claims
+from paper_repro.report_common import (  # noqa: F401 - re-exported
+    _CAL_ROLES,
+    _VERDICTS,
+    FIGURE_FILES,
+    NO_COUNTERPART,
+    _flag,
+    _num,
+    distinct_rows,
+    headline_counts,
+)
+from paper_repro.report_pages import claims_page, details_page, front_page
 from paper_repro.sweep.reading_section import reading_section  # run --reading: say which reading, under the title
 from paper_repro.sweep.report import sweep_section
 from paper_repro.verdict import judge
@@ -36,75 +49,6 @@ def _csv(rows, cols) -> str:
     w.writeheader()
     w.writerows(rows)
     return buf.getvalue()
-
-
-def _num(s, nd=4):
-    try:
-        v = float(s)
-    except (TypeError, ValueError):
-        return s or ""
-    if math.isinf(v) or math.isnan(v):
-        return str(v)
-    return f"{v:.{nd}g}"
-
-
-_CAL_ROLES = ("calibrate", "calibrate-derived")
-_VERDICTS = ("reproduced", "deviates", "not-simulable")
-
-
-FIGURE_FILES = (
-    ("fig3", "Fig. 3, switching-function curves"),
-    ("fig5", "Fig. 5, activation-function characteristic curve of (61) from the network parameters in use"),
-    ("fig5_impedance_sweep", "impedance step responses over k and b (the text's stiffness/damping statement "
-     "beside Fig. 5; not the paper's Fig. 5)"),
-    ("fig7", "Fig. 7, sliding-surface convergence"),
-    ("fig8", "Fig. 8, joint tracking errors of every controller"),
-    ("fig9", "Fig. 9, joint torques of every controller"),
-    ("fig10", "Fig. 10a-d, force tracking of AIC and AVIC"),
-    ("fig15", "Fig. 15, grinding contact force"),
-    ("fig16_17", "Figs. 16-17, joint angles and tracking errors during grinding"),
-    ("grinding_joint_error", "joint tracking error during grinding: the text cites it as Fig. 18, while the "
-     "paper's Fig. 17 caption is 'Position tracking error performance diagram' and Fig. 18's is "
-     "'Comparative diagram of wheel spoke grinding experiments'"),
-)
-NO_COUNTERPART = (
-    ("Fig. 1", "hybrid force/position control block diagram (a diagram: nothing to simulate)"),
-    ("Fig. 2", "position tracking control flowchart (a diagram)"),
-    ("Fig. 4", "spring-damper contact model (a diagram; the model is eq. (38), used by every plant)"),
-    ("Fig. 6", "recurrent network structure (a diagram; the network is core.force's RNN)"),
-    ("Figs. 11-14", "photographs of the platform, the tool and sensor, the wheel spoke and the teaching "
-     "software (nothing to simulate)"),
-)
-
-
-def distinct_rows(rows) -> list[dict]:
-    """Primary validation rows, with calibration rows and the suite's own sanity checks (``source``
-    starting with ``ours``) left out, and a claim whose 6-DOF rows are
-    identical on every plant (same measured value and verdict, as the analytic-contact runs are
-    by construction) counted once, as backend ``"all 6-DOF"``."""
-    six = set(_b.registered())
-    prim = [r for r in rows if r["variant"] in ("primary", "") and r["role"] not in _CAL_ROLES
-            and not r.get("source", "").lower().startswith("ours")]  # the suite's own sanity checks
-    out, by_claim = [], {}
-    for r in prim:
-        if r["backend"] in six:
-            by_claim.setdefault(r["claim_id"], []).append(r)
-        else:
-            out.append(r)
-    for rs in by_claim.values():
-        if len(rs) > 1 and len({(r["measured"], r["verdict"]) for r in rs}) == 1:
-            out.append({**rs[0], "backend": "all 6-DOF"})
-        else:
-            out.extend(rs)
-    return out
-
-
-def headline_counts(rows) -> dict:
-    """Verdict counts over :func:`distinct_rows` (no calibration rows; identical plants once)."""
-    counts = {v: 0 for v in _VERDICTS}
-    for r in distinct_rows(rows):
-        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
-    return counts
 
 
 CROSS_COLUMNS = ("scenario", "controller", "metric", "variant", "profile", "dt", "reference",
@@ -200,10 +144,6 @@ def _versions() -> dict:
 def changes_since(rows, baseline, ran=None) -> list:
     """``paper_repro.diff`` changes from ``baseline`` (claims rows of the committed run) to ``rows``, over the
     (scenario module, plant) pairs this run ran (``ran``; None: every row)."""
-    from paper_repro._cli_checks import _module
-    from paper_repro.diff import diff_rows
-    from paper_repro.registry import load_claims
-
     if baseline is None:
         return []
     mod = {c.claim_id: _module(c.scenario) for c in load_claims()}
@@ -249,8 +189,6 @@ def write_all(out: Path, rows, results, cal, wall, jobs, baseline=None, baseline
     ran = {tuple(j.split("/")[:2]) for j in secs if not j.startswith("claims/")}
     changes = changes_since(rows, baseline, ran)
     if baseline is not None:
-        from paper_repro.diff import summary_line, to_csv
-
         run["compared_with"] = {"baseline": baseline_name, "line": summary_line(changes, baseline_name, out),
                                 "n_changes": len(changes)}
         _write(out / "CHANGES.csv", to_csv(changes))
@@ -271,8 +209,6 @@ def rewrite(out: Path) -> None:
         run = json.load(f)
     changes = []
     if (out / "CHANGES.csv").is_file():
-        from paper_repro.diff import Change
-
         with open(out / "CHANGES.csv", newline="") as f:
             changes = [Change(**r) for r in csv.DictReader(f)]
     _write_report(out, rows, run, calibration.load(), changes)
@@ -281,8 +217,6 @@ def rewrite(out: Path) -> None:
 def _write_report(out: Path, rows, run, cal, changes) -> None:
     """REPORT.md (one screen of headline, key claims and changes, then the shorter sections), CLAIMS.md (the
     full claim ledger) and DETAILS.md (calibration, Table 1, audit, scenario choices)."""
-    from paper_repro.report_pages import claims_page, details_page, front_page
-
     _write(out / "REPORT.md", _with_sweep(front_page(rows, run, changes, out), out))
     _write(out / "CLAIMS.md", claims_page(rows, run, out))
     _write(out / "DETAILS.md", _with_engine(details_page(rows, run, cal), out))
@@ -330,12 +264,6 @@ def _sweep_section(out: Path) -> str:
     return "\n" + sweep_section(out)
 
 
-def _flag(consistent) -> str:
-    return "n/a" if consistent is None else ("yes" if consistent else "NO")
-
-
 def render(rows, run, cal) -> str:
     """The report's text without a results folder: front page then details (``paper_repro.report_pages``)."""
-    from paper_repro.report_pages import details_page, front_page
-
     return front_page(rows, run, [], None) + "\n" + details_page(rows, run, cal)

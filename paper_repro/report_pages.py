@@ -14,6 +14,11 @@ from pathlib import Path
 
 from paper_repro import removal_report
 from paper_repro.audit import audit
+from paper_repro.diff import table
+from paper_repro.report_common import _CAL_ROLES, FIGURE_FILES, NO_COUNTERPART, _flag, distinct_rows, headline_counts
+from paper_repro.report_common import _num as n
+from paper_repro.robot_task import report_lines
+from paper_repro.scenarios.common import rnn_table
 
 __all__ = ["front_page", "claims_page", "details_page", "trace_link", "key_claims_lines", "KEY_CLAIMS_HOOK"]
 
@@ -25,8 +30,6 @@ CHANGES_SHOWN = 12
 
 
 def _num(s, nd=4):
-    from paper_repro.report import _num as n
-
     return n(s, nd)
 
 
@@ -60,8 +63,6 @@ def key_claims_lines(rows) -> list[str]:
         return list(hook(rows))
     key = [r for r in rows if r.get("source", "").lower().startswith("abstract") and r["variant"] in ("primary", "")
            and r["role"] not in ("calibrate", "calibrate-derived")]
-    from paper_repro.report import distinct_rows
-
     key = [r for r in distinct_rows(key)]
     L = ["| claim | plant | paper | measured | verdict |", "|---|---|---|---|---|"]
     for r in key:
@@ -71,15 +72,10 @@ def key_claims_lines(rows) -> list[str]:
 
 
 def front_page(rows, run, changes, out) -> str:
-    from paper_repro.diff import table
-    from paper_repro.report import _CAL_ROLES, headline_counts
-
     L = ["# Reproduction report: Wei et al. 2026, Sci Rep 16:4190", "",
          f"`python -m paper_repro run --jobs {run['jobs']}`, wall time **{run['wall_seconds']:.1f} s**. Full claim "
          "ledger: [CLAIMS.md](CLAIMS.md); calibration, audit, choices, engines: [DETAILS.md](DETAILS.md).", ""]
     if run.get("robot"):  # a --robot run: which robot, how to read its verdicts (paper_repro/robot_task.py)
-        from paper_repro.robot_task import report_lines
-
         L += report_lines(run)
     hc = headline_counts(rows)
     prim = [r for r in rows if r["variant"] in ("primary", "") and r["role"] not in _CAL_ROLES
@@ -104,8 +100,6 @@ def front_page(rows, run, changes, out) -> str:
     L += [""]
     L += removal_report.report_lines(run.get("removal", []))
     L += ["", "## Figures", ""]
-    from paper_repro.report import FIGURE_FILES, NO_COUNTERPART
-
     for name, what in FIGURE_FILES:
         L.append(f"- [{name}](figures/{name}.png): {what}")
     L += ["", "Paper figures without a simulated counterpart:", ""]
@@ -135,9 +129,6 @@ def claims_page(rows, run, out) -> str:
 
 
 def details_page(rows, run, cal) -> str:
-    from paper_repro.report import _CAL_ROLES, _flag
-    from paper_repro.scenarios.common import rnn_table
-
     L = ["# Details of the run", "", "Back to [REPORT.md](REPORT.md).", ""]
     prim = [r for r in rows if r["variant"] in ("primary", "") and r["role"] not in _CAL_ROLES]
     backs = sorted({r["backend"] for r in prim})

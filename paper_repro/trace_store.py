@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from paper_repro.sweep.code_version import code_version as cv
+
 __all__ = ["as_stored", "write", "read", "metadata", "delta_pass", "code_version", "provenance"]
 
 PREFIX = "hfpc."
@@ -35,8 +37,6 @@ PREFIX = "hfpc."
 @functools.lru_cache(maxsize=1)
 def code_version() -> str:
     """The sweep's code version (hash of the sources the numbers depend on), computed once per process."""
-    from paper_repro.sweep.engine import code_version as cv
-
     return cv()
 
 

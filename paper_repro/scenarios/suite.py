@@ -107,7 +107,7 @@ class RobotParts:
 
 # what a scenario promises to write (traces with their storage stride, figures, tables, report sections):
 # one definition, in paper_repro.manifest, which checks a results folder against it before the swap
-from paper_repro.manifest import Outputs, Trace  # noqa: E402
+from paper_repro.scenarios.outputs import Outputs, Trace  # noqa: E402
 
 
 def _windows(name, w) -> Mapping:

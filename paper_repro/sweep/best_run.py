@@ -29,6 +29,7 @@ import numpy as np
 
 from core.errors import HfpcError
 from paper_repro import calibration, report, scenarios
+from paper_repro.measure import read_trace
 from paper_repro.pipeline import plan, run_all
 from paper_repro.sweep import engine
 from paper_repro.sweep.reading_section import reading_section
@@ -169,8 +170,6 @@ def share_traces(traces: Path, literal: Path) -> list[str]:
     name in the literal run's ``literal`` folder (the 6-DOF runs of a reading that moves only the 1-DOF
     plant, e.g.), and list them in ``traces/SHARED.json``; their claim rows read the same numbers from
     the literal trace.  A trace with a wall-clock column (latency) is always kept.  Returns the names."""
-    from paper_repro.measure import read_trace
-
     shared = []
     for f in sorted(Path(traces).glob("*.parquet")):
         g = Path(literal) / f.name

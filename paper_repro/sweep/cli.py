@@ -4,7 +4,8 @@ from __future__ import annotations
 import sys
 
 from core.errors import HfpcError
-from paper_repro._cli_checks import CliError
+from paper_repro._cli_checks import REPO_RESULTS, CliError
+from paper_repro.diff import diff_sweeps, summary_line, table
 
 __all__ = ["add_parser", "main"]
 
@@ -48,8 +49,6 @@ def _baseline_copy(a):
     import shutil
     import tempfile
     from pathlib import Path
-
-    from paper_repro._cli_checks import REPO_RESULTS, CliError
 
     src = Path(a.baseline) if a.baseline else REPO_RESULTS
     src = src / "sweep" if (src / "sweep").is_dir() else src
@@ -98,8 +97,6 @@ def main(a) -> int:
         return 2
     if base is not None:
         import shutil
-
-        from paper_repro.diff import diff_sweeps, summary_line, table
 
         changes = diff_sweeps(base[0], a.out)
         shutil.rmtree(base[0], ignore_errors=True)

@@ -22,7 +22,6 @@ are rounded to 10 significant digits, so the last digits can differ from ``resul
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -34,11 +33,13 @@ from pathlib import Path
 from backends.reference.force1d import ForcePlant1D, run_force_1d
 from core.errors import SimulationDiverged
 from paper_repro import calibration, scenarios
+from paper_repro.manifest import stride_of
 from paper_repro.measure import evaluate
 from paper_repro.scenarios import fig8_9, fig10
 from paper_repro.scenarios.common import RunContext, force_controller
-from paper_repro.sweep.executor import ROOT
+from paper_repro.sweep.code_version import code_version
 from paper_repro.sweep.space import Reading, Space, digest
+from paper_repro.trace_store import as_stored
 
 __all__ = ["job_parts", "jobs_for", "code_version", "run_task", "job_ctx", "Task", "plan_tasks", "compute", "warm"]
 
@@ -79,24 +80,6 @@ def jobs_for(backends, with_literal_only=True) -> list[str]:
     return out
 
 
-#: what the measured numbers depend on (the verdict side, claims.csv and the report code, is not cached)
-_CODE = ("core", "backends", "paper_repro/scenarios", "paper_repro/measure.py", "paper_repro/calibration.py",
-         "paper_repro/data/calibration.json", "paper_repro/sweep/apply.py", "paper_repro/sweep/laws.py",
-         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py", "paper_repro/removal.py")
-
-
-def code_version(root: Path = ROOT) -> str:
-    """Hash of the source files the measured numbers depend on (tests excluded)."""
-    h = hashlib.sha256()
-    files = []
-    for name in _CODE:
-        p = root / name
-        files += sorted(x for x in p.rglob("*.py") if "tests" not in x.relative_to(root).parts) if p.is_dir() else [p]
-    for p in files:
-        h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")
-    return h.hexdigest()[:12]
-
-
 @dataclass(frozen=True)
 class Task:
     job: str
@@ -120,9 +103,6 @@ def job_ctx(mod: str, be: str, part, reading: Reading, cal: dict, full_run: bool
 def run_task(job: str, items: tuple, cal: dict, robot=None) -> dict:
     """Compute one job under one (projected) reading; returns metric rows (no traces).
     ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's context."""
-    from paper_repro.manifest import stride_of
-    from paper_repro.trace_store import as_stored
-
     t0 = time.perf_counter()
     mod, be, part = job_parts()[job]
     try:
