@@ -55,7 +55,7 @@ def test_the_spec_validates_what_it_carries():
         SweepJob("reference", cost=0.0)
     with pytest.raises(InvalidParameter, match="home"):
         RobotParts(home=None)
-    with pytest.raises(InvalidParameter, match="outputs"):
+    with pytest.raises(InvalidParameter, match="name"):
         Outputs(traces=("",))
     with pytest.raises(InvalidParameter, match="figures"):
         Suite().add(figures={"fig3": "not a function"}, jobs=ok["jobs"], claims=(), cost=1.0)
