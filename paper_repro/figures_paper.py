@@ -141,8 +141,8 @@ def fig9(c):
 def fig10(c):
     import matplotlib.pyplot as plt  # pyplot only when drawing: the scenarios (workers) import this module
 
-    if all(c.trace(f"fig10{case}_inverse_step") is None for case in "abcd"):
-        return None  # Fig. 10 did not run (a subset run): no blank figure
+    if all(c.trace(f"fig10{case}_inverse_step") is None for case in "abcd") and not c.plants("fig10a"):
+        return None  # Fig. 10 did not run (a subset run): no blank figure; a --robot run has the press only
     T_EV, T = c.spec.event("event"), c.spec.window("run")[1]
     fig = plt.figure(figsize=(15, 15), constrained_layout=True)
     gs = fig.add_gridspec(4, 2, height_ratios=(3, 1, 3, 1))
