@@ -13,7 +13,8 @@ __all__ = ["code_version"]
 #: what the measured numbers depend on (the verdict side, claims.csv and the report code, is not cached)
 _CODE = ("core", "backends", "paper_repro/scenarios", "paper_repro/measure.py", "paper_repro/calibration.py",
          "paper_repro/data/calibration.json", "paper_repro/sweep/apply.py", "paper_repro/sweep/laws.py",
-         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py", "paper_repro/removal.py")
+         "paper_repro/sweep/engine.py", "paper_repro/robot_task.py", "paper_repro/removal.py", "paper_repro/seeds.py",
+         "paper_repro/windows.py")
 
 
 def code_version(root: Path = ROOT) -> str:

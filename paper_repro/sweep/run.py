@@ -31,6 +31,7 @@ from paper_repro import calibration
 from paper_repro.robot_plan import preflight, sweep_jobs
 from paper_repro.robot_task import label_frame, sweep_note  # --robot: name the robot, label "other-robot:"
 from paper_repro.sweep import engine, verdicts
+from paper_repro.sweep import reach as reach_mod
 from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
 from paper_repro.sweep.report import sweep_section
 from paper_repro.sweep.space import (
@@ -44,6 +45,7 @@ from paper_repro.sweep.space import (
     oat,
     random_design,
 )
+from paper_repro.sweep.sweep_files import heldout_files
 
 __all__ = ["design_readings", "run_sweep", "preregistration", "PLANTS"]
 
@@ -52,9 +54,12 @@ DESIGNS = ("default", "oat", "factorial", "random")
 
 
 def preregistration() -> dict:
+    from paper_repro import prereg  # the tolerance columns of claims.csv (issue 19 item 4)
+
     return {"space_toml": {"path": "paper_repro/space.toml", "blob": blob_hash(SPACE_FILE), "dirty": dirty(SPACE_FILE)},
             "calibration_set": {"path": "paper_repro/sweep/calibration_set.toml", "blob": blob_hash(CALSET_FILE),
-                                "dirty": dirty(CALSET_FILE)}}
+                                "dirty": dirty(CALSET_FILE)},
+            "tolerances": prereg.state()}
 
 
 def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0) -> list[tuple[str, object]]:
@@ -82,22 +87,46 @@ def design_readings(space, design: str, axes=None, n: int = 20, seed: int = 0) -
     return out
 
 
-def _prune(space, best: str, readings, objective: dict, cache, cal, claims):
+def _prune(space, best: str, readings, objective: dict, cache, cal, claims, jobs=(engine.CAL_JOB,)):
     """The best reading with every axis reverted to its literal option where that does not raise the
-    calibration objective (one 1-DOF run per tried axis).  Calibration cannot choose an axis that does
-    not move the calibration claims, so such an axis must not ride along at a tie-broken value."""
+    calibration objective on the calibration rows measured on ``jobs`` (the sweep passes every job a
+    calibration row is measured on; a job the reverted axis cannot move is a cache hit).  Calibration
+    cannot choose an axis that does not move its rows, so such an axis must not ride along at a
+    tie-broken value."""
+    from paper_repro.sweep.holdout import objective as cal_objective
+
+    def j_of(r):
+        per, nr = engine.plan_tasks(space, [r], list(jobs))
+        if nr:
+            return None
+        res, _ = engine.compute(list(per[r.rid].values()), cache, SerialExecutor(), cal, False)
+        rows = verdicts.claims_by_reading(per, res, claims)
+        here = set(zip(rows.claim_id, rows.backend))
+        return cal_objective(rows, claims, [k for k in space.calibration if k in here]).get(r.rid, float("inf"))
+
     cur = next(r for r in readings if r.rid == best)
-    j_cur = objective[best]
+    j_cur = j_of(cur)
     for axis in sorted(space.deviations(cur)):
         cand = cur.replace(**{axis: space.axis(axis).literal})
-        per, nr = engine.plan_tasks(space, [cand], [engine.CAL_JOB])
-        if nr:
-            continue
-        res, _ = engine.compute(list(per[cand.rid].values()), cache, SerialExecutor(), cal, False)
-        _, obj = verdicts.best_reading(space, [cand], verdicts.claims_by_reading(per, res, claims), claims)
-        if obj.get(cand.rid, float("inf")) <= j_cur + 1e-12:
-            cur, j_cur = cand, obj[cand.rid]
+        j = j_of(cand)
+        if j is not None and j_cur is not None and j <= j_cur + 1e-12:
+            cur, j_cur = cand, j
     return cur
+
+
+def _drop_blocked(space, readings, tagged, per_reading):
+    """Readings that run on none of the jobs their options change (an [[incompatible]] pair or a declared-not-run
+    option on every such job) are left out of the computed readings: they stay in not_run.csv with the reason,
+    and their rows would only repeat the literal reading's on the jobs they do not change."""
+    keep = set()
+    for r in readings:
+        dev = space.deviations(r)
+        jobs = {j for a in dev for j in space.axis(a).jobs}
+        if not dev or jobs & set(per_reading.get(r.rid, {})):
+            keep.add(r.rid)
+        else:
+            per_reading.pop(r.rid, None)
+    return [r for r in readings if r.rid in keep], [(t, r) for t, r in tagged if r.rid in keep]
 
 
 def _inside_results(out: Path) -> bool:
@@ -107,16 +136,22 @@ def _inside_results(out: Path) -> bool:
 
 
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
-              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None) -> dict:
+              executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None,
+              optuna_readings=0, optuna_seconds=0.0, seeds: int = 1) -> dict:
     t_start = time.perf_counter()
     out = Path(out)
     for p in plants:
         if p not in PLANTS:
             raise InvalidParameter("backend", p, "one of " + ", ".join(PLANTS))
+    from paper_repro.seeds import SeedSet
+
+    SeedSet(seeds)  # --seeds: an integer >= 1 (InvalidParameter otherwise)
     pre = preregistration()
-    if _inside_results(out) and not exploratory and (pre["space_toml"]["dirty"] or pre["calibration_set"]["dirty"]):
+    if _inside_results(out) and not exploratory and any(v["dirty"] for v in pre.values()):
         raise InvalidParameter("out", str(out), "a folder outside results/ while space.toml or calibration_set.toml "
-                               "has uncommitted changes (commit them first: pre-registration), or --exploratory")
+                               "has uncommitted changes, or the tolerance columns of claims.csv differ from "
+                               "sweep/tolerances_prereg.csv (python -m paper_repro.prereg) (commit them first: "
+                               "pre-registration), or --exploratory")
     space = load_space()
     tagged = design_readings(space, design, axes, n, seed)
     readings = [r for _, r in tagged]
@@ -126,42 +161,63 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         job_list, skipped = sweep_jobs(job_list, engine.JOB_PARTS)
         robot = preflight(robot, {engine.JOB_PARTS[j][0] for j in job_list})
     per_reading, not_run = engine.plan_tasks(space, readings, job_list)
+    readings, tagged = _drop_blocked(space, readings, tagged, per_reading)
     cal = calibration.load()
     version = engine.code_version()
     cache = out / "sweep" / "cache" / (version if robot is None else f"{version}-{robot.key()}")
+    seeded = engine.seed_tasks(per_reading, int(seeds))  # sweep --seeds N: seeds 1..N-1 of the stochastic jobs
     tasks = [t for d in per_reading.values() for t in d.values()]
+    tasks += [t for d in seeded.values() for ts in d.values() for t in ts]
     todo = [t for t in {t.key: t for t in tasks}.values() if not engine._cache_path(cache, t).exists()]
     t0 = time.perf_counter()
     if todo:
         engine.warm(sorted({t.job for t in todo}))
     t_warm = time.perf_counter() - t0
-    ex = make_executor(executor if todo else "serial", jobs, None if not todo else scheduler)  # all cached: no cluster
+    busy = bool(todo) or (optuna_readings > 0 and optuna_seconds > 0)  # the study runs new readings
+    ex = make_executor(executor if busy else "serial", jobs, scheduler if busy else None)  # all cached: no cluster
     try:
         t0 = time.perf_counter()
         results, stats = engine.compute(tasks, cache, ex, cal, progress, robot)
         t_compute = time.perf_counter() - t0
+        found = None
+        if optuna_readings > 0 and optuna_seconds > 0:  # the interaction search, same executor and cache
+            from paper_repro.sweep import search
+
+            found = search.search(space, job_list, cache, ex, cal, verdicts.load_registry(), optuna_readings,
+                                  optuna_seconds, seed, robot)
+            for r in found["readings"]:
+                if r.rid not in per_reading:
+                    tagged.append(("optuna", r))
+                    readings.append(r)
+            per_reading.update({k: v for k, v in found["per_reading"].items()})
+            results.update(found["results"])
+            stats["errors"] += found["errors"]
         n_workers = ex.workers
     finally:
         ex.close()
     claims = verdicts.load_registry()
-    cbr = verdicts.claims_by_reading(per_reading, results, claims)
+    cbr = verdicts.claims_by_reading(per_reading, results, claims, seeded)
     best, objective = verdicts.best_reading(space, readings, cbr, claims)
     t0 = time.perf_counter()
-    pruned = _prune(space, best, readings, objective, cache, cal, claims) if best else None
+    cal_jobs = sorted(set(cbr[[k in set(space.calibration) for k in zip(cbr.claim_id, cbr.backend)]].job))
+    pruned = _prune(space, best, readings, objective, cache, cal, claims, cal_jobs) if best else None
     if pruned is not None and pruned.rid != best:  # run the pruned best reading on every job
         tagged.append(("best", pruned))
         readings.append(pruned)
         per2, nr2 = engine.plan_tasks(space, [pruned], job_list)
         per_reading.update(per2)
         not_run += nr2
-        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()], cache, SerialExecutor(), cal, False,
-                                   robot)
+        seeded.update(engine.seed_tasks(per2, int(seeds)))
+        res2, st2 = engine.compute([t for t in per2[pruned.rid].values()]
+                                   + [t for ts in seeded.get(pruned.rid, {}).values() for t in ts], cache,
+                                   SerialExecutor(), cal, False, robot)
         results.update(res2)
         stats["errors"] += st2["errors"]
-        cbr = verdicts.claims_by_reading(per_reading, results, claims)
+        cbr = verdicts.claims_by_reading(per_reading, results, claims, seeded)
         best, objective = verdicts.best_reading(space, readings, cbr, claims)
     t_prune = time.perf_counter() - t0
-    rob = verdicts.robust(space, readings, cbr, best, not_run, claims)
+    reach = reach_mod.measure_reach(space, readings, cbr)
+    rob = verdicts.robust(space, readings, cbr, best, not_run, claims, reach)
     sens = verdicts.sensitivity(space, readings, cbr, not_run, claims)
     d = out / "sweep"
     d.mkdir(parents=True, exist_ok=True)
@@ -178,9 +234,19 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     _csv(label_frame(cbr, robot), d / "claims_by_reading.csv")
     _csv(label_frame(rob, robot), d / "robust.csv")
     _csv(label_frame(sens, robot), d / "sensitivity.csv")
-    _csv(pd.DataFrame(not_run, columns=["reading_id", "job", "axis", "option", "reason"]), d / "not_run.csv")
+    from paper_repro.sweep.coverage import uncovered_pairs
+
+    pairs = uncovered_pairs(space, per_reading)  # two-way coverage: every option pair ran or is listed
+    _csv(pd.DataFrame(not_run + pairs, columns=["reading_id", "job", "axis", "option", "reason"]), d / "not_run.csv")
     verdicts.heatmap(cbr, rob, readings, d / "heatmap.png")
-    meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "plants": list(plants),
+    _csv(reach, d / "reach.csv")
+    _csv(reach_mod.hand_list_check(space, reach), d / "reach_vs_space_toml.csv")
+    design_of = {r.rid: tag for tag, r in tagged}
+    t0 = time.perf_counter()
+    held = heldout_files(space, readings, design_of, cbr, claims, reach, d, objective, found)
+    t_holdout = time.perf_counter() - t0
+    meta = {"design": design, "axes": list(axes or []), "n": n, "seed": seed, "seeds": int(seeds),
+            "plants": list(plants),
             "jobs_requested": jobs, "workers": n_workers, "executor": ex.name, "scheduler": scheduler or "",
             "exploratory": bool(exploratory), "preregistration": pre, "code_version": version,
             "n_readings": len(readings), "literal": space.literal().rid, "best": best,
@@ -188,7 +254,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
                 next(r for r in readings if r.rid == best)) if best else {},
             "tasks": stats["tasks"], "cached": stats["cached"], "computed": stats["computed"],
             "errors": stats["errors"], "worker_pids": stats["pids"], "seconds_warm": t_warm,
-            "seconds_compute": t_compute, "seconds_prune": t_prune, "seconds_total": time.perf_counter() - t_start,
+            "seconds_compute": t_compute, "seconds_prune": t_prune,
+            "seconds_holdout": t_holdout, **held, "seconds_total": time.perf_counter() - t_start,
             "declared_not_run_axes": [a.name for a in space.axes if not a.implemented],
             "robot": None if robot is None else robot.as_dict(), "skipped_on_robot": [list(x) for x in skipped]}
     history = []  # every invocation on this folder (a resumed sweep keeps the first run's timings)
@@ -199,6 +266,13 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
             history = []
     meta["history"] = history + [{k: meta[k] for k in ("design", "n_readings", "tasks", "cached", "computed",
                                                        "workers", "seconds_total", "code_version")}]
+    _write_json(d / "meta.json", meta)
+    t0 = time.perf_counter()
+    from paper_repro.sweep import curves, keyclaims
+
+    curves.write_curves(d, claims)
+    keyclaims.write(d, d / "keyclaims.md", out if (out / "claims.csv").is_file() else ROOT / "results")
+    meta["seconds_curves_keyclaims"] = time.perf_counter() - t0
     _write_json(d / "meta.json", meta)
 
     text = sweep_section(out)
