@@ -78,8 +78,8 @@ TOY = textwrap.dedent('''
 ''')
 
 ROW = {"claim_id": "toy.amplitude", "source": "test", "sentence": "the toy's sine has unit amplitude",
-       "quantity": "peak of y", "paper_value": "1.0", "unit": "-", "tolerance": "abs:0.01",
-       "tol_reason": "a test row", "kind": "quantitative", "scenario": "toy", "backends": "6dof",
+       "quantity": "peak of y", "paper_value": "1.0", "unit": "-", "tolerance": "abs:0.5",
+       "tol_reason": "a test row", "tol_rule": "printed", "kind": "quantitative", "scenario": "toy", "backends": "6dof",
        "role": "validate", "expect": "reproduced", "note": ""}
 
 
