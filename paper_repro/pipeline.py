@@ -256,9 +256,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         results += [{**r, "job": ("seeds", f"{r['job'][0]}/{r['job'][1]}/{r['job'][2]}", f"seed {r['draw'].index}")}
                     for r in seed_results if r["error"]]  # a failing seed fails the run
         results.sort(key=lambda r: r["job"])
-        import backends as _backends
-
-        trace_store.delta_pass(tmp / "traces", [b for b in _backends.registered() if b != "reference"])
+        trace_store.delta_pass(tmp / "traces", [b for b in backends.registered() if b != "reference"])
         rows = ensemble.apply(claim_rows(results, robot=robot), results, [r for r in seed_results if not r["error"]])
         (tmp / "seeds.csv").write_text(report._csv(ensemble.seed_table(results, seed_results), ensemble.SEED_COLUMNS))
         results += coverage_errors(results)

@@ -32,13 +32,14 @@ from backends.reference.force1d import ForcePlant1D, run_force_1d
 from core._io import write_json
 from core.errors import SimulationDiverged
 from paper_repro import calibration, scenarios
+from paper_repro.manifest import stride_of
 from paper_repro.measure import evaluate
 from paper_repro.scenarios import fig8_9, fig10
 from paper_repro.scenarios.common import RunContext, force_controller
-from paper_repro.sweep.cache import code_version as _cache_key
 from paper_repro.sweep.cache import read_entry
-from paper_repro.sweep.executor import ROOT
+from paper_repro.sweep.code_version import code_version
 from paper_repro.sweep.space import Reading, Space, digest
+from paper_repro.trace_store import as_stored
 
 __all__ = ["job_parts", "jobs_for", "code_version", "run_task", "job_ctx", "Task", "plan_tasks", "seed_tasks",
            "compute", "warm"]
@@ -80,11 +81,6 @@ def jobs_for(backends, with_literal_only=True) -> list[str]:
     return out
 
 
-def code_version(root: Path | None = None) -> str:
-    """The cache key: the content of every input a job can read (``paper_repro.sweep.cache``)."""
-    return _cache_key(ROOT if root is None else root)
-
-
 @dataclass(frozen=True)
 class Task:
     job: str
@@ -123,9 +119,6 @@ def run_task(job: str, items: tuple, cal: dict, robot=None, seed: int = 0) -> di
     """Compute one job under one (projected) reading; returns metric rows (no traces).
     ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's context;
     ``seed``: the index into the declared seed set (paper_repro.seeds) the run draws from."""
-    from paper_repro.manifest import stride_of
-    from paper_repro.trace_store import as_stored
-
     t0 = time.perf_counter()
     mod, be, part = job_parts()[job]
     try:
