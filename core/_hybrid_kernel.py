@@ -3,9 +3,10 @@
 One control step = :func:`measure` (model terms, task frame, force-loop inputs)
 -> a force law's compiled step (x_c) -> :func:`command` (composite pose, IK,
 joint references) -> a joint law's compiled step (torque) -> checks.
-:func:`hybrid_step` fuses them for the built-in laws (one numba call, cached);
-:class:`core.hybrid.HybridController` calls the stages one by one from Python for
-any other ``ForceLaw`` / ``JointLaw`` (measured by ``python -m core.bench``).
+:func:`fused_step` fuses them for a registered force law (:mod:`core.force.registry`) and a
+built-in joint law: one numba call, the law's own specialised copy of :func:`_hybrid_template`
+(cached on disk); :class:`core.hybrid.HybridController` calls the stages one by one from Python
+for any other ``ForceLaw`` / ``JointLaw`` (measured by ``python -m core.bench``).
 """
 from __future__ import annotations
 
@@ -16,29 +17,28 @@ from numba import njit
 
 from core._linalg import cholesky_inplace, cholesky_solve, log3
 from core._rbd import B_J, B_J_K, B_M, B_NLE, B_PTOOL, B_PTOOL_K, B_RTOOL_K, kin_packed, terms_packed
-from core.force.controllers import aic_step, avic_step, basic_step
+from core.force.registry import LawEntry, specialise
 from core.layout import Layout, field, field2
 from core.position._kernels import W_TAU, W_TAU_PREV, controller_step
 from core.position.joint_law import pid_step, smc_step
 from core.task import GrindingTask, _frame_eval, _path_eval
 
-#: force / joint laws fused into :func:`hybrid_step` (their index is the law id)
-FUSED_FORCE_LAWS = ("basic", "aic", "avic")
-FL_BASIC, FL_AIC, FL_AVIC = range(3)
+#: joint laws fused into the hybrid step (their index is the law id; the force law is the
+#: specialised copy's own compiled step, see :func:`fused_step`)
 FUSED_JOINT_LAWS = ("nftsmc", "smc", "pid")
 JL_NFTSMC, JL_SMC, JL_PID = range(3)
 
 #: hybrid state ``HS``: scalar header (compile-time offsets), then the per-step vectors
 HYBRID = Layout("hybrid_state", [
     ("t_prev", 1), ("first", 1), ("xc_prev", 1), ("f_n", 1), ("f_d", 1), ("x_m", 1), ("xd_m", 1), ("x_c", 1),
-    ("lam", 1), ("tau_f", 1), ("dt", 1), ("status", 1), ("d_path", 1), ("force_law", 1), ("joint_law", 1),
+    ("lam", 1), ("tau_f", 1), ("dt", 1), ("status", 1), ("d_path", 1), ("joint_law", 1),
     ("joint_code", 1),
     ("q_d", "n"), ("qd_d", "n"), ("qdd_d", "n"), ("err", 6), ("A", (6, 6)), ("y", 6), ("L", (6, 6)),
     ("pp", 3), ("vp", 3), ("ap", 3), ("vc", 6), ("dq", "n"), ("nrm", 3), ("Rdes", (3, 3))])
 (H_TPREV, H_FIRST, H_XCPREV, H_FN, H_FD, H_XM, H_XDM, H_XC, H_LAM, H_TAUF, H_DT, H_STATUS,
- H_DPATH, H_FLAW, H_JLAW, H_JCODE) = HYBRID.offsets(
+ H_DPATH, H_JLAW, H_JCODE) = HYBRID.offsets(
     "t_prev", "first", "xc_prev", "f_n", "f_d", "x_m", "xd_m", "x_c", "lam", "tau_f", "dt", "status", "d_path",
-    "force_law", "joint_law", "joint_code")
+    "joint_law", "joint_code")
 (I_QD, I_QDD, I_QDDD, I_ERR, I_A, I_Y, I_L, I_PP, I_VP, I_AP, I_VC, I_DQ, I_NRM, I_RDES) = HYBRID.indices(
     "q_d", "qd_d", "qdd_d", "err", "A", "y", "L", "pp", "vp", "ap", "vc", "dq", "nrm", "Rdes")
 #: the packed task ``TK`` (:meth:`core.task.GrindingTask.packed`)
@@ -219,16 +219,6 @@ def torque_finite(W, n):
 
 
 @njit(cache=True)
-def force_dispatch(law, FB, f_n, x_m, xd_m, f_d):
-    """The built-in force laws fused into the hybrid kernel (index in FUSED_FORCE_LAWS)."""
-    if law == FL_BASIC:
-        return basic_step(FB, f_n, x_m, xd_m, f_d)
-    if law == FL_AIC:
-        return aic_step(FB, f_n, x_m, xd_m, f_d)
-    return avic_step(FB, f_n, x_m, xd_m, f_d)
-
-
-@njit(cache=True)
 def joint_dispatch(law, W, C, q, qd, q_d, qd_d, qdd_d, M, nle, dt, code):
     """The built-in joint laws fused into the hybrid kernel (index in FUSED_JOINT_LAWS)."""
     if law == JL_NFTSMC:
@@ -238,15 +228,19 @@ def joint_dispatch(law, W, C, q, qd, q_d, qd_d, qdd_d, M, nle, dt, code):
     return pid_step(W, C, q, qd, q_d, qd_d, qdd_d, M, nle, dt, code)
 
 
-@njit(cache=True)
-def hybrid_step(t, q, qd, wrench, MD, B, TK, HS, OFF, FB, W, C):
-    """One fused control step (built-in laws: ids in ``HS[H_FLAW]``, ``HS[H_JLAW]``, option ``HS[H_JCODE]``).
+#: in each specialised copy of :func:`_hybrid_template`, the force law's compiled step
+_FORCE_STEP = None
+
+
+def _hybrid_template(t, q, qd, wrench, MD, B, TK, HS, OFF, FB, W, C):
+    """One fused control step: the force law ``_FORCE_STEP`` (this copy's), the built-in joint law of id
+    ``HS[H_JLAW]`` with option ``HS[H_JCODE]``.
 
     The torque is left in ``W[n + W_TAU]``.  Returns a status code (0 = ok).
     """
     n = q.shape[0]
     measure(t, q, qd, wrench, MD, B, TK, HS, OFF)
-    x_c = force_dispatch(int(HS[H_FLAW]), FB, HS[H_FN], HS[H_XM], HS[H_XDM], HS[H_FD])
+    x_c = _FORCE_STEP(FB, HS[H_FN], HS[H_XM], HS[H_XDM], HS[H_FD])
     if x_c != x_c:
         return 1
     dt_obs = command(t, q, x_c, MD, B, TK, HS, OFF, W)
@@ -259,3 +253,8 @@ def hybrid_step(t, q, qd, wrench, MD, B, TK, HS, OFF, FB, W, C):
     if not torque_finite(W, n):
         return 3
     return 0
+
+
+def fused_step(law: LawEntry):
+    """The fused hybrid step of the registered force law ``law`` (its own compiled copy, cached)."""
+    return specialise(_hybrid_template, law)

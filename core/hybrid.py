@@ -20,7 +20,7 @@ Default reading (``mode="admittance"``, docs/RECONSTRUCTION.md §2, the
 The task (path, surface, force schedule) is described in :mod:`core.task`.
 The force law is any :class:`core.force.law.ForceLaw`, the joint law any
 :class:`core.position.joint_law.JointLaw`.  With the built-in laws the whole step
-runs in one cached numba kernel (:func:`core._hybrid_kernel.hybrid_step`, model
+runs in one cached numba kernel (:func:`core._hybrid_kernel.fused_step`, model
 terms included through :mod:`core._rbd`); with any other law the compiled stages
 and the laws' compiled steps are called one after the other from Python
 (same arithmetic, about 2-3 us more per step: ``python -m core.bench``).
@@ -37,7 +37,6 @@ import numpy as np
 
 from core import _hybrid_kernel as K
 from core._hybrid_kernel import (  # noqa: F401  (re-exported: layouts and helpers of the hybrid step)
-    FUSED_FORCE_LAWS,
     FUSED_JOINT_LAWS,
     H_DT,
     H_FD,
@@ -60,6 +59,7 @@ from core._rbd import bind as bind_rbd
 from core._validate import as_float
 from core.errors import InvalidParameter, InvalidShape, SimulationDiverged
 from core.force.law import H_BD, H_KD, H_KH, H_TH, H_XD, check_law
+from core.force.registry import entry_of
 from core.layout import stack_offsets
 from core.model import RobotModel
 from core.params import DOBParams
@@ -158,13 +158,13 @@ class HybridController:
         self.last_tau = law.tau
         self.last_xi_hat = law.xi_hat
         self._last_q = np.zeros(n)
-        # fused (one cached kernel) when both laws are built in, else the staged composition
-        fk = getattr(force_controller, "kind", None)
-        fused = (type(force_controller).compiled_step is getattr(K, f"{fk}_step", None)
-                 and law.kind in FUSED_JOINT_LAWS and type(law).compiled_step is _FUSED_JOINT.get(law.kind))
+        # fused (one cached kernel) for a registered force law and a built-in joint law, else staged
+        entry = entry_of(force_controller)
+        fused = (entry is not None and law.kind in FUSED_JOINT_LAWS
+                 and type(law).compiled_step is _FUSED_JOINT.get(law.kind))
         self.fused = bool(fused)
-        self._law_ids = (FUSED_FORCE_LAWS.index(fk) if fused else -1, FUSED_JOINT_LAWS.index(law.kind) if fused else -1,
-                         law.code)
+        self._fused_step = K.fused_step(entry) if fused else None
+        self._law_ids = (FUSED_JOINT_LAWS.index(law.kind) if fused else -1, law.code)
 
     # ------------------------------------------------------------ protocol
     def reset(self, t: float, q, qd) -> None:
@@ -178,7 +178,7 @@ class HybridController:
         self._HS[H_TAUF] = self.qdd_filter_tau
         self._HS[H_DT] = self.dt
         self._HS[H_TPREV] = float(t)
-        self._HS[K.H_FLAW], self._HS[K.H_JLAW], self._HS[K.H_JCODE] = self._law_ids
+        self._HS[K.H_JLAW], self._HS[K.H_JCODE] = self._law_ids
         self.joint_law.reset(qd)  # xi_hat(0) = 0
         p, _ = self.model.fk(q)
         J = self.model.jacobian(q)
@@ -194,8 +194,8 @@ class HybridController:
         if self.mode == "joint_literal":
             return self._literal(t, q, qd, wrench, out)
         if self.fused:
-            st = K.hybrid_step(float(t), q, qd, wrench, self._MD, self._B, self._TK, self._HS, self._OFF,
-                               self.force_controller.buffer, self._W, self._C)
+            st = self._fused_step(float(t), q, qd, wrench, self._MD, self._B, self._TK, self._HS, self._OFF,
+                                  self.force_controller.buffer, self._W, self._C)
         else:
             st = self._staged(float(t), q, qd, wrench)
         if st:
@@ -204,7 +204,7 @@ class HybridController:
         return out
 
     def _staged(self, t, q, qd, wrench) -> int:
-        """The same step as :func:`core._hybrid_kernel.hybrid_step`, stage by stage (any laws)."""
+        """The same step as the fused one (:func:`core._hybrid_kernel.fused_step`), stage by stage (any laws)."""
         HS = self._HS
         K.measure(t, q, qd, wrench, self._MD, self._B, self._TK, HS, self._OFF)
         x_c = type(self.force_controller).compiled_step(self.force_controller.buffer, HS[K.H_FN], HS[K.H_XM],

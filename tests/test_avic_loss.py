@@ -8,16 +8,17 @@ import pytest
 
 import backends
 from backends.reference.force1d import COLUMNS, ForcePlant1D, SensorModel, run_force_1d
-from backends.reference.force1d_kernel import LAW_CODES, law_of
+from backends.reference.force1d_kernel import law_of, loop_kernel
 from core.errors import InvalidParameter
-from core.force.avic_dampmap import AVICDampingMap, DampingMapParams
-from core.force.avic_lookahead import AVICLookahead, LookaheadParams
-from core.force.avic_refmodel import AVICRefModel, RefModelParams
-from core.force.avic_rtrl import AVICRTRL, sensitivity_step
 from core.force.contact import Plane
 from core.force.controllers import LAWS, AVICController, make_force_controller
 from core.force.impedance import semi_implicit_step
 from core.force.params import ContactParams, EstimatorParams, RNNParams
+from core.force.registry import entry
+from core.force.variants.dampmap import AVICDampingMap, DampingMapParams
+from core.force.variants.lookahead import AVICLookahead, LookaheadParams
+from core.force.variants.refmodel import AVICRefModel, RefModelParams
+from core.force.variants.rtrl import AVICRTRL, sensitivity_step
 from core.hybrid import GrindingTask, HybridController
 from core.model import RobotModel
 from core.params import DOBParams, NFTSMCParams
@@ -39,9 +40,11 @@ def test_registered_in_laws_and_in_the_compiled_loop():
     for kind in KINDS:
         assert LAWS[kind] is CLASSES[kind] and CLASSES[kind].kind == kind
         ctrl = make_force_controller(kind, DT)
-        code, buf, _ = law_of(ctrl)
-        assert code == LAW_CODES[type(ctrl).compiled_step] and buf is ctrl.buffer
-    assert len(set(LAW_CODES.values())) == len(LAW_CODES)  # one code per compiled step
+        loop, buf, _ = law_of(ctrl)
+        assert loop is loop_kernel(entry(kind)) and buf is ctrl.buffer
+        assert entry(kind).step is type(ctrl).compiled_step
+    loops = {law_of(make_force_controller(k, DT))[0] for k in KINDS}
+    assert len(loops) == len(KINDS)  # one compiled loop per law
 
 
 def test_lookahead_with_tau_zero_is_bitwise_avic(scen):
@@ -54,10 +57,10 @@ def test_lookahead_with_tau_zero_is_bitwise_avic(scen):
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_compiled_law_equals_readable_twin(scen, kind):
-    from core.force.avic_loss_reference import ReferenceAVICLoss
+    from core.force.variants.loss_twin import LossLawTwin
 
     df_k = scen.run(controller=make_force_controller(kind, DT, estimator=scen.estimator))
-    df_r = scen.run(controller=ReferenceAVICLoss(kind, DT, estimator=scen.estimator))
+    df_r = scen.run(controller=LossLawTwin(kind, DT, estimator=scen.estimator))
     for col in COLUMNS:
         a, b = df_k[col].to_numpy(), df_r[col].to_numpy()
         scale = max(1.0, float(np.max(np.abs(b))))

@@ -4,11 +4,11 @@ from __future__ import annotations
 import pytest
 
 from core.errors import InvalidParameter
-from core.force.avic_dampmap import AVICDampingMap
-from core.force.avic_lookahead import AVICLookahead
-from core.force.avic_refmodel import AVICRefModel
-from core.force.avic_rtrl import AVICRTRL
 from core.force.controllers import AVICController
+from core.force.variants.dampmap import AVICDampingMap
+from core.force.variants.lookahead import AVICLookahead
+from core.force.variants.refmodel import AVICRefModel
+from core.force.variants.rtrl import AVICRTRL
 from paper_repro import calibration
 from paper_repro.sweep.apply import TS_PAPER, force_setup
 from paper_repro.sweep.space import load_space

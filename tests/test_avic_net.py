@@ -1,4 +1,4 @@
-"""AVIC network variants (core/force/avic_net.py): compiled step vs readable torch twin, independent checks."""
+"""AVIC network variants (core/force/variants/net.py): compiled step vs readable torch twin, independent checks."""
 from __future__ import annotations
 
 import math
@@ -10,11 +10,16 @@ from numba import njit
 from numba.core import types
 
 from backends.reference.force1d import COLUMNS, EnvironmentEvent, ForcePlant1D, run_force_1d
-from backends.reference.force1d_kernel import LAW_CODES, law_of
+from backends.reference.force1d_kernel import law_of
 from core.errors import InvalidParameter
 from core.force import avic_net as A
-from core.force.avic_net import AVICNetController, AVICNetParams, avic_net_step
-from core.force.avic_net_pieces import (
+from core.force.controllers import ImpedanceParams, make_force_controller
+from core.force.law import ForceLaw
+from core.force.params import ContactParams, EstimatorParams, RNNParams
+from core.force.registry import entry_of
+from core.force.rnn_kernels import R_THOFF, THETA, rnn_config
+from core.force.variants.net import AVICNetController, AVICNetParams, avic_net_step
+from core.force.variants.net_pieces import (
     cauchy_grad,
     cauchy_hidden,
     gauss_amplitude_grad,
@@ -22,10 +27,6 @@ from core.force.avic_net_pieces import (
     rising_grad,
     rising_hidden,
 )
-from core.force.controllers import ImpedanceParams, make_force_controller
-from core.force.law import ForceLaw
-from core.force.params import ContactParams, EstimatorParams, RNNParams
-from core.force.rnn_kernels import R_THOFF, THETA, rnn_config
 
 DT = 2e-4
 EST = EstimatorParams(k_e0=4000.0, x_e0=0.052)  # the calibrated inverse case of Fig. 10 (1-DOF)
@@ -60,14 +61,14 @@ def test_compiled_step_equals_torch_twin(variant, rng):
     at eta = 2 /s (weights move by 0.04-0.12) accumulate to at most 6.3e-14 relative on K_d, B_d and
     9e-16 on the weights (measured once over these variants).
     """
-    from core.force.avic_net_reference import ReferenceAVICNet
+    from core.force.variants.net_twin import NetVariantTwin
 
     act, inp, out = variant
     learn_rbf = act != "gauss_amplitude" or A.N_IN[inp] == 1
     rnn = _rnn(inp, learn_rbf=learn_rbf)
     net = AVICNetParams(act, inp, out)
     ker = AVICNetController(DT, estimator=EST, rnn=rnn, net=net)
-    ref = ReferenceAVICNet(DT, estimator=EST, rnn=rnn, net=net)
+    ref = NetVariantTwin(DT, estimator=EST, rnn=rnn, net=net)
     x0 = 0.0545
     ker.reset(x0, 0.0)
     ref.reset(x0, 0.0)
@@ -212,16 +213,17 @@ def test_each_variant_is_its_own_compiled_function_with_only_its_pieces():
 @pytest.mark.parametrize("variant", OAT, ids=["/".join(v) for v in OAT])
 def test_compiled_1dof_loop_runs_the_registered_variants_bitwise(variant):
     fc = _law(variant)
-    assert law_of(fc) is not None and type(fc).compiled_step in LAW_CODES
+    assert law_of(fc) is not None and entry_of(fc).step is type(fc).compiled_step
     frames = [run_force_1d(_law(variant), PLANT, 15.0, 0.3, DT, compiled=c) for c in (True, False)]
     assert list(frames[0].columns) == list(COLUMNS) and frames[0].equals(frames[1])
     assert frames[0].f_e.max() > 10.0
 
 
-def test_unregistered_combination_runs_through_the_readable_loop():
+def test_any_combination_registers_itself_and_runs_in_the_compiled_loop():
     fc = _law(CROSS[0])
-    assert law_of(fc) is None
-    assert np.all(np.isfinite(_loop(fc, T=0.1).to_numpy()))
+    assert entry_of(fc).cls is type(fc) and law_of(fc) is not None  # registered when its class was built
+    frames = [run_force_1d(_law(CROSS[0]), PLANT, 15.0, 0.1, DT, compiled=c) for c in (True, False)]
+    assert frames[0].equals(frames[1]) and np.all(np.isfinite(frames[0].to_numpy()))
 
 
 def test_registry_and_protocol():

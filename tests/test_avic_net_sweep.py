@@ -4,8 +4,8 @@ from __future__ import annotations
 import pytest
 
 from core.errors import InvalidParameter
-from core.force.avic_net import AVICNetController
 from core.force.controllers import AVICController
+from core.force.variants.net import AVICNetController
 from paper_repro import calibration
 from paper_repro.sweep.apply import TS_PAPER, force_setup
 from paper_repro.sweep.space import load_space

@@ -12,7 +12,8 @@ from backends.reference.force1d import (
     run_force_1d,
 )
 from core.errors import InvalidParameter, SimulationDiverged
-from core.force.controllers import ReferenceForceController, make_force_controller
+from core.force.controllers import make_force_controller
+from core.force.paper.twin import PaperLawTwin
 from core.force.params import ContactParams
 
 CASES = [
@@ -42,7 +43,7 @@ def test_compiled_loop_is_bitwise_the_python_loop(case):
 def test_other_controllers_take_the_python_loop():
     dt = 1e-3
     plant = ForcePlant1D(contact=ContactParams(k_e=3500.0, b_e=0.0, x_e=0.055))
-    a = run_force_1d(ReferenceForceController("aic", dt), plant, 15.0, 0.2, dt)
+    a = run_force_1d(PaperLawTwin("aic", dt), plant, 15.0, 0.2, dt)
     b = run_force_1d(make_force_controller("aic", dt), plant, 15.0, 0.2, dt)
     assert np.max(np.abs(a.to_numpy() - b.to_numpy())) < 1e-9  # the twin controllers agree (test_force_controllers)
 

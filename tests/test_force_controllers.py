@@ -20,9 +20,9 @@ from core.force.controllers import (
     AICController,
     AVICController,
     BasicImpedanceController,
-    ReferenceForceController,
     make_force_controller,
 )
+from core.force.paper.twin import PaperLawTwin
 from core.force.params import ContactParams, ImpedanceParams
 from core.metrics import steady_state_error
 from paper_repro.scenarios.fig10_1d import fig10_scenario
@@ -57,7 +57,7 @@ def test_aic_and_avic_reach_fd_on_scenario_a(scen_a_runs):
 def test_kernel_trace_equals_readable_reference(kind):
     sc = fig10_scenario("b", t_event=0.15, ramp=0.1, T=0.35)
     df_k = sc.run(controller=make_force_controller(kind, DT, estimator=sc.estimator))
-    df_r = sc.run(controller=ReferenceForceController(kind, DT, estimator=sc.estimator))
+    df_r = sc.run(controller=PaperLawTwin(kind, DT, estimator=sc.estimator))
     for col in COLUMNS:
         a, b = df_k[col].to_numpy(), df_r[col].to_numpy()
         scale = max(1.0, float(np.max(np.abs(b))))

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from backends.reference.force1d_kernel import SERVO, law_of, ramp_array, run_loop
+from backends.reference.force1d_kernel import SERVO, law_of, ramp_array
 from core._validate import as_float, check_force_setpoint, check_int, check_range
 from core.errors import InvalidParameter, SimulationDiverged
 from core.force.contact import contact_force_scalar
@@ -275,7 +275,7 @@ def _schedule(v0: float, changes: tuple, n: int, dt: float) -> np.ndarray:
 
 
 def _run_compiled(law, controller, plant, f_d_schedule, fd_fun, n, dt, noise) -> pd.DataFrame:
-    code, cbuf, sidx = law
+    loop, cbuf, sidx = law
     c = plant.contact
     env = np.stack([_schedule(c.k_e, plant._k_e, n, dt), _schedule(c.b_e, plant._b_e, n, dt),
                     _schedule(c.x_e, plant._x_e, n, dt)])
@@ -295,7 +295,7 @@ def _run_compiled(law, controller, plant, f_d_schedule, fd_fun, n, dt, noise) ->
     x, v = float(plant.x0), float(plant.v0)
     controller.reset(x, v)
     sens = plant.sensor
-    st, k, x, v = run_loop(code, controller.buffer, sidx, out, env, fd, noise, float(sens.resolution),
+    st, k, x, v = loop(controller.buffer, sidx, out, env, fd, noise, float(sens.resolution),
                            int(sens.delay_steps), np.zeros(n), servo, x, v, bool(plant.clamp), dt)
     if st == 1:
         raise SimulationDiverged(f"{getattr(controller, 'kind', 'force')} force controller: non-finite command",

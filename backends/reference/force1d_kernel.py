@@ -5,12 +5,11 @@ in ``tests/test_force1d_kernel.py``): environment (precomputed schedules, events
 included), contact (38), sensor (noise drawn up front from the seeded generator,
 resolution, delay), the force law's compiled step, the log row, servo, divergence check.
 
-The force law enters through :func:`_law_step` (compile-time dispatch on a law code, one
-branch per built-in law's compiled step) and :func:`law_of` (controller -> law code, kernel
-buffer, signal indices from the common force-law header ``core.force.law.HEADER``).
-Passing the law's dispatcher as an argument would defeat numba's on-disk cache (a
-dispatcher argument is typed by identity, so every process recompiles), hence the static
-dispatch; a user-defined law runs through the readable loop.
+The force law enters as the loop's own compiled step: :func:`law_of` gives, for a registered
+law (:mod:`core.force.registry`), the specialised copy of :func:`_loop_template` that calls that
+law's compiled step directly (no law code, no dispatch; cached on disk by numba, one cache entry
+per law), its kernel buffer and the signal indices of the common header
+``core.force.law.HEADER``.  An unregistered law runs through the readable loop.
 """
 from __future__ import annotations
 
@@ -19,17 +18,12 @@ import math
 import numpy as np
 from numba import njit
 
-from core.force.avic_dampmap import avic_dampmap_step
-from core.force.avic_lookahead import avic_lookahead_step
-from core.force.avic_net import STEPS as NET_STEPS
-from core.force.avic_refmodel import avic_refmodel_step
-from core.force.avic_rtrl import avic_rtrl_step
 from core.force.contact import contact_force_scalar
-from core.force.controllers import aic_step, avic_step, basic_step
 from core.force.law import H_BD, H_BH, H_CONTACT, H_E, H_EF, H_KD, H_KH, H_MD, H_TH, H_XD
+from core.force.registry import entry_of, specialise
 from core.layout import Layout
 
-__all__ = ["ROW", "SIG", "SERVO", "law_of", "run_loop", "ramp_array"]
+__all__ = ["ROW", "SIG", "SERVO", "law_of", "loop_kernel", "ramp_array"]
 
 #: the columns of one log row (force1d.COLUMNS, in order)
 ROW = Layout("force1d_row", [(c, 1) for c in (
@@ -48,64 +42,22 @@ SERVO = Layout("force1d_servo", [("kind", 1), ("phi", (2, 2)), ("gam", (2, 2))])
 SV_KIND, SV_PHI, SV_GAM = (SERVO.offset(c) for c in SERVO.names)
 SV_SIZE = SERVO.bind().size
 
-#: law codes of the built-in force laws (core.force.controllers), one compiled step each
-LAW_CODES = {basic_step: 0, aic_step: 1, avic_step: 2,
-             avic_lookahead_step: 3, avic_rtrl_step: 4, avic_refmodel_step: 5, avic_dampmap_step: 6}
-#: the AVIC network variants of the one-axis-at-a-time readings (core/force/avic_net.py); other
-#: combinations of (activation, net_input, outputs) run through the readable loop (bitwise the same)
-_GA, _CA, _RI = (NET_STEPS[f"{a}/dF/absolute"] for a in ("gauss_amplitude", "cauchy", "rising"))
-_EED, _KB = (NET_STEPS[f"gauss_centre/{i}/absolute"] for i in ("e_edot", "Kd_Bd"))
-_INC, _DMP = (NET_STEPS[f"gauss_centre/dF/{o}"] for o in ("increments", "damping_only"))
-LAW_CODES.update({_GA: 7, _CA: 8, _RI: 9, _EED: 10, _KB: 11, _INC: 12, _DMP: 13})
+_SIG_IDX = np.array([H_XD, H_KD, H_BD, H_KH, H_TH, H_BH, H_E, H_EF, H_MD, H_CONTACT], dtype=np.int64)
 
 
-def _compiled_step(controller):
-    for cls in type(controller).__mro__:
-        if "compiled_step" in vars(cls):
-            return vars(cls)["compiled_step"]
-    return None
+def loop_kernel(law):
+    """The compiled loop of the registered law entry ``law`` (its own copy of :func:`_loop_template`)."""
+    return specialise(_loop_template, law)
 
 
 def law_of(controller):
-    """(law code, kernel buffer, signal indices) of a built-in kernel-backed force law, else None
+    """(compiled loop, kernel buffer, signal indices) of a registered kernel-backed force law, else None
     (any other law runs through the readable loop)."""
     buf = getattr(controller, "buffer", None)
-    step = _compiled_step(controller)
-    if not (isinstance(buf, np.ndarray) and buf.dtype == np.float64 and buf.ndim == 1 and step in LAW_CODES):
+    law = entry_of(controller)
+    if law is None or not (isinstance(buf, np.ndarray) and buf.dtype == np.float64 and buf.ndim == 1):
         return None
-    idx = np.array([H_XD, H_KD, H_BD, H_KH, H_TH, H_BH, H_E, H_EF, H_MD, H_CONTACT], dtype=np.int64)
-    return LAW_CODES[step], buf, idx
-
-
-@njit(cache=True, inline="always")
-def _law_step(law, buf, f_meas, x_m, xd_m, f_d):
-    if law == 0:
-        return basic_step(buf, f_meas, x_m, xd_m, f_d)
-    if law == 1:
-        return aic_step(buf, f_meas, x_m, xd_m, f_d)
-    if law == 3:
-        return avic_lookahead_step(buf, f_meas, x_m, xd_m, f_d)
-    if law == 4:
-        return avic_rtrl_step(buf, f_meas, x_m, xd_m, f_d)
-    if law == 5:
-        return avic_refmodel_step(buf, f_meas, x_m, xd_m, f_d)
-    if law == 6:
-        return avic_dampmap_step(buf, f_meas, x_m, xd_m, f_d)
-    if law == 7:
-        return _GA(buf, f_meas, x_m, xd_m, f_d)
-    if law == 8:
-        return _CA(buf, f_meas, x_m, xd_m, f_d)
-    if law == 9:
-        return _RI(buf, f_meas, x_m, xd_m, f_d)
-    if law == 10:
-        return _EED(buf, f_meas, x_m, xd_m, f_d)
-    if law == 11:
-        return _KB(buf, f_meas, x_m, xd_m, f_d)
-    if law == 12:
-        return _INC(buf, f_meas, x_m, xd_m, f_d)
-    if law == 13:
-        return _DMP(buf, f_meas, x_m, xd_m, f_d)
-    return avic_step(buf, f_meas, x_m, xd_m, f_d)
+    return loop_kernel(law), buf, _SIG_IDX.copy()
 
 
 @njit(cache=True)
@@ -128,8 +80,11 @@ def ramp_array(v0, ch, n, dt, out):
         out[k] = _ramp(v0, ch, k * dt)
 
 
-@njit(cache=True)
-def run_loop(law, cbuf, sidx, out, env, fd, noise, res, delay, fs_hist, servo, x, v, clamp, dt):
+#: in each specialised copy of :func:`_loop_template`, the force law's compiled step
+_FORCE_STEP = None
+
+
+def _loop_template(cbuf, sidx, out, env, fd, noise, res, delay, fs_hist, servo, x, v, clamp, dt):
     """The loop; returns (status, k, x, v): status 0 ok, 1 controller failure, 2 plant divergence at step k."""
     n = out.shape[0]
     ideal = servo[SV_KIND] == 0.0
@@ -150,7 +105,7 @@ def run_loop(law, cbuf, sidx, out, env, fd, noise, res, delay, fs_hist, servo, x
         else:
             fm = fs
         fdk = fd[k]
-        xc = _law_step(law, cbuf, fm, x, v, fdk)
+        xc = _FORCE_STEP(cbuf, fm, x, v, fdk)
         if xc != xc:
             return 1, k, x, v
         row = out[k]

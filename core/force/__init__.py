@@ -48,7 +48,7 @@ __all__ = [
     "BasicImpedanceController",
     "AICController",
     "AVICController",
-    "ReferenceForceController",
+    "PaperLawTwin",
     "make_force_controller",
 ]
 
@@ -58,7 +58,7 @@ def __getattr__(name: str):
     if name == "ImpedanceRNN":
         from core.force.rnn_net import ImpedanceRNN
         return ImpedanceRNN
-    if name == "ReferenceForceController":
-        from core.force.reference import ReferenceForceController
-        return ReferenceForceController
+    if name == "PaperLawTwin":
+        from core.force.paper.twin import PaperLawTwin
+        return PaperLawTwin
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

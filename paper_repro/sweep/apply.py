@@ -22,12 +22,12 @@ avic_start     (``RNNParams.damping_floor``, ``floor_reference``): ``equal_to_ai
                2 zeta sqrt(M_d K_d) = 8 at the start, inactive; ``zeta_floor`` ("closed_loop",
                "absolute"): B_d = 51 > b = 45 at the start
 avic_input     ``RNNParams.n_in`` 1 (dF) or 2 (dF, dF change; e, ed; K_d, B_d); the last two through
-               the AVIC network variant laws (``core.force.avic_net``)
+               the AVIC network variant laws (``core.force.variants.net``)
 avic_loss      the AVIC force law (:data:`AVIC_LOSS_LAWS`): ``one_step`` AVIC itself, ``lookahead_*``
                ``avic_lookahead`` (tau 10 / 20 ms), ``full_gradient`` ``avic_rtrl``,
                ``reference_model`` ``avic_refmodel`` (zeta_m 1, omega_m 30 rad/s)
 activation     the variant law of that first layer (61); ``gauss_centre`` is today's AVIC
-avic_outputs   ``increments`` / ``damping_only``: the variant laws of ``core.force.avic_net``
+avic_outputs   ``increments`` / ``damping_only``: the variant laws of ``core.force.variants.net``
                (today's AVIC for gauss_centre + dF | dF_dFdot + absolute); ``damping_map``: the
                ``avic_dampmap`` law (B_d = B_0 (1 + (1 - exp(-|dF| / 5 N))), K_d by the one-step
                rule at the reading's avic_eta)
@@ -57,12 +57,12 @@ from decimal import Decimal
 
 from backends.reference.force1d import SensorModel, ServoModel
 from core.errors import InvalidParameter
-from core.force.avic_dampmap import DampingMapParams
-from core.force.avic_lookahead import LookaheadParams
-from core.force.avic_net import N_IN, AVICNetParams
-from core.force.avic_refmodel import RefModelParams
 from core.force.controllers import make_force_controller
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
+from core.force.variants.dampmap import DampingMapParams
+from core.force.variants.lookahead import LookaheadParams
+from core.force.variants.net import N_IN, AVICNetParams
+from core.force.variants.refmodel import RefModelParams
 from paper_repro.sweep.space import Reading
 
 __all__ = ["ForceSetup", "force_setup", "fig10_ctx", "fig8_ctx", "nftsmc_overrides", "dob_beta", "TS_PAPER",
@@ -102,7 +102,7 @@ class ForceSetup:
     momentum: float = 0.05
     floor_reference: str = "absolute"
     loss: str = "one_step"      # avic_loss: the AVIC force law (AVIC_LOSS_LAWS)
-    # AVIC network readings (axes activation, avic_input, avic_outputs): core.force.avic_net;
+    # AVIC network readings (axes activation, avic_input, avic_outputs): core.force.variants.net;
     # outputs = damping_map selects the avic_dampmap law instead
     activation: str = "gauss_centre"
     net_input: str = "dF"

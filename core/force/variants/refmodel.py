@@ -25,10 +25,11 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from core.force.avic_common import AVICLossLaw, avic_begin, avic_finish, avic_layout, net_learn
 from core.force.impedance import semi_implicit_step
 from core.force.law import H_DT
 from core.force.params import _float
+from core.force.registry import register
+from core.force.variants.loss_common import AVICLossLaw, avic_begin, avic_finish, avic_layout, net_learn
 
 __all__ = ["RefModelParams", "AVICRefModel", "avic_refmodel_step", "REFMODEL"]
 
@@ -70,6 +71,8 @@ def avic_refmodel_step(buf, f_meas, x_m, xd_m, f_d):
     return avic_finish(buf, contact, bh, kh, th, e_f, x_d, df, e, ed, kd, bd)
 
 
+@register(twin="core.force.variants.loss_twin:LossLawTwin",
+          sweep={"avic_loss": {"reference_model": RefModelParams(zeta_m=1.0, omega_m=30.0)}})
 class AVICRefModel(AVICLossLaw):
     """AVIC with the reference-model loss 1/2 (f - f_m)^2 (``law``: :class:`RefModelParams`)."""
 

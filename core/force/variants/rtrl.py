@@ -30,9 +30,10 @@ import math
 
 from numba import njit
 
-from core.force.avic_common import N_CFG, AVICLossLaw, avic_begin, avic_finish, avic_layout, net_learn
 from core.force.law import H_DT, H_STATUS
+from core.force.registry import register
 from core.force.rnn_kernels import R_MD
+from core.force.variants.loss_common import N_CFG, AVICLossLaw, avic_begin, avic_finish, avic_layout, net_learn
 
 __all__ = ["AVICRTRL", "avic_rtrl_step", "RTRL", "sensitivity_step"]
 
@@ -71,6 +72,7 @@ def avic_rtrl_step(buf, f_meas, x_m, xd_m, f_d):
     return avic_finish(buf, contact, bh, kh, th, e_f, x_d, df, e, ed, kd, bd)
 
 
+@register(twin="core.force.variants.loss_twin:LossLawTwin", sweep={"avic_loss": {"full_gradient": None}})
 class AVICRTRL(AVICLossLaw):
     """AVIC with the full real-time recurrent gradient through the impedance model (39)-(40)."""
 

@@ -1,5 +1,5 @@
-"""Readable (numpy + torch) twin of the AVIC loss readings (:mod:`core.force.avic_lookahead`,
-:mod:`core.force.avic_rtrl`, :mod:`core.force.avic_refmodel`, :mod:`core.force.avic_dampmap`).
+"""Readable (numpy + torch) twin of the AVIC loss readings (:mod:`core.force.variants.lookahead`,
+:mod:`core.force.variants.rtrl`, :mod:`core.force.variants.refmodel`, :mod:`core.force.variants.dampmap`).
 
 Imports torch (through :mod:`core.force.rnn_net`); the compiled laws do not.  The network's
 weight gradient is torch autograd of the surrogate ``delta_K K_d + delta_B B_d`` (clip masks
@@ -15,19 +15,19 @@ import numpy as np
 import torch
 
 from core.errors import InvalidParameter, SimulationDiverged
-from core.force.avic_dampmap import DampingMapParams
-from core.force.avic_lookahead import LookaheadParams
-from core.force.avic_refmodel import RefModelParams
-from core.force.controllers import _ForceControllerBase
 from core.force.estimator import EstimatorState, adaptive_reference, estimator_update
 from core.force.impedance import ImpedanceState, semi_implicit_step
+from core.force.paper.common import ForceControllerBase
+from core.force.paper.twin import ReadableSignals
 from core.force.params import RNNParams
-from core.force.reference import ReadableSignals
 from core.force.rnn_init import RNNState
 from core.force.rnn_kernels import floor_zeta, step_rates, theta_slices
 from core.force.rnn_net import ImpedanceRNN, _floor
+from core.force.variants.dampmap import DampingMapParams
+from core.force.variants.lookahead import LookaheadParams
+from core.force.variants.refmodel import RefModelParams
 
-__all__ = ["ReferenceAVICLoss", "filter_sensitivities"]
+__all__ = ["LossLawTwin", "filter_sensitivities"]
 
 _PARAMS = {"avic_lookahead": LookaheadParams, "avic_rtrl": None, "avic_refmodel": RefModelParams,
            "avic_dampmap": DampingMapParams}
@@ -50,7 +50,7 @@ def filter_sensitivities(s: tuple, e: float, ed: float, df: float, m: float, b: 
     return ske + dt * skv1, skv1, sbe + dt * sbv1, sbv1
 
 
-class ReferenceAVICLoss(ReadableSignals, _ForceControllerBase):
+class LossLawTwin(ReadableSignals, ForceControllerBase):
     """Readable version of an AVIC loss reading ``kind`` (a key of ``_PARAMS``); same protocol and signals."""
 
     def __init__(self, kind: str, dt: float, estimator=None, rnn: RNNParams | None = None, learn: bool = True,

@@ -22,9 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from core.force.avic_common import N_CFG, AVICLossLaw, avic_begin, avic_finish, avic_layout, net_learn
 from core.force.params import _float
+from core.force.registry import register
 from core.force.rnn_kernels import R_BMAX, R_BMIN, R_SIZE, damping_floor
+from core.force.variants.loss_common import N_CFG, AVICLossLaw, avic_begin, avic_finish, avic_layout, net_learn
 
 __all__ = ["DampingMapParams", "AVICDampingMap", "avic_dampmap_step", "DAMPMAP", "damping_map"]
 
@@ -70,6 +71,8 @@ def avic_dampmap_step(buf, f_meas, x_m, xd_m, f_d):
     return avic_finish(buf, contact, bh, kh, th, e_f, x_d, df, e, ed, kd, bd)
 
 
+@register(twin="core.force.variants.loss_twin:LossLawTwin",
+          sweep={"avic_outputs": {"damping_map": DampingMapParams(B_0=None, rise=1.0, F_s=5.0)}})
 class AVICDampingMap(AVICLossLaw):
     """AVIC with B_d from a designed map of |dF| and K_d learnt (``law``: :class:`DampingMapParams`)."""
 

@@ -4,7 +4,7 @@ Each variant is the AVIC law (estimator (57), reference (47), network (61)-(62) 
 by the one-step rule, impedance step (40)) with one reading changed:
 
 * ``activation`` (61): ``gauss_centre`` (today's kernel), ``gauss_amplitude``, ``cauchy``,
-  ``rising`` (forms in :mod:`core.force.avic_net_pieces`);
+  ``rising`` (forms in :mod:`core.force.variants.net_pieces`);
 * ``net_input``: ``dF`` (n_in = 1), ``dF_dFdot`` (dF and its change), ``e_edot`` (the
   impedance offset and its rate, in the force units of the basis: ``x = (K_d0 e, B_d0 ed)``),
   ``Kd_Bd`` (the current K_d, B_d, as relative changes: ``x = s (K_d / K_d0 - 1, B_d / B_d0 - 1)``
@@ -37,16 +37,6 @@ from numba import njit
 
 from core._validate import as_float, check_positive
 from core.errors import InvalidParameter
-from core.force.avic_net_pieces import (
-    ACTIVATIONS,
-    HIDDEN_NUMPY,
-    cauchy_grad,
-    cauchy_hidden,
-    gauss_amplitude_grad,
-    gauss_amplitude_hidden,
-    rising_grad,
-    rising_hidden,
-)
 from core.force.impedance import semi_implicit_step
 from core.force.law import (
     H_BD,
@@ -60,6 +50,7 @@ from core.force.law import (
     force_layout,
 )
 from core.force.params import EstimatorParams, RNNParams
+from core.force.registry import register
 from core.force.rnn_init import RNNState, init_theta, initial_state_z
 from core.force.rnn_kernels import (
     R_BMAX,
@@ -87,6 +78,16 @@ from core.force.rnn_kernels import (
     rnn_update,
     theta_slices,
     work_size,
+)
+from core.force.variants.net_pieces import (
+    ACTIVATIONS,
+    HIDDEN_NUMPY,
+    cauchy_grad,
+    cauchy_hidden,
+    gauss_amplitude_grad,
+    gauss_amplitude_hidden,
+    rising_grad,
+    rising_hidden,
 )
 
 __all__ = ["AVICNetParams", "AVICNetController", "avic_net_step", "avic_net_layout", "init_variant_theta",
@@ -303,6 +304,7 @@ def init_variant_theta(p: RNNParams, activation: str, outputs: str) -> np.ndarra
 
 
 # ----------------------------------------------------------------------------- Python side
+@register(twin="core.force.variants.net_twin:NetVariantTwin")
 class AVICNetController(KernelForceLaw):
     """An AVIC variant (``net``: :class:`AVICNetParams`) as a force law; ``AVICNetController(dt, ...)``
     returns an instance of the variant's own class (its own layout and compiled step)."""
@@ -388,6 +390,7 @@ def _law_class(activation: str, net_input: str, outputs: str):
     """The variant's own KernelForceLaw subclass (kind, layout, compiled step)."""
     step = avic_net_step(activation, net_input, outputs)
     name = "AVICNet_" + "_".join((activation, net_input, outputs))
-    return type(name, (AVICNetController,), {"kind": f"avic_net/{activation}/{net_input}/{outputs}",
+    cls = type(name, (AVICNetController,), {"kind": f"avic_net/{activation}/{net_input}/{outputs}",
                                             "layout": avic_net_layout(activation, net_input, outputs),
                                             "compiled_step": step, "__module__": __name__})
+    return register(cls, twin="core.force.variants.net_twin:NetVariantTwin")

@@ -1,7 +1,7 @@
 """Shared pieces of the AVIC loss readings (issue 8): one layout recipe, two compiled helpers, one base class.
 
-The four readings (:mod:`core.force.avic_lookahead`, :mod:`core.force.avic_rtrl`,
-:mod:`core.force.avic_refmodel`, :mod:`core.force.avic_dampmap`) are separate force laws,
+The four readings (:mod:`core.force.variants.lookahead`, :mod:`core.force.variants.rtrl`,
+:mod:`core.force.variants.refmodel`, :mod:`core.force.variants.dampmap`) are separate force laws,
 each with its own compiled step; they share AVIC's estimator (55)-(57), reference (47),
 network (60)-(62) and impedance step (40) and differ only in the *error signals*
 ``(delta_K, delta_B)`` the network learns from (or, for the damping map, in where B_d
@@ -24,9 +24,9 @@ from __future__ import annotations
 from numba import njit
 
 from core.errors import InvalidParameter
-from core.force.controllers import AVICController
 from core.force.impedance import semi_implicit_step
 from core.force.law import H_DFPREV, H_DT, H_STATUS, adaptive_begin, commit, force_layout
+from core.force.paper.avic import AVICController
 from core.force.rnn_kernels import (
     OUT_BD,
     OUT_BRAW,

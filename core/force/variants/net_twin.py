@@ -1,9 +1,9 @@
-"""Readable (numpy + torch) twin of the AVIC network variants of :mod:`core.force.avic_net`.
+"""Readable (numpy + torch) twin of the AVIC network variants of :mod:`core.force.variants.net`.
 
 The network is the torch definition :class:`core.force.rnn_net.ImpedanceRNN` with the variant's
 first layer (:class:`VariantRNN`); the gradient is torch autograd; the rest is the readable
 estimator (57), reference (47) and impedance step (40), composed as in
-:class:`core.force.reference.ReferenceForceController`.  Imports torch.
+:class:`core.force.paper.twin.PaperLawTwin`.  Imports torch.
 """
 from __future__ import annotations
 
@@ -13,19 +13,19 @@ import numpy as np
 import torch
 
 from core.errors import SimulationDiverged
-from core.force.avic_net import AVICNetController, AVICNetParams
 from core.force.estimator import EstimatorState, adaptive_reference, estimator_update
 from core.force.impedance import ImpedanceState, semi_implicit_step
+from core.force.paper.twin import ReadableSignals
 from core.force.params import EstimatorParams, RNNParams
-from core.force.reference import ReadableSignals
 from core.force.rnn_kernels import floor_zeta
 from core.force.rnn_net import ImpedanceRNN, _floor, reference_update
+from core.force.variants.net import AVICNetController, AVICNetParams
 
-__all__ = ["VariantRNN", "ReferenceAVICNet"]
+__all__ = ["VariantRNN", "NetVariantTwin"]
 
 
 class VariantRNN(ImpedanceRNN):
-    """:class:`ImpedanceRNN` with the first layer (61) of ``activation`` (see :mod:`core.force.avic_net_pieces`)."""
+    """:class:`ImpedanceRNN` with the first layer (61) of ``activation`` (see :mod:`core.force.variants.net_pieces`)."""
 
     def __init__(self, params: RNNParams, theta: np.ndarray, activation: str) -> None:
         super().__init__(params, theta)
@@ -47,8 +47,8 @@ def _clip(v: float, lim: float) -> float:
     return min(max(v, -lim), lim)
 
 
-class ReferenceAVICNet(ReadableSignals):
-    """Readable version of :class:`core.force.avic_net.AVICNetController`; same protocol and signals."""
+class NetVariantTwin(ReadableSignals):
+    """Readable version of :class:`core.force.variants.net.AVICNetController`; same protocol and signals."""
 
     def __init__(self, dt: float, estimator: EstimatorParams | None = None, rnn: RNNParams | None = None,
                  net: AVICNetParams | None = None, learn: bool = True) -> None:

@@ -9,7 +9,7 @@ plant Jacobian replaced by its sign: ``d(dF + tau dF')/dK_d ~ (1 + tau/dt) d dF/
 
     delta_K = sat((dF + tau dF') e),   delta_B = sat((dF + tau dF') ed)   (saturated at +-delta_max).
 
-Everything else is AVIC (:func:`core.force.controllers.avic_step`); with ``tau = 0`` the law is
+Everything else is AVIC (:func:`core.force.paper.avic.avic_step`); with ``tau = 0`` the law is
 bitwise AVIC (tested).
 """
 from __future__ import annotations
@@ -19,9 +19,10 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from core.force.avic_common import AVICLossLaw, avic_begin, avic_finish, avic_layout, net_learn
 from core.force.law import H_DFPREV, H_DT
 from core.force.params import _float
+from core.force.registry import register
+from core.force.variants.loss_common import AVICLossLaw, avic_begin, avic_finish, avic_layout, net_learn
 
 __all__ = ["LookaheadParams", "AVICLookahead", "avic_lookahead_step", "LOOKAHEAD"]
 
@@ -52,6 +53,9 @@ def avic_lookahead_step(buf, f_meas, x_m, xd_m, f_d):
     return avic_finish(buf, contact, bh, kh, th, e_f, x_d, df, e, ed, kd, bd)
 
 
+@register(twin="core.force.variants.loss_twin:LossLawTwin",
+          sweep={"avic_loss": {"lookahead_10ms": LookaheadParams(tau=0.01),
+                               "lookahead_20ms": LookaheadParams(tau=0.02)}})
 class AVICLookahead(AVICLossLaw):
     """AVIC with the look-ahead loss 1/2 (dF + tau dF')^2 (``law``: :class:`LookaheadParams`)."""
 

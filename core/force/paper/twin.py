@@ -1,4 +1,4 @@
-"""Readable (numpy + torch) twin of the kernel force laws of :mod:`core.force.controllers`.
+"""Readable (numpy + torch) twin of the paper's kernel force laws (:mod:`core.force.paper`: basic, AIC, AVIC).
 
 It imports torch (through :mod:`core.force.rnn_net`); the kernel-backed laws do not.
 """
@@ -7,15 +7,15 @@ from __future__ import annotations
 import math
 
 from core.errors import InvalidParameter, SimulationDiverged
-from core.force.controllers import KINDS, _ForceControllerBase
 from core.force.estimator import EstimatorState, adaptive_reference, estimator_update
 from core.force.impedance import ImpedanceState, semi_implicit_step
+from core.force.paper.common import KINDS, ForceControllerBase
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
 from core.force.rnn_init import RNNState
 from core.force.rnn_kernels import floor_zeta
 from core.force.rnn_net import ImpedanceRNN, rnn_reference_step
 
-__all__ = ["ReferenceForceController"]
+__all__ = ["PaperLawTwin"]
 
 
 class ReadableSignals:
@@ -30,7 +30,7 @@ class ReadableSignals:
                 "in_contact": float(getattr(self, "in_contact", 0.0))}
 
 
-class ReferenceForceController(ReadableSignals, _ForceControllerBase):
+class PaperLawTwin(ReadableSignals, ForceControllerBase):
     """Readable (numpy + torch) version of the kernel controllers; same protocol and signals.
 
     Composes :func:`core.force.estimator.estimator_update`, (47), the torch network with
