@@ -85,7 +85,9 @@ class BackendSpec:
     Plant class itself; ``module`` is the simulator module whose presence makes the
     backend available (``None``: always available); ``extra`` is the hfpc-suite pip
     extra that installs it; ``dist`` is the distribution whose version
-    :func:`versions` reports; ``kwargs`` are default options of :func:`make`.
+    :func:`versions` reports; ``kwargs`` are default options of :func:`make`;
+    ``profiles`` the engine profiles it supports (``backends._profiles``) and ``integrators``
+    its other integrators (both read by ``backends.accuracy``).
     """
 
     name: str
@@ -95,6 +97,8 @@ class BackendSpec:
     dist: str | None = None
     description: str = ""
     kwargs: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    profiles: tuple = ("normalised",)
+    integrators: tuple = ()
 
     def installed(self) -> bool:
         return self.module is None or importlib.util.find_spec(self.module) is not None
@@ -120,7 +124,8 @@ _PLUGINS_LOADED = False
 
 def register(name: str, entry_point: str | Callable[..., Plant], *, module: str | None = None,
              extra: str | None = None, dist: str | None = None, description: str = "",
-             kwargs: dict | None = None, override: bool = False) -> BackendSpec:
+             kwargs: dict | None = None, override: bool = False, profiles: tuple = ("normalised",),
+             integrators: tuple = ()) -> BackendSpec:
     """Add a plant to the registry and return its :class:`BackendSpec`.
 
     ``entry_point``: ``"package.module:PlantClass"`` (imported lazily) or a Plant
@@ -138,9 +143,15 @@ def register(name: str, entry_point: str | Callable[..., Plant], *, module: str 
     for key, val in (("module", module), ("extra", extra), ("dist", dist)):
         if val is not None and (not isinstance(val, str) or not val):
             raise InvalidParameter(key, val, "None or a non-empty str")
+    profiles = tuple(_profiles.check(p) for p in profiles)
+    if "normalised" not in profiles:
+        raise InvalidParameter("profiles", profiles, "a tuple of profiles that includes 'normalised'")
+    if not all(isinstance(i, str) and i for i in integrators):
+        raise InvalidParameter("integrators", integrators, "a tuple of non-empty integrator names")
     if name in _REGISTRY and not override:
         raise InvalidParameter("name", name, "a name not registered yet (or override=True)")
-    s = BackendSpec(name, entry_point, module, extra, dist, str(description), MappingProxyType(dict(kwargs or {})))
+    s = BackendSpec(name, entry_point, module, extra, dist, str(description), MappingProxyType(dict(kwargs or {})),
+                    profiles, tuple(integrators))
     _REGISTRY[name] = s
     return s
 
@@ -224,9 +235,10 @@ def versions(name: str) -> dict:
 
 register("reference", "backends.reference.rigid6:ReferencePlant", dist="pin",
          description="Pinocchio ABA, semi-implicit Euler (embedded default)")
+_ALL = ("normalised", "native", "defaults")
 register("mujoco", "backends.mujoco_plant:MujocoPlant", module="mujoco", extra="mujoco", dist="mujoco",
-         description="MuJoCo")
+         description="MuJoCo", profiles=_ALL, integrators=("implicitfast", "RK4"))
 register("pybullet", "backends.pybullet_plant:PyBulletPlant", module="pybullet", extra="pybullet", dist="pybullet",
-         description="PyBullet")
+         description="PyBullet", profiles=_ALL)
 register("dart", "backends.dart_plant:DartPlant", module="dartpy", extra="dart", dist="dartpy",
-         description="DART (dartpy)")
+         description="DART (dartpy)", profiles=_ALL)

@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 
+from backends._contact import is_plane
 from core.errors import InvalidParameter
 
 __all__ = ["change", "same_plane_point"]
@@ -41,9 +42,7 @@ def change(plant, old, new):
 
 def same_plane_point(old, new) -> np.ndarray:
     """The new plane's point, after checking that it is a plane with the old one's normal."""
-    from backends.base import _is_plane
-
-    if not (_is_plane(new.surface) and _is_plane(old.surface)):
+    if not (is_plane(new.surface) and is_plane(old.surface)):
         raise InvalidParameter("contact", type(new.surface).__name__, "a Plane / InclinedPlane (native contact)")
     n0 = np.asarray(old.surface.normal(old.surface.point), dtype=np.float64)
     n1 = np.asarray(new.surface.normal(new.surface.point), dtype=np.float64)

@@ -40,10 +40,14 @@ from core.errors import InvalidParameter
 Q0 = np.array([0.0, -1.2, 1.4, -1.8, -1.5708, 0.0])
 SAMPLE = 2e-3  # s: every dt of the study divides it
 K_E, B_E, F_PRESS, GAP = 3500.0, 20.0, 20.0, 2e-3
-PROFILES = {"reference": ("normalised",),
-            "mujoco": ("normalised", "normalised+implicitfast", "normalised+RK4", "native", "defaults"),
-            "pybullet": ("normalised", "native", "defaults"), "dart": ("normalised", "native", "defaults")}
-#: "PROFILE+INTEGRATOR" rows: the engine's other integrators (MuJoCo's; DART 6 has one, PyBullet's multibody one)
+
+
+def profiles(engine: str) -> tuple:
+    """The study's rows of ``engine``, from its registration (``backends.register(profiles=, integrators=)``):
+    normalised, "normalised+INTEGRATOR" for the engine's other integrators, then its other profiles."""
+    s = backends.spec(engine)
+    return ("normalised",) + tuple(f"normalised+{i}" for i in s.integrators) + tuple(
+        p for p in s.profiles if p != "normalised")
 
 
 def _options(engine: str, label: str) -> dict:
@@ -115,7 +119,7 @@ def study(engines, dts, T: float, fine: float) -> list[dict]:
     rows = []
     ref = {c: run_case("reference", "normalised", c, fine, T, substeps=1) for c in ("free", "press")}
     for eng in engines:
-        for prof in PROFILES[eng]:
+        for prof in profiles(eng):
             for case in ("free", "press"):
                 run_case(eng, prof, case, dts[0], min(T, 0.05))  # warm-up (compiled kernels, caches): not timed
                 for dt in dts:

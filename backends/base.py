@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import os
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 
 import numpy as np
 
+from backends._contact import Contact, PlantState, is_plane
 from backends._contact_change import change as _contact_change
 from core._fastchecks import all_finite, state_status
 from core._rbd import SerialChainKernel
@@ -59,12 +59,6 @@ def _plant_model(robot, gravity, tool_frame=None) -> RobotModel:
     return RobotModel(path, tool_frame=tool, sensor_frame=sensor, gravity=gravity)
 
 
-def _is_plane(surface) -> bool:
-    """Exactly a core.force.contact Plane / InclinedPlane (by name: importing core.force imports torch)."""
-    t = type(surface)
-    return t.__module__ == "core.force.contact" and t.__name__ in ("Plane", "InclinedPlane")
-
-
 class PlantDivergence(SimulationDiverged):
     """The plant state became non-finite or left its envelope (|qd| > qd_max)."""
 
@@ -80,43 +74,6 @@ class BackendNotInstalled(HfpcError, ImportError):
 
 class UnknownBackend(HfpcError, ValueError):
     """No backend of that name; the message suggests close matches."""
-
-
-@dataclass(frozen=True)
-class PlantState:
-    t: float
-    q: np.ndarray
-    qd: np.ndarray
-
-
-@dataclass(frozen=True)
-class Contact:
-    """Workpiece contact.
-
-    ``surface`` is any object with ``contact_wrench(p, v, k_e, b_e) -> force on the
-    workpiece (3,)`` and ``signed_distance(p) -> penetration (m, > 0 in contact)``
-    (``core.force.contact.Plane``, ``InclinedPlane``, ``SplineSurface``).
-    ``mode='analytic'``: spring-damper (38) computed here, identical on every
-    engine.  ``mode='native'``: the engine's own soft contact with stiffness and
-    damping mapped from ``k_e`` and ``b_e`` (see docs/BACKENDS.md and docs/backends/).
-    """
-
-    surface: object
-    k_e: float = 3500.0
-    b_e: float = 0.0
-    mode: str = "analytic"
-
-    def __post_init__(self) -> None:
-        for name in ("k_e", "b_e"):
-            v = as_float(name, getattr(self, name))
-            if v < 0 or (name == "k_e" and v == 0):
-                raise InvalidParameter(name, v, f"{'k_e > 0' if name == 'k_e' else 'b_e >= 0'}")
-            object.__setattr__(self, name, v)
-        if self.mode not in ("analytic", "native"):
-            raise InvalidParameter("mode", self.mode, "'analytic' or 'native'")
-        for meth in ("contact_wrench", "signed_distance"):
-            if not callable(getattr(self.surface, meth, None)):
-                raise InvalidParameter("surface", self.surface, f"an object with a {meth}() method")
 
 
 class Plant(ABC):
@@ -208,7 +165,7 @@ class Plant(ABC):
         analytic = c is not None and c.mode == "analytic"
         v.analytic[0] = float(analytic)
         v.contact_on[0] = float(c is not None)
-        plane = analytic and _is_plane(c.surface)
+        plane = analytic and is_plane(c.surface)
         v.plane[0] = float(plane)
         if plane:
             v.surf_point[:] = c.surface.point

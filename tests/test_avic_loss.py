@@ -157,23 +157,28 @@ def test_reference_model_is_critically_damped_second_order():
 
 
 def test_laws_plug_into_the_hybrid_controller():
-    """On the 6-DOF press the readings run staged; the look-ahead at tau = 0 is bitwise fused AVIC."""
+    """On the 6-DOF press every registered reading runs fused (its own copy of the hybrid kernel), bitwise
+    equal to the staged composition; the look-ahead at tau = 0 is bitwise fused AVIC."""
     model = RobotModel()
     plane = Plane([0.5, 0.11, 0.20], [0.0, 0.0, -1.0])
     nft, dob = NFTSMCParams(gamma1=6, gamma2=1.3, K1=5, K2=5), DOBParams(Y=20.0)
 
-    def run(fc, T=0.3):
+    def run(fc, T=0.3, staged=False):
         task = GrindingTask.press(plane, [0.5, 0.11, 0.20], f_d=15.0, duration=T)
         ctrl = HybridController(model, task, fc, nft, dob, dt=1e-3)
+        fused = ctrl.fused
+        if staged:
+            ctrl.fused = False  # the same step, stage by stage from Python
         plant = backends.make("reference", dt=1e-3, contact=backends.Contact(plane, k_e=3500.0))
-        return run_closed_loop(plant, ctrl, T, task.initial_configuration(model)), ctrl
+        return run_closed_loop(plant, ctrl, T, task.initial_configuration(model)), fused
 
-    ref, c0 = run(make_force_controller("avic", 1e-3))
-    la, c1 = run(AVICLookahead(1e-3, law=LookaheadParams(tau=0.0)))
-    assert c0.fused and not c1.fused and ref.equals(la)
+    ref, f0 = run(make_force_controller("avic", 1e-3))
+    la, f1 = run(AVICLookahead(1e-3, law=LookaheadParams(tau=0.0)))
+    assert f0 and f1 and ref.equals(la)
     for kind in KINDS:
-        out, ctrl = run(make_force_controller(kind, 1e-3))
-        assert not ctrl.fused and np.all(np.isfinite(out.values)) and out.f_n.max() > 1.0
+        out, fused = run(make_force_controller(kind, 1e-3))
+        staged, _ = run(make_force_controller(kind, 1e-3), staged=True)
+        assert fused and out.equals(staged) and np.all(np.isfinite(out.values)) and out.f_n.max() > 1.0
 
 
 @pytest.mark.parametrize("cls, kw, name", [

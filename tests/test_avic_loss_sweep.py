@@ -37,11 +37,11 @@ def test_avic_loss_option_selects_its_law(loss, cls, tau):
 
 def test_damping_map_option_selects_its_law_and_refuses_other_losses():
     cal = calibration.load()
-    r = SPACE.literal().replace(avic_outputs="damping_map", avic_eta="1e-4")
+    r = SPACE.literal().replace(avic_outputs="damping_map", avic_eta="0.5")
     assert SPACE.not_run(r, "fig10/force1d") == []
     setup = force_setup(r, cal)
     ctrl = setup("avic", TS_PAPER, setup.conv)
-    assert type(ctrl) is AVICDampingMap and ctrl.rnn.eta * TS_PAPER == pytest.approx(1e-4)  # the reading's avic_eta
+    assert type(ctrl) is AVICDampingMap and ctrl.rnn.eta == 0.5  # the reading's avic_eta, per second as given
     assert ctrl.views().map_b0[0] == ctrl.rnn.B_d0 == setup.b
     with pytest.raises(InvalidParameter, match="loss"):
         force_setup(r.replace(avic_loss="full_gradient"), cal)

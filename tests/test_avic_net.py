@@ -12,12 +12,12 @@ from numba.core import types
 from backends.reference.force1d import COLUMNS, EnvironmentEvent, ForcePlant1D, run_force_1d
 from backends.reference.force1d_kernel import law_of
 from core.errors import InvalidParameter
-from core.force import avic_net as A
-from core.force.controllers import ImpedanceParams, make_force_controller
+from core.force.controllers import make_force_controller
 from core.force.law import ForceLaw
-from core.force.params import ContactParams, EstimatorParams, RNNParams
+from core.force.params import ContactParams, EstimatorParams, ImpedanceParams, RNNParams
 from core.force.registry import entry_of
 from core.force.rnn_kernels import R_THOFF, THETA, rnn_config
+from core.force.variants import net as A
 from core.force.variants.net import AVICNetController, AVICNetParams, avic_net_step
 from core.force.variants.net_pieces import (
     cauchy_grad,
@@ -274,5 +274,5 @@ def test_variant_plugs_into_hybrid_controller(variant):
                             dt=1e-3)
     plant = backends.make("reference", dt=1e-3, contact=backends.Contact(surf, k_e=3500.0))
     df = run_closed_loop(plant, ctrl, 0.6, task.initial_configuration(model))
-    assert not ctrl.fused and np.all(np.isfinite(df.values))
+    assert ctrl.fused and np.all(np.isfinite(df.values))  # registered: its own copy of the hybrid kernel
     assert df[df.t > 0.4].f_n.mean() > 5.0  # in contact and pressing

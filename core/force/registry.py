@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 
 from core.errors import InvalidParameter
 
-__all__ = ["LawEntry", "register", "entry", "entry_of", "LAWS", "sweep_options", "specialise", "twin_class",
-           "FORCE_STEP_NAME"]
+__all__ = ["LawEntry", "register", "unregister", "entry", "entry_of", "LAWS", "sweep_options", "specialise",
+           "twin_class", "FORCE_STEP_NAME"]
 
 #: the global name a kernel template calls the law's compiled step by (see :func:`specialise`)
 FORCE_STEP_NAME = "_FORCE_STEP"
@@ -90,6 +90,11 @@ def register(cls=None, *, twin: str | None = None, sweep: Mapping | None = None)
         return cls
     _REGISTRY[kind] = LawEntry(kind, cls, twin, types.MappingProxyType(sw))
     return cls
+
+
+def unregister(kind: str) -> LawEntry:
+    """Remove ``kind`` from the registry (tests, plugins replacing a law); returns its entry."""
+    return _REGISTRY.pop(entry(kind).kind)
 
 
 def _by_option(axis: str, option: str) -> LawEntry | None:

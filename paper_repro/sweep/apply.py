@@ -12,10 +12,12 @@ target_inertia ``ImpedanceParams.m = RNNParams.M_d = M_d``; ``b = b_cal sqrt(M_d
                impedance damping ratio b / 2 sqrt(m k) as calibrated)
 regressor_units ``mm``: gamma_b, gamma_k x 1e6 (A = [xd, x, -1] in mm, b_e, k_e in N/mm),
                gamma_theta unchanged; through ``EstimatorParams.lambdas``
-avic_eta       ``RNNParams.eta`` per control step at the paper's 0.2 ms
-rate_unit      ``per_second``: ``RNNParams(rate_basis="per_second")`` with eta = eta_option / 0.2 ms
-               and momentum time constant 0.2 ms / ln(1 / momentum) (the same rate per second at
-               every dt; at 0.2 ms exactly the option's per-step values); ``per_step``: as given
+avic_eta       ``RNNParams.eta`` in 1/s, as given (one unit from space.toml to the kernel: the
+               kernel's per-step rate eta dt is formed once, in ``rnn_kernels.step_rates``)
+rate_unit      ``per_second``: ``RNNParams(rate_basis="per_second")``, eta as given, momentum
+               RNNParams' default time constant; ``per_step``: the rates tied to the paper's
+               0.2 ms step, ``RNNParams(rate_basis="per_step")`` with eta_step = eta x 0.2 ms
+               and the per-step momentum factor 0.05 (:data:`PER_STEP_MOMENTUM`) at every dt
 avic_start     (``RNNParams.damping_floor``, ``floor_reference``): ``equal_to_aic`` ("closed_loop",
                "initial"): the floor of (60) capped at its start ratio, AVIC starts at AIC's b
                (the main run's default); ``impedance_floor`` ("impedance", "absolute"):
@@ -23,14 +25,15 @@ avic_start     (``RNNParams.damping_floor``, ``floor_reference``): ``equal_to_ai
                "absolute"): B_d = 51 > b = 45 at the start
 avic_input     ``RNNParams.n_in`` 1 (dF) or 2 (dF, dF change; e, ed; K_d, B_d); the last two through
                the AVIC network variant laws (``core.force.variants.net``)
-avic_loss      the AVIC force law (:data:`AVIC_LOSS_LAWS`): ``one_step`` AVIC itself, ``lookahead_*``
+avic_loss      the AVIC force law registered for the option (``core.force.registry.sweep_options``,
+               :func:`avic_loss_laws`): ``one_step`` AVIC itself, ``lookahead_*``
                ``avic_lookahead`` (tau 10 / 20 ms), ``full_gradient`` ``avic_rtrl``,
                ``reference_model`` ``avic_refmodel`` (zeta_m 1, omega_m 30 rad/s)
 activation     the variant law of that first layer (61); ``gauss_centre`` is today's AVIC
 avic_outputs   ``increments`` / ``damping_only``: the variant laws of ``core.force.variants.net``
-               (today's AVIC for gauss_centre + dF | dF_dFdot + absolute); ``damping_map``: the
-               ``avic_dampmap`` law (B_d = B_0 (1 + (1 - exp(-|dF| / 5 N))), K_d by the one-step
-               rule at the reading's avic_eta)
+               (today's AVIC for gauss_centre + dF | dF_dFdot + absolute); ``damping_map`` (any
+               option a law registers for ``avic_outputs``): the ``avic_dampmap`` law
+               (B_d = B_0 (1 + (1 - exp(-|dF| / 5 N))), K_d by the one-step rule at the reading's avic_eta)
                A loss law (avic_loss != one_step, or damping_map) has the literal network only:
                combined with a non-literal network option it raises ``InvalidParameter`` (no
                declared law has both; the sweep records the reading as not runnable)
@@ -59,23 +62,31 @@ from backends.reference.force1d import SensorModel, ServoModel
 from core.errors import InvalidParameter
 from core.force.controllers import make_force_controller
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
-from core.force.variants.dampmap import DampingMapParams
-from core.force.variants.lookahead import LookaheadParams
+from core.force.registry import sweep_options
 from core.force.variants.net import N_IN, AVICNetParams
-from core.force.variants.refmodel import RefModelParams
 from paper_repro.sweep.space import Reading
 
 __all__ = ["ForceSetup", "force_setup", "fig10_ctx", "fig8_ctx", "nftsmc_overrides", "dob_beta", "TS_PAPER",
-           "AVIC_LOSS_LAWS"]
+           "avic_loss_laws", "PER_STEP_MOMENTUM"]
 
 TS_PAPER = 2e-4  # the paper's simulation step (Fig. 10 set-up)
 #: avic_start option -> (RNNParams.damping_floor, RNNParams.floor_reference)
 AVIC_START = {"equal_to_aic": ("closed_loop", "initial"), "impedance_floor": ("impedance", "absolute"),
               "zeta_floor": ("closed_loop", "absolute")}
-#: avic_loss option -> (force law of core.force.controllers.LAWS, its parameters) (issue 8, declared a priori)
-AVIC_LOSS_LAWS = {"one_step": ("avic", None), "lookahead_10ms": ("avic_lookahead", LookaheadParams(tau=0.01)),
-                  "lookahead_20ms": ("avic_lookahead", LookaheadParams(tau=0.02)), "full_gradient": ("avic_rtrl", None),
-                  "reference_model": ("avic_refmodel", RefModelParams(zeta_m=1.0, omega_m=30.0))}
+#: the momentum factor per control step of the ``rate_unit = per_step`` reading (the former reading)
+PER_STEP_MOMENTUM = 0.05
+
+
+def avic_loss_laws() -> dict:
+    """avic_loss option -> (registered force law, its parameters), from the laws' registrations."""
+    return sweep_options("avic_loss")
+
+
+def _output_laws() -> dict:
+    """avic_outputs options that select a law of their own (the damping map), from the registrations."""
+    return sweep_options("avic_outputs")
+
+
 LAMBDAS = (0.74, 4.26, 7.79)
 
 
@@ -99,9 +110,8 @@ class ForceSetup:
     damping_floor: str
     n_in: int
     stiffness_entry: bool
-    momentum: float = 0.05
     floor_reference: str = "absolute"
-    loss: str = "one_step"      # avic_loss: the AVIC force law (AVIC_LOSS_LAWS)
+    loss: str = "one_step"      # avic_loss: the AVIC force law (avic_loss_laws())
     # AVIC network readings (axes activation, avic_input, avic_outputs): core.force.variants.net;
     # outputs = damping_map selects the avic_dampmap law instead
     activation: str = "gauss_centre"
@@ -109,9 +119,10 @@ class ForceSetup:
     outputs: str = "absolute"
 
     def __post_init__(self) -> None:
-        if self.loss not in AVIC_LOSS_LAWS:
-            raise InvalidParameter("loss", self.loss, "one of " + ", ".join(AVIC_LOSS_LAWS))
-        if self.outputs == "damping_map" and self.loss != "one_step":
+        laws = avic_loss_laws()
+        if self.loss not in laws:
+            raise InvalidParameter("loss", self.loss, "one of " + ", ".join(laws))
+        if self.outputs in _output_laws() and self.loss != "one_step":
             raise InvalidParameter("loss", self.loss, "'one_step' with avic_outputs = damping_map (the map law "
                                    "learns K_d by the one-step rule)")
         if self._loss_law() and not self._literal_net():
@@ -121,18 +132,20 @@ class ForceSetup:
                 "the literal network (gauss_centre, dF | dF_dFdot, absolute outputs): no declared law has both")
 
     def _loss_law(self) -> bool:
-        return self.loss != "one_step" or self.outputs == "damping_map"
+        return self.loss != "one_step" or self.outputs in _output_laws()
 
     def _literal_net(self) -> bool:
         return self.activation == "gauss_centre" and self.net_input in ("dF", "dF_dFdot") \
-            and self.outputs in ("absolute", "damping_map")
+            and (self.outputs == "absolute" or self.outputs in _output_laws())
 
     def _avic_law(self) -> tuple:
         """(law kind, law keywords) of this reading's AVIC."""
-        if self.outputs == "damping_map":
-            return "avic_dampmap", {"law": DampingMapParams(B_0=None, rise=1.0, F_s=5.0)}
+        outs = _output_laws()
+        if self.outputs in outs:
+            kind, law = outs[self.outputs]
+            return kind, ({} if law is None else {"law": law})
         if self._literal_net():
-            kind, law = AVIC_LOSS_LAWS[self.loss]
+            kind, law = avic_loss_laws()[self.loss]
             return kind, ({} if law is None else {"law": law})
         return "avic_net", {"net": AVICNetParams(activation=self.activation, net_input=self.net_input,
                                                  outputs=self.outputs)}
@@ -142,15 +155,14 @@ class ForceSetup:
             raise ValueError(f"scenario asked for convention {conv!r} under a reading with {self.conv!r}")
         est = EstimatorParams(lambdas=self.lambdas, gain_convention=self.conv, x_e0=self.x_e0, k_e0=self.k_e0)
         if kind == "avic":
-            eta, mom, basis = self.eta, self.momentum, "per_step"
-            if self.per_second:  # the same rates in time (decimal division: 1e-5 / 2e-4 is exactly 0.05)
-                eta = float(Decimal(repr(self.eta)) / Decimal(repr(TS_PAPER)))
-                mom = TS_PAPER / math.log(1.0 / self.momentum) if self.momentum > 0.0 else 0.0
-                basis = "per_second"
-            # rates (rate_unit) and floor (avic_start) set explicitly, whatever RNNParams' defaults are
-            rnn = RNNParams(K_d0=self.k, B_d0=self.b, M_d=self.m, eta=eta, momentum=mom,
-                            damping_floor=self.damping_floor, n_in=self.n_in, rate_basis=basis,
-                            floor_reference=self.floor_reference)
+            if self.per_second:  # eta in 1/s as given; RNNParams' momentum time constant
+                rates = {"eta": self.eta, "rate_basis": "per_second"}
+            else:  # tied to the paper's step (decimal product: 0.05 x 2e-4 is exactly 1e-5)
+                rates = {"eta": float(Decimal(repr(self.eta)) * Decimal(repr(TS_PAPER))),
+                         "momentum": PER_STEP_MOMENTUM, "rate_basis": "per_step"}
+            # floor (avic_start) set explicitly, whatever RNNParams' defaults are
+            rnn = RNNParams(K_d0=self.k, B_d0=self.b, M_d=self.m, damping_floor=self.damping_floor, n_in=self.n_in,
+                            floor_reference=self.floor_reference, **rates)
             law_kind, law_kw = self._avic_law()
             ctrl = make_force_controller(law_kind, dt, estimator=est, rnn=rnn, **law_kw)
         else:

@@ -100,7 +100,7 @@ def test_unimplemented_options_are_declared_not_run():
 def test_mapping_of_parameters():
     cal = calibration.load()
     c = cal["conventions"]["inverse"]
-    s = force_setup(SPACE.literal().replace(target_inertia="4", regressor_units="mm", avic_eta="1e-3",
+    s = force_setup(SPACE.literal().replace(target_inertia="4", regressor_units="mm", avic_eta="5",
                                             rate_unit="per_second", avic_start="zeta_floor"), cal)
     assert s.m == 4.0 and s.b == pytest.approx(2.0 * c["b"]) and s.k == c["k"]
     assert s.lambdas == pytest.approx((0.74e-6, 4.26e-6, 7.79))

@@ -26,7 +26,7 @@ def _rows(values: dict) -> pd.DataFrame:
 
 def test_best_reading_uses_calibration_claims_only_and_prefers_fewer_changes():
     a = LIT.replace(fig10_servo="servo_50hz")
-    b = LIT.replace(avic_eta="1e-3")
+    b = LIT.replace(avic_eta="5")
     vals = {LIT: {"fig10a.aic.max": 18.0, "fig10a.aic.settling": 0.6, "fig10a.avic.max": 30.0},
             a: {"fig10a.aic.max": 20.0, "fig10a.aic.settling": 0.62, "fig10a.avic.max": 40.0},
             b: {"fig10a.aic.max": 18.0, "fig10a.aic.settling": 0.6, "fig10a.avic.max": 16.0}}
@@ -82,7 +82,7 @@ def test_pruning_reverts_axes_that_do_not_move_the_calibration_claims(tmp_path):
     from paper_repro.sweep.executor import SerialExecutor
 
     cal = calibration.load()
-    r = LIT.replace(fig10_servo="servo_50hz", avic_eta="1e-3")  # avic_eta cannot move the AIC calibration claims
+    r = LIT.replace(fig10_servo="servo_50hz", avic_eta="5")  # avic_eta cannot move the AIC calibration claims
     per, _ = engine.plan_tasks(SPACE, [r], [engine.CAL_JOB])
     res, _ = engine.compute(list(per[r.rid].values()), tmp_path, SerialExecutor(), cal, False)
     _, obj = verdicts.best_reading(SPACE, [r], verdicts.claims_by_reading(per, res, CLAIMS), CLAIMS)
