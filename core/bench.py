@@ -76,7 +76,7 @@ def run(n: int = 20000) -> dict:
     from core._rbd import SerialChainKernel
     from core.force.controllers import make_force_controller
     from core.force.params import RNNParams
-    from core.force.rnn_net import ImpedanceRNN, rnn_reference_step
+    from core.force.rnn_net import ImpedanceRNN, rnn_twin_step
     from core.hybrid import GrindingTask, HybridController
     from core.model import RobotModel
     from core.params import DOBParams, NFTSMCParams
@@ -149,7 +149,7 @@ def run(n: int = 20000) -> dict:
     vel = np.zeros(rp.n_theta)
     z = np.zeros(rp.n2)
     torch.set_num_threads(1)
-    out["torch_rnn_step"] = _time(lambda: rnn_reference_step(net, vel, z, -0.1, -0.2, 1e-3, 0.0, 3500.0,
+    out["torch_rnn_step"] = _time(lambda: rnn_twin_step(net, vel, z, -0.1, -0.2, 1e-3, 0.0, 3500.0,
                                                                        dt=1e-3),
                                   max(n // 20, 500), warm=200)
     for k, tgt in TARGETS.items():

@@ -36,3 +36,18 @@ def test_out_must_not_be_a_file(tmp_path, capsys):
     f.write_text("keep")
     assert accuracy.main(["--out", str(f), "--backend", "reference"]) == 2
     assert f.read_text() == "keep"
+
+
+def test_study_rows_come_from_the_backend_registry():
+    """A newly registered plant gets its rows from its registration (no table keyed by plant name)."""
+    import backends
+
+    backends.register("acc_toy", "backends.reference.rigid6:ReferencePlant", profiles=("normalised", "native"),
+                      integrators=("RK4",))
+    try:
+        assert accuracy.profiles("acc_toy") == ("normalised", "normalised+RK4", "native")
+    finally:
+        backends.unregister("acc_toy")
+    assert accuracy.profiles("reference") == ("normalised",)
+    assert accuracy.profiles("mujoco") == ("normalised", "normalised+implicitfast", "normalised+RK4", "native",
+                                           "defaults")

@@ -18,7 +18,7 @@ from core.force.rnn import (
     rnn_forward,
     rnn_grad,
     rnn_online_step,
-    rnn_reference_step,
+    rnn_twin_step,
     theta_slices,
     work_size,
 )
@@ -88,7 +88,7 @@ def test_online_step_equals_torch_reference(learn_rbf, floor):
         df = 6 * math.sin(0.05 * k) + rng.normal(0, 1)
         e, ed, kh = rng.normal(0, 0.02), rng.normal(0, 0.1), 3000 + 100 * rng.normal()
         assert rnn_online_step(cfg, st.theta, st.vel, st.z, work, df, df_prev, e, ed, kh, True) == 0
-        kd_r, bd_r = rnn_reference_step(net, vel_r, z_r, df, df_prev, e, ed, kh, True)
+        kd_r, bd_r = rnn_twin_step(net, vel_r, z_r, df, df_prev, e, ed, kh, True)
         df_prev = df
         assert work[-4] == pytest.approx(kd_r, abs=TOL * 1e3) and work[-3] == pytest.approx(bd_r, abs=TOL * 1e3)
     # 200 coupled steps: accumulated rounding stays far below 1e-12 on O(1) weights

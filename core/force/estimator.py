@@ -104,7 +104,7 @@ def lyapunov_V(state: EstimatorState, params: EstimatorParams, b_e: float, k_e: 
 
 
 class AdaptiveEnvironmentEstimator:
-    """Convenience object around :func:`estimator_update` (readable reference, not the hot path)."""
+    """Convenience object around :func:`estimator_update` (readable, not the hot path)."""
 
     def __init__(self, params: EstimatorParams, dt: float) -> None:
         if not isinstance(params, EstimatorParams):

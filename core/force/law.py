@@ -9,7 +9,7 @@ A force law is three things (docs/ARCHITECTURE.md, "Layouts and laws"):
   parameters and private state follow;
 * a **compiled step** ``step(buf, f_meas, x_m, xd_m, f_d) -> x_c`` (a numba
   function; NaN on failure with ``buf[H_STATUS]`` set), its own function per law;
-* a **readable reference step** (the same law in plain numpy/torch), tested equal.
+* a **readable twin** (the same law in plain numpy/torch: ``*_twin.py``), tested equal.
 
 The buffer is the law's *state*: the compiled step advances it in place, whoever
 calls it (the law's own :meth:`KernelForceLaw.step`, or a hybrid kernel that

@@ -54,7 +54,7 @@ from core.force.rnn_kernels import (
     work_size,
 )
 
-__all__ = [  # plus the lazily imported torch names ImpedanceRNN, rnn_reference_step
+__all__ = [  # plus the lazily imported torch names ImpedanceRNN, rnn_twin_step
     "RNNState",
     "ImpedanceRNNLearner",
     "init_theta",
@@ -69,7 +69,7 @@ __all__ = [  # plus the lazily imported torch names ImpedanceRNN, rnn_reference_
     "R_SIZE",
 ]
 
-_TORCH_NAMES = ("ImpedanceRNN", "rnn_reference_step")
+_TORCH_NAMES = ("ImpedanceRNN", "rnn_twin_step")
 
 
 def __getattr__(name: str):

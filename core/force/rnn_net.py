@@ -16,7 +16,7 @@ from core.force.params import RNNParams
 from core.force.rnn_init import init_theta
 from core.force.rnn_kernels import step_rates, theta_slices
 
-__all__ = ["ImpedanceRNN", "rnn_reference_step", "reference_update"]
+__all__ = ["ImpedanceRNN", "rnn_twin_step", "twin_update"]
 
 
 class ImpedanceRNN(torch.nn.Module):
@@ -83,7 +83,7 @@ def _floor(p: RNNParams, kd: float, bd: float, k_hat: float, zeta: float) -> flo
     return min(p.B_max, max(bd, fl))
 
 
-def rnn_reference_step(net: ImpedanceRNN, vel: np.ndarray, z: np.ndarray, df: float, df_prev: float,
+def rnn_twin_step(net: ImpedanceRNN, vel: np.ndarray, z: np.ndarray, df: float, df_prev: float,
                        e: float, ed: float, k_hat: float, learn: bool = True,
                        zeta: float | None = None, dt: float | None = None) -> tuple[float, float]:
     """Readable (torch + numpy) version of :func:`rnn_online_step`; updates net, vel, z in place.
@@ -102,12 +102,12 @@ def rnn_reference_step(net: ImpedanceRNN, vel: np.ndarray, z: np.ndarray, df: fl
         d_k = min(max(df * e, -p.delta_max), p.delta_max)
         d_b = min(max(df * ed, -p.delta_max), p.delta_max)
         (d_k * kd_t + d_b * bd_t).backward()
-        reference_update(net, vel, dt)
+        twin_update(net, vel, dt)
     z[:] = o
     return kd, bd
 
 
-def reference_update(net: ImpedanceRNN, vel: np.ndarray, dt: float | None) -> None:
+def twin_update(net: ImpedanceRNN, vel: np.ndarray, dt: float | None) -> None:
     """The momentum step and box projections of :func:`core.force.rnn_kernels.rnn_update` on ``net``'s
     accumulated gradient (readable version); updates net and vel in place."""
     p = net.params

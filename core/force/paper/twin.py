@@ -13,7 +13,7 @@ from core.force.paper.common import KINDS, ForceControllerBase
 from core.force.params import EstimatorParams, ImpedanceParams, RNNParams
 from core.force.rnn_init import RNNState
 from core.force.rnn_kernels import floor_zeta
-from core.force.rnn_net import ImpedanceRNN, rnn_reference_step
+from core.force.rnn_net import ImpedanceRNN, rnn_twin_step
 
 __all__ = ["PaperLawTwin"]
 
@@ -34,7 +34,7 @@ class PaperLawTwin(ReadableSignals, ForceControllerBase):
     """Readable (numpy + torch) version of the kernel controllers; same protocol and signals.
 
     Composes :func:`core.force.estimator.estimator_update`, (47), the torch network with
-    :func:`core.force.rnn.rnn_reference_step` and :func:`core.force.impedance.semi_implicit_step`.
+    :func:`core.force.rnn.rnn_twin_step` and :func:`core.force.impedance.semi_implicit_step`.
     About 100x slower than the kernel; used by the tests as the oracle.
     """
 
@@ -64,7 +64,7 @@ class PaperLawTwin(ReadableSignals, ForceControllerBase):
 
     def step(self, f_meas: float, x_m: float, xd_m: float, f_d: float) -> float:
         if not all(math.isfinite(v) for v in (f_meas, x_m, xd_m, f_d)):
-            raise SimulationDiverged(f"{self.kind} reference controller: non-finite input")
+            raise SimulationDiverged(f"{self.kind} readable twin: non-finite input")
         if self.kind != "basic":
             estimator_update(self.est, self.estimator, self.dt, f_meas, x_m, xd_m)
         contact = f_meas > self.estimator.contact_threshold
@@ -75,7 +75,7 @@ class PaperLawTwin(ReadableSignals, ForceControllerBase):
             self.imp = ImpedanceState(self.x_d - xm0, -xdm0)
             self._first = False
         if self.kind == "avic":
-            self.K_d, self.B_d = rnn_reference_step(self.net, self.vel, self.z, df, self.df_prev, self.imp.e,
+            self.K_d, self.B_d = rnn_twin_step(self.net, self.vel, self.z, df, self.df_prev, self.imp.e,
                                                     self.imp.ed, self.est.k_hat, self.learn and contact,
                                                     zeta=floor_zeta(self.rnn, self.estimator.k_e0), dt=self.dt)
         self.imp.e, self.imp.ed = semi_implicit_step(self.imp.e, self.imp.ed, df, self.M_d, self.B_d, self.K_d,

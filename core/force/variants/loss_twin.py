@@ -3,7 +3,7 @@
 
 Imports torch (through :mod:`core.force.rnn_net`); the compiled laws do not.  The network's
 weight gradient is torch autograd of the surrogate ``delta_K K_d + delta_B B_d`` (clip masks
-included, floor excluded), as in :func:`core.force.rnn_net.rnn_reference_step`; the error signals
+included, floor excluded), as in :func:`core.force.rnn_net.rnn_twin_step`; the error signals
 ``(delta_K, delta_B)`` are each law's, written here in plain Python from the module docstrings.
 Tested equal to the compiled laws to 1e-12 (torch's ELU uses expm1, the kernel exp - 1: <= 1 ulp).
 """
@@ -98,7 +98,7 @@ class LossLawTwin(ReadableSignals, ForceControllerBase):
 
     def step(self, f_meas: float, x_m: float, xd_m: float, f_d: float) -> float:
         if not all(math.isfinite(v) for v in (f_meas, x_m, xd_m, f_d)):
-            raise SimulationDiverged(f"{self.kind} reference controller: non-finite input")
+            raise SimulationDiverged(f"{self.kind} readable twin: non-finite input")
         p, dt = self.rnn, self.dt
         estimator_update(self.est, self.estimator, dt, f_meas, x_m, xd_m)
         contact = f_meas > self.estimator.contact_threshold

@@ -18,7 +18,7 @@ from core.force.impedance import ImpedanceState, semi_implicit_step
 from core.force.paper.twin import ReadableSignals
 from core.force.params import EstimatorParams, RNNParams
 from core.force.rnn_kernels import floor_zeta
-from core.force.rnn_net import ImpedanceRNN, _floor, reference_update
+from core.force.rnn_net import ImpedanceRNN, _floor, twin_update
 from core.force.variants.net import AVICNetController, AVICNetParams
 
 __all__ = ["VariantRNN", "NetVariantTwin"]
@@ -85,7 +85,7 @@ class NetVariantTwin(ReadableSignals):
 
     def step(self, f_meas: float, x_m: float, xd_m: float, f_d: float) -> float:
         if not all(math.isfinite(v) for v in (f_meas, x_m, xd_m, f_d)):
-            raise SimulationDiverged(f"{self.kind} reference controller: non-finite input")
+            raise SimulationDiverged(f"{self.kind} readable twin: non-finite input")
         p, out = self.rnn, self.net.outputs
         estimator_update(self.est, self.estimator, self.dt, f_meas, x_m, xd_m)
         contact = f_meas > self.estimator.contact_threshold
@@ -111,7 +111,7 @@ class NetVariantTwin(ReadableSignals):
             d_k = 0.0 if out == "damping_only" else min(max(df * self.imp.e, -p.delta_max), p.delta_max)
             d_b = min(max(df * self.imp.ed, -p.delta_max), p.delta_max)
             (d_k * kd_t + d_b * bd_t).backward()
-            reference_update(self.model, self.vel, self.dt)
+            twin_update(self.model, self.vel, self.dt)
         self.z = o.copy()
         self.K_d, self.B_d = kd, bd
         self.imp.e, self.imp.ed = semi_implicit_step(self.imp.e, self.imp.ed, df, self.M_d, bd, kd, self.dt)
