@@ -145,3 +145,9 @@ def test_avic_rate_is_per_second_from_space_to_kernel_and_bitwise_the_former_per
         assert (ps.eta, ps.momentum, ps.rate_basis) == (former_step, PER_STEP_MOMENTUM, "per_step")
     assert RNNParams().momentum == TS_PAPER / math.log(1.0 / PER_STEP_MOMENTUM)  # the former conversion, bitwise
     assert np.isclose(math.exp(-TS_PAPER / RNNParams().momentum), PER_STEP_MOMENTUM, rtol=1e-15)
+
+
+def test_every_built_in_law_names_an_importable_readable_twin():
+    for kind in ("basic", "aic", "avic", "avic_lookahead", "avic_rtrl", "avic_refmodel", "avic_dampmap", "avic_net"):
+        twin = registry.twin_class(kind)
+        assert twin is not None and twin.__name__.endswith("Twin"), kind
