@@ -1,6 +1,10 @@
 """Force loop of the controller core: contact (38), impedance (39)-(41), adaptive
 estimator (47)-(57), recurrent variable-impedance network (60)-(62), controllers.
 
+The paper's force laws are in :mod:`core.force.paper`, the reconstruction variants in
+:mod:`core.force.variants`; every law registers itself in :mod:`core.force.registry`
+(docs/ARCHITECTURE.md, "Layouts and laws").
+
 See docs/RECONSTRUCTION.md (section F) for every reconstruction choice.
 """
 from core.force.contact import InclinedPlane, Plane, SplineSurface, contact_force
