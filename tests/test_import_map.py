@@ -124,21 +124,12 @@ def _names(comp) -> list[str]:
     return [str(p.relative_to(ROOT)) for p in comp]
 
 
-#: the packages whose cycles another change of issue 23 opens (core/force rooms and law registry; backends/base.py
-#: <-> _contact_change.py): strict xfail, so the test fails (XPASS) once they are open and the mark must go
-_OPENED_ELSEWHERE = pytest.mark.xfail(strict=True, reason="issue 23, core side: the core/force cycle (controllers -> "
-                                      "avic_* -> avic_common -> controllers, controllers <-> reference) and "
-                                      "backends/base.py <-> _contact_change.py are opened on another branch")
-
-
-@pytest.mark.parametrize("pkg", ["paper_repro", pytest.param("core/force", marks=_OPENED_ELSEWHERE),
-                                 pytest.param("backends", marks=_OPENED_ELSEWHERE)])
+@pytest.mark.parametrize("pkg", ["paper_repro", "core/force", "backends"])
 def test_no_import_cycle_between_files(pkg):
     found = cycles(import_graph((pkg,)))
     assert not found, f"import cycles in {pkg}: " + "; ".join(" <-> ".join(_names(c)) for c in found)
 
 
-@_OPENED_ELSEWHERE
 def test_no_import_cycle_across_the_three_packages():
     found = cycles(import_graph(ACYCLIC))
     assert not found, "import cycles: " + "; ".join(" <-> ".join(_names(c)) for c in found)
