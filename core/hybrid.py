@@ -164,6 +164,8 @@ class HybridController:
                  and type(law).compiled_step is _FUSED_JOINT.get(law.kind))
         self.fused = bool(fused)
         self._fused_step = K.fused_step(entry) if fused else None
+        #: the registered force law's entry when fused (core.compiled_loop.closed_loop_for takes it)
+        self.force_law_entry = entry if fused else None
         self._law_ids = (FUSED_JOINT_LAWS.index(law.kind) if fused else -1, law.code)
 
     # ------------------------------------------------------------ protocol

@@ -47,7 +47,7 @@ _SIG_IDX = np.array([H_XD, H_KD, H_BD, H_KH, H_TH, H_BH, H_E, H_EF, H_MD, H_CONT
 
 def loop_kernel(law):
     """The compiled loop of the registered law entry ``law`` (its own copy of :func:`_loop_template`)."""
-    return specialise(_loop_template, law)
+    return specialise(_loop_template, law, nogil=True)
 
 
 def law_of(controller):

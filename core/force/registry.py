@@ -166,18 +166,20 @@ def _digest(step) -> str:
 _SPECIALISED: dict = {}
 
 
-def specialise(template, law: LawEntry, **jit_options):
-    """The numba-compiled copy of the Python function ``template`` in which ``_FORCE_STEP`` is ``law``'s
-    compiled step (one per (template, law), kept for the process; cached on disk by numba)."""
+def specialise(template, law: LawEntry, *, step=None, name: str = FORCE_STEP_NAME, **jit_options):
+    """The numba-compiled copy of the Python function ``template`` in which the global ``name``
+    (default ``_FORCE_STEP``) is ``step`` (default: ``law``'s compiled step; a kernel that calls another
+    law-specialised kernel passes that one); one per (template, law, step), kept for the process,
+    cached on disk by numba."""
     from numba import njit
 
-    step = law.step
+    step = law.step if step is None else step
     if step is None:
         raise InvalidParameter("law", law.kind, "a registered law with a compiled step")
     key = (template, law.kind, step)
     if key not in _SPECIALISED:
         g = dict(template.__globals__)
-        g[FORCE_STEP_NAME] = step
+        g[name] = step
         f = types.FunctionType(template.__code__, g, template.__name__, template.__defaults__,
                                template.__closure__)
         # the cache file's name: numba keys it on the qualname (globals are not in its index key)

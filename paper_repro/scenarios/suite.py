@@ -34,7 +34,6 @@ from __future__ import annotations
 import difflib
 import functools
 import math
-import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -42,7 +41,7 @@ from types import MappingProxyType
 from core.errors import InvalidParameter
 from paper_repro.registry import RegistryError, load_claims
 
-__all__ = ["SUITE", "Suite", "ScenarioSpec", "SweepJob", "RobotParts", "Outputs", "UnknownClaim",
+__all__ = ["SUITE", "Suite", "ScenarioSpec", "SweepJob", "RobotParts", "Outputs", "Trace", "UnknownClaim",
            "known_claim_ids", "check_claim_id"]
 
 
@@ -106,26 +105,9 @@ class RobotParts:
         return self.parts is None or part is None or part in self.parts
 
 
-@dataclass(frozen=True)
-class Outputs:
-    """What a scenario writes into a results folder: trace names (``{backend}`` is the plant; a name may
-    end in ``*``), PNG figure ids and REPORT.md sections."""
-
-    traces: tuple[str, ...] = ()
-    figures: tuple[str, ...] = ()
-    sections: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        for f in ("traces", "figures", "sections"):
-            v = tuple(getattr(self, f))
-            if not all(isinstance(x, str) and x for x in v):
-                raise InvalidParameter(f"outputs.{f}", getattr(self, f), "a tuple of non-empty strings")
-            object.__setattr__(self, f, v)
-
-    def matches(self, trace: str) -> bool:
-        """Is ``trace`` (a trace name, no suffix) one of the declared traces (``{...}``: any text)?"""
-        return any(re.fullmatch(".+".join(re.escape(x) for x in re.split(r"\{\w+\}", pat)), trace)
-                   for pat in self.traces)
+# what a scenario promises to write (traces with their storage stride, figures, tables, report sections):
+# one definition, in paper_repro.manifest, which checks a results folder against it before the swap
+from paper_repro.manifest import Outputs, Trace  # noqa: E402
 
 
 def _windows(name, w) -> Mapping:
