@@ -8,7 +8,8 @@ import backends
 from backends.reference.ensemble import run_ensemble, run_force_1d_ensemble
 from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, Ramp, SensorModel, ServoModel, run_force_1d
 from core.errors import InvalidParameter
-from core.force.controllers import ReferenceForceController, make_force_controller
+from core.force.controllers import make_force_controller
+from core.force.paper.twin import PaperLawTwin
 from core.force.params import ContactParams
 
 DT = 1e-3
@@ -51,11 +52,11 @@ def test_lanes_of_readings_that_differ_in_numbers():
 
 def test_other_controllers_run_one_by_one():
     plant = _plant()
-    frames = run_force_1d_ensemble(ReferenceForceController("aic", DT), plant, 15.0, 0.2, DT, [2, 5])
+    frames = run_force_1d_ensemble(PaperLawTwin("aic", DT), plant, 15.0, 0.2, DT, [2, 5])
     for s, f in zip((2, 5), frames):
         p = dataclasses.replace(plant, sensor=dataclasses.replace(plant.sensor, seed=s))
         np.testing.assert_array_equal(f.to_numpy(),
-                                      run_force_1d(ReferenceForceController("aic", DT), p, 15.0, 0.2, DT).to_numpy())
+                                      run_force_1d(PaperLawTwin("aic", DT), p, 15.0, 0.2, DT).to_numpy())
 
 
 def test_bad_seeds():
