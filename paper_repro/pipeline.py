@@ -17,7 +17,7 @@ from pathlib import Path
 import backends
 from core import compile_time
 from core.errors import InvalidParameter
-from paper_repro import calibration, manifest, precompile, report, scenarios, trace_store
+from paper_repro import calibration, ensemble, manifest, precompile, report, scenarios, seeds, trace_store
 from paper_repro import figures as figmod
 from paper_repro.executor import Executor, make_executor
 from paper_repro.manifest import stride_of
@@ -73,8 +73,13 @@ def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
 
 
 def _worker(args):
+    """One job.  ``args``: (module, backend, part, trace folder, calibration, robot, ctx of a sweep reading or
+    None, [reading id], [a paper_repro.seeds.Draw]).  A draw other than the first seed's writes no trace: its
+    values are computed on the trace as the run would store it (``trace_store.as_stored``)."""
     # extra: (ctx,) of a sweep reading (run --reading; None: the main run's), then optionally the reading id
     mod, be, part, tracedir, cal, robot, *extra = args
+    draw = next((e for e in extra if isinstance(e, seeds.Draw)), seeds.FIRST)
+    extra = [e for e in extra if not isinstance(e, seeds.Draw)]
     reading = extra[1] if len(extra) > 1 else "literal"
     extra = [x for x in extra[:1] if x is not None]
     compile_time.install()  # numba compilation seconds of this job (issue 21 item 2: run prints the total)
@@ -82,18 +87,30 @@ def _worker(args):
     t0 = time.perf_counter()
     try:
         ctx = extra[0] if extra else RunContext(cal=cal, robot=robot)
-        res = scenarios.registry()[mod].run(be, part, ctx)
-        meta = trace_store.provenance(mod, be, part, ctx, reading)
-        stored = {name: trace_store.write(df, Path(tracedir) / trace_file(name), meta, stride_of(name, mod))
-                  for name, df in res.traces.items()}
+        if draw.index:
+            ctx = ctx.replace(seeds=draw.context_seeds())
+        seeds.reset_consumed()
+        spec = scenarios.registry()[mod]
+        res = spec.run(be, part, ctx)
+        used = seeds.consumed()
+        if set(used) - set(spec.seeds):
+            raise RuntimeError(f"scenario {mod!r} consumed the seed stream(s) {sorted(set(used) - set(spec.seeds))} "
+                               f"that it does not declare (@SUITE.add(seeds=...): {spec.seeds})")
+        if draw.index:  # only the first seed's traces are stored
+            stored = {name: trace_store.as_stored(df, stride_of(name, mod)) for name, df in res.traces.items()}
+        else:
+            meta = trace_store.provenance(mod, be, part, ctx, reading)
+            stored = {name: trace_store.write(df, Path(tracedir) / trace_file(name), meta, stride_of(name, mod))
+                      for name, df in res.traces.items()}
         rows = []
         for m in res.measurements:
             rows.append({"m": m, "value": evaluate(stored[m.trace], m)})
-        return {"job": (mod, be, part), "rows": rows, "info": res.info, "error": None,
-                "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0}
+        info = {**res.info, "seed_streams": list(used)}
+        return {"job": (mod, be, part), "rows": rows, "info": info, "error": None,
+                "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0, "draw": draw}
     except Exception:  # noqa: BLE001 - reported, makes the run fail
         return {"job": (mod, be, part), "rows": [], "info": {}, "error": traceback.format_exc(),
-                "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0}
+                "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0, "draw": draw}
 
 
 def _fmt(v) -> str:
@@ -126,11 +143,13 @@ def claim_rows(results: list[dict], claims=None, robot=None) -> list[dict]:
             m = r["m"]
             v = judge(c, r["value"])
             exp = c.expected(m.backend) if m.variant == "primary" else "info"
-            if c.role in ("calibrate", "calibrate-derived") and exp not in ("info",):
+            # calibration only on the plant it was fitted on (calibration.PLANT); a validation elsewhere
+            role = c.role if m.backend == calibration.PLANT else "validate"
+            if role in ("calibrate", "calibrate-derived") and exp not in ("info",):
                 exp = "info"
             if robot is not None:  # the paper's values are for its own arm
                 v, exp = (v if v == "not-simulable" else f"other-robot:{v}"), "other-robot"
-            out.append({**base, "backend": m.backend, "variant": m.variant, "measured": _fmt(r["value"]),
+            out.append({**base, "role": role, "backend": m.backend, "variant": m.variant, "measured": _fmt(r["value"]),
                         "verdict": v, "expected": exp, "trace": f"traces/{trace_file(m.trace)}",
                         "signal": ";".join(m.signals), "recipe": m.recipe(), "note": c.note})
     if robot is not None:  # the registry's notes describe the project arm's results
@@ -187,7 +206,8 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
             executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
-            reading: str = "literal", baseline=None, baseline_name: str = "") -> dict:
+            reading: str = "literal", baseline=None, baseline_name: str = "",
+            seedset: seeds.SeedSet | None = None) -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -199,6 +219,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     (``python -m paper_repro run --reading``: each job's ctx under a sweep reading); ``reading``: its id, in
     every trace's provenance.  Before the swap the folder is checked against the scenarios' manifest
     (``paper_repro.manifest``): a missing promised output fails the run (``MissingOutput``).
+    ``seedset`` (``run --seeds N``): every stochastic job runs under each of its N seeds
+    (:mod:`paper_repro.ensemble`); the traces are the first seed's, every seed's values go to seeds.csv.
     """
     out = Path(out)
     t_start = time.perf_counter()
@@ -219,6 +241,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
             for mod, be, part, *ctx in todo]
     helper = precompile.start(todo) if ex.jobs == 1 else None  # the 1-DOF kernels on the idle core
+    args += [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading, d)
+             for (mod, be, part, *ctx), d in ensemble.seeded_jobs(todo, seedset, scenarios.registry())]
     try:
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
@@ -226,11 +250,16 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
             precompile.finish(helper)
             if own:
                 ex.close()
+        seed_results = [r for r in results if r["draw"].index]
+        results = [r for r in results if not r["draw"].index]
+        results += [{**r, "job": ("seeds", f"{r['job'][0]}/{r['job'][1]}/{r['job'][2]}", f"seed {r['draw'].index}")}
+                    for r in seed_results if r["error"]]  # a failing seed fails the run
         results.sort(key=lambda r: r["job"])
         import backends as _backends
 
         trace_store.delta_pass(tmp / "traces", [b for b in _backends.registered() if b != "reference"])
-        rows = claim_rows(results, robot=robot)
+        rows = ensemble.apply(claim_rows(results, robot=robot), results, [r for r in seed_results if not r["error"]])
+        (tmp / "seeds.csv").write_text(report._csv(ensemble.seed_table(results, seed_results), ensemble.SEED_COLUMNS))
         results += coverage_errors(results)
         figmod.make_all(tmp, rows)
         wall = time.perf_counter() - t_start

@@ -153,7 +153,7 @@ class ForceSetup:
         return "avic_net", {"net": AVICNetParams(activation=self.activation, net_input=self.net_input,
                                                  outputs=self.outputs)}
 
-    def __call__(self, kind: str, dt: float, conv: str):
+    def __call__(self, kind: str, dt: float, conv: str, rnn_seed: int = 0):
         if conv != self.conv:
             raise ValueError(f"scenario asked for convention {conv!r} under a reading with {self.conv!r}")
         est = EstimatorParams(lambdas=self.lambdas, gain_convention=self.conv, x_e0=self.x_e0, k_e0=self.k_e0)
@@ -165,7 +165,7 @@ class ForceSetup:
                          "momentum": PER_STEP_MOMENTUM, "rate_basis": "per_step"}
             # floor (avic_start) set explicitly, whatever RNNParams' defaults are
             rnn = RNNParams(K_d0=self.k, B_d0=self.b, M_d=self.m, damping_floor=self.damping_floor, n_in=self.n_in,
-                            floor_reference=self.floor_reference, **rates)
+                            floor_reference=self.floor_reference, seed=rnn_seed, **rates)
             law_kind, law_kw = self._avic_law()
             ctrl = make_force_controller(law_kind, dt, estimator=est, rnn=rnn, **law_kw)
         else:
