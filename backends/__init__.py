@@ -101,7 +101,7 @@ class BackendSpec:
     integrators: tuple = ()
 
     def installed(self) -> bool:
-        return self.module is None or importlib.util.find_spec(self.module) is not None
+        return _module_installed(self.module)
 
     def load(self) -> Callable[..., Plant]:
         """The Plant class (imports the simulator)."""
@@ -134,15 +134,16 @@ def register(name: str, entry_point: str | Callable[..., Plant], *, module: str 
     """
     if not isinstance(name, str) or not name.isidentifier():
         raise InvalidParameter("name", name, "a Python identifier such as 'mujoco'")
-    if isinstance(entry_point, str):
-        mod_name, sep, attr = entry_point.partition(":")
-        if not (sep and mod_name and attr.isidentifier()):
-            raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass'")
-    elif not callable(entry_point):
-        raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' or a Plant class")
     for key, val in (("module", module), ("extra", extra), ("dist", dist)):
         if val is not None and (not isinstance(val, str) or not val):
             raise InvalidParameter(key, val, "None or a non-empty str")
+    if isinstance(entry_point, str):
+        mod_name, sep, attr = entry_point.partition(":")
+        if not (sep and mod_name and attr.isidentifier() and all(p.isidentifier() for p in mod_name.split("."))):
+            raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass'")
+    elif not (isinstance(entry_point, type) and issubclass(entry_point, Plant)):
+        raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' or a subclass of "
+                               "backends.base.Plant")
     profiles = tuple(_profiles.check(p) for p in profiles)
     if "normalised" not in profiles:
         raise InvalidParameter("profiles", profiles, "a tuple of profiles that includes 'normalised'")
@@ -150,10 +151,126 @@ def register(name: str, entry_point: str | Callable[..., Plant], *, module: str 
         raise InvalidParameter("integrators", integrators, "a tuple of non-empty integrator names")
     if name in _REGISTRY and not override:
         raise InvalidParameter("name", name, "a name not registered yet (or override=True)")
-    s = BackendSpec(name, entry_point, module, extra, dist, str(description), MappingProxyType(dict(kwargs or {})),
-                    profiles, tuple(integrators))
+    opts = _check_kwargs(name, entry_point, module, kwargs)
+    s = BackendSpec(name, entry_point, module, extra, dist, str(description), MappingProxyType(opts), profiles,
+                    tuple(integrators))
     _REGISTRY[name] = s
     return s
+
+
+#: make()'s own arguments: never a registered default option
+_RESERVED = ("robot", "dt", "contact")
+
+
+def _module_installed(module: str | None) -> bool:
+    """``module`` importable (None: always); a broken name (missing parent package) is False, never an error."""
+    if module is None:
+        return True
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def _plant_parameters(entry_point, module) -> dict | None:
+    """``{keyword name: default}`` of the Plant's ``__init__`` (``_NO_DEFAULT`` where there is none or it
+    is not a literal), without importing a simulator: the signature of a class, else the
+    ``def __init__`` of the entry module's source (None: cannot be read, not checked).
+    A string entry whose module does not exist is an error when its simulator is installed."""
+    import ast
+    import inspect
+
+    if not isinstance(entry_point, str):
+        params = inspect.signature(entry_point.__init__).parameters.values()
+        if any(p.kind is p.VAR_KEYWORD for p in params):
+            return None
+        return {p.name: (_NO_DEFAULT if p.default is p.empty else p.default) for p in params
+                if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and p.name != "self"}
+    mod_name, _, attr = entry_point.partition(":")
+    if not _module_installed(module):
+        return None  # another distribution's plant whose simulator is missing: checked at make()
+    try:
+        spec_ = importlib.util.find_spec(mod_name)
+    except (ImportError, ValueError):
+        spec_ = None
+    if spec_ is None:
+        raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' with an importable module",
+                               f"module {mod_name!r} not found")
+    if not spec_.origin or not spec_.origin.endswith(".py"):
+        return None
+    try:
+        tree = ast.parse(open(spec_.origin, encoding="utf-8").read())
+    except (OSError, SyntaxError, UnicodeDecodeError):
+        return None
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef) and node.name == attr:
+            for f in node.body:
+                if isinstance(f, ast.FunctionDef) and f.name == "__init__":
+                    if f.args.kwarg is not None:
+                        return None
+                    pos = f.args.args
+                    defaults = [None] * (len(pos) - len(f.args.defaults)) + list(f.args.defaults)
+                    pairs = [*zip(pos, defaults), *zip(f.args.kwonlyargs, f.args.kw_defaults)]
+                    return {a.arg: _literal(d) for a, d in pairs if a.arg != "self"}
+            return None  # __init__ inherited: not read here
+    raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' naming a class of the module",
+                           f"no class {attr!r} in {spec_.origin}")
+
+
+_NO_DEFAULT = object()
+
+
+def _literal(node):
+    import ast
+
+    if node is None:
+        return _NO_DEFAULT
+    try:
+        return ast.literal_eval(node)
+    except (ValueError, TypeError, SyntaxError):
+        return _NO_DEFAULT
+
+
+def _check_value(key: str, value, default) -> None:
+    """A registered default option has the type of the plant's own default (bool, a real number, a str)."""
+    import math
+
+    if isinstance(default, bool):
+        ok, what = isinstance(value, bool), "True or False"
+    elif isinstance(default, (int, float)):
+        ok = (not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+              and (isinstance(value, int) or not isinstance(default, int)))
+        what = "an integer" if isinstance(default, int) else "a finite real number"
+    elif isinstance(default, str):
+        ok, what = isinstance(value, str), "a str"
+    else:
+        return  # None or a non-literal default: checked by the plant at make()
+    if not ok:
+        raise InvalidParameter(f"kwargs[{key!r}]", value, what, f"the plant's default is {default!r}")
+    if key == "profile":
+        _profiles.check(value)
+
+
+def _check_kwargs(name: str, entry_point, module, kwargs) -> dict:
+    """Registered default options: a dict of known keyword names (not make()'s robot/dt/contact)."""
+    known = _plant_parameters(entry_point, module)  # also: a string entry resolves to a class of a module
+    if kwargs is None:
+        return {}
+    if not isinstance(kwargs, dict) or not all(isinstance(k, str) for k in kwargs):
+        raise InvalidParameter("kwargs", kwargs, "None or a dict of keyword names to default values")
+    clash = sorted(set(kwargs) & set(_RESERVED))
+    if clash:
+        raise InvalidParameter("kwargs", kwargs, "options other than robot, dt and contact (give those to "
+                               "backends.make)", f"{', '.join(clash)} given")
+    if known is None:
+        return dict(kwargs)
+    unknown = sorted(set(kwargs) - set(known))
+    if unknown:
+        raise InvalidParameter("kwargs", kwargs, f"keyword names of {name!r}'s plant: "
+                               + ", ".join(sorted(set(known) - set(_RESERVED))), f"unknown {', '.join(unknown)}")
+    for k, v in kwargs.items():
+        _check_value(k, v, known[k])
+    return dict(kwargs)
 
 
 def unregister(name: str) -> BackendSpec:
@@ -175,8 +292,12 @@ def _load_plugins() -> None:
             warnings.warn(f"entry point {ep.name!r} = {ep.value!r} ({ENTRY_POINT_GROUP}, from {dist}) ignored: "
                           f"backend {ep.name!r} is already registered", stacklevel=3)
             continue
-        register(ep.name, ep.value, module=ep.value.split(":")[0].split(".")[0], dist=dist,
-                 description=f"plugin from {dist}" if dist else "plugin")
+        try:  # a broken plugin is named once and left out; it never breaks the other plants
+            register(ep.name, ep.value, module=ep.value.split(":")[0].split(".")[0], dist=dist,
+                     description=f"plugin from {dist}" if dist else "plugin")
+        except InvalidParameter as exc:
+            warnings.warn(f"entry point {ep.name!r} = {ep.value!r} ({ENTRY_POINT_GROUP}, from {dist}) ignored: {exc}",
+                          stacklevel=3)
 
 
 def registry() -> MappingProxyType:

@@ -160,7 +160,9 @@ def write(rows: list[dict], out: str) -> tuple[str, str]:
 
     df = pd.DataFrame(rows, columns=COLUMNS)
     csv = os.path.join(out, "accuracy.csv")
-    df.to_csv(csv, index=False)
+    from core._io import write_with  # the one atomic writer: --out may be a published results folder
+
+    write_with(csv, lambda tmp: df.to_csv(tmp, index=False))
     fig, axes = plt.subplots(2, 2, figsize=(13, 8), constrained_layout=True)
     for i, case in enumerate(("free", "press")):
         sub = df[(df.case == case) & (df.status == "ok")]
@@ -178,7 +180,7 @@ def write(rows: list[dict], out: str) -> tuple[str, str]:
     axes[0, 1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False,
                       title="colour: engine; marker, line: profile", title_fontsize=7)
     png = os.path.join(out, "accuracy.png")
-    fig.savefig(png, dpi=120)
+    write_with(png, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)
     return csv, png
 
@@ -236,6 +238,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         dts = [v * 1e-3 for v in _floats(args.dt_ms)]
         (fine,) = [v * 1e-3 for v in _floats(str(args.fine_ms))]
+        if fine >= min(dts):  # the reference must be finer than every step it checks
+            raise InvalidParameter("--fine-ms", args.fine_ms,
+                                   f"a step below the smallest --dt-ms ({min(dts) * 1e3:g} ms)")
         if not (SAMPLE <= args.T <= 10.0):
             raise InvalidParameter("--T", args.T, f"{SAMPLE} <= T <= 10 s")
         names = args.backend or backends.available()
@@ -246,7 +251,11 @@ def main(argv: list[str] | None = None) -> int:
         out = os.path.abspath(args.out)
         if os.path.exists(out) and not os.path.isdir(out):
             raise InvalidParameter("--out", args.out, "a directory (an existing file is refused)")
-        os.makedirs(out, exist_ok=True)
+        try:
+            os.makedirs(out, exist_ok=True)
+        except OSError as exc:  # e.g. FILE/sub: a file among the parents
+            raise InvalidParameter("--out", args.out, "a folder that can be created",
+                                   exc.strerror or str(exc)) from None
         if not os.access(out, os.W_OK):
             raise InvalidParameter("--out", args.out, "a writable directory")
     except (InvalidParameter, backends.UnknownBackend) as exc:

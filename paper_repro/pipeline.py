@@ -1,21 +1,20 @@
 """Run the scenarios (on an executor), write traces, evaluate claims, swap the results folder in atomically.
 
 Everything a run writes goes into a temporary folder next to ``out`` that replaces
-``out`` in one ``os.replace`` once the run is complete: no file needs an atomic write
+``out`` whole once the run is complete (``core._io.staged``: locked against a second writer,
+refusing to drop entries it did not write unless ``force``): no file needs an atomic write
 of its own, and an interrupted run leaves the previous ``out`` untouched."""
 from __future__ import annotations
 
 import difflib
 import math
-import os
-import shutil
-import tempfile
 import time
 import traceback
 from pathlib import Path
 
 import backends
 from core import compile_time
+from core._io import staged
 from core.errors import InvalidParameter
 from paper_repro import calibration, ensemble, manifest, precompile, report, scenarios, seeds, trace_store
 from paper_repro import figures as figmod
@@ -207,7 +206,7 @@ def coverage_errors(results: list[dict], claims=None) -> list[dict]:
 def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress=True,
             executor: str | Executor = "process", address: str | None = None, robot=None, planned=None,
             reading: str = "literal", baseline=None, baseline_name: str = "",
-            seedset: seeds.SeedSet | None = None) -> dict:
+            seedset: seeds.SeedSet | None = None, force: bool = False) -> dict:
     """Run the planned jobs and write ``out``.
 
     ``executor``: ``"process"`` (a spawn process pool of ``jobs`` workers; in this
@@ -221,6 +220,9 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     (``paper_repro.manifest``): a missing promised output fails the run (``MissingOutput``).
     ``seedset`` (``run --seeds N``): every stochastic job runs under each of its N seeds
     (:mod:`paper_repro.ensemble`); the traces are the first seed's, every seed's values go to seeds.csv.
+    Top-level entries of ``out`` this run does not write (other commands' sets: ``sweep/``, ``best/``,
+    ``profiles/``, ...) are carried into the new folder; ``force`` drops them.  ``out`` is locked against a
+    second writer meanwhile (``core._io.OutputLocked``).
     """
     out = Path(out)
     t_start = time.perf_counter()
@@ -234,16 +236,15 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         skipped = robot_skipped(figures, backend_names)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, jobs, address) if own else executor
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    (tmp / "traces").mkdir()
-    (tmp / "figures").mkdir()
-    args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
-            for mod, be, part, *ctx in todo]
-    helper = precompile.start(todo) if ex.jobs == 1 else None  # the 1-DOF kernels on the idle core
-    args += [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading, d)
-             for (mod, be, part, *ctx), d in ensemble.seeded_jobs(todo, seedset, scenarios.registry())]
-    try:
+    with staged(out, force=force, what="paper_repro run") as st:  # locked; swapped in whole by commit()
+        tmp = st.path
+        (tmp / "traces").mkdir()
+        (tmp / "figures").mkdir()
+        args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
+                for mod, be, part, *ctx in todo]
+        helper = precompile.start(todo) if ex.jobs == 1 else None  # the 1-DOF kernels on the idle core
+        args += [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading, d)
+                 for (mod, be, part, *ctx), d in ensemble.seeded_jobs(todo, seedset, scenarios.registry())]
         try:
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
         finally:
@@ -270,16 +271,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         summary["compile"] = sum(r.get("compile_seconds", 0.0) for r in results)
         if not summary["errors"]:  # a failed job already fails the run; its outputs are not promised
             manifest.require(tmp)
-        # swap the finished folder in (never leaves a half-written results/)
-        old = None
-        if out.exists():
-            old = out.with_name(f".{out.name}.old-{os.getpid()}")
-            os.replace(out, old)
-        os.replace(tmp, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-        summary["wall"] = time.perf_counter() - t_start
-        return summary
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        if not force:  # what other commands wrote here (sweep/, best/, profiles/, ...) is kept, not deleted
+            st.carry = tuple(n.rstrip("/") for n in st.lost())
+        st.commit()  # swap the finished folder in (never leaves a half-written results/)
+    summary["wall"] = time.perf_counter() - t_start
+    return summary

@@ -55,8 +55,14 @@ def _fluctuation(levels=(0.0, 0.1, 0.16, 0.2, 0.36, 0.4, 0.7, 0.8), rpm: float =
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    return _fluctuation() if "--fluctuation" in argv else _bench()
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m paper_repro.removal",
+                                 description="Benchmark of the removal outputs against the 30 s AVIC grinding run "
+                                             "(reference plant), or with --fluctuation the spindle-vibration table.")
+    ap.add_argument("--fluctuation", action="store_true", help="print the force fluctuation vs spindle vibration")
+    a = ap.parse_args(sys.argv[1:] if argv is None else argv)  # --help and unknown options exit before any run
+    return _fluctuation() if a.fluctuation else _bench()
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 
 import backends
+from core._io import write_text
 from core.errors import InvalidParameter
 from core.process import PROFILE_METRICS, apply_roughness_hook
 from paper_repro.measure import read_trace, trace_file
@@ -87,11 +88,7 @@ def write_table(out, rows) -> None:
     w = csv.DictWriter(buf, fieldnames=cols)
     w.writeheader()
     w.writerows(rows)
-    p = Path(out) / "removal.csv"
-    tmp = f"{p}.tmp{os.getpid()}"
-    with open(tmp, "w", newline="") as f:
-        f.write(buf.getvalue())
-    os.replace(tmp, p)
+    write_text(Path(out) / "removal.csv", buf.getvalue(), newline="")
 
 
 def report_lines(rows) -> list[str]:

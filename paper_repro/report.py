@@ -12,6 +12,7 @@ import numpy as np
 
 import backends as _b
 from backends.accuracy import report_section
+from core._io import write_text
 from paper_repro import calibration, removal_report
 from paper_repro.measure import trace_file
 from paper_repro.registry import load_claims
@@ -26,9 +27,8 @@ CLAIM_COLUMNS = ("claim_id", "source", "quantity", "backend", "paper_value", "me
                  "n_seeds", "seed_fraction", "median", "p05", "p95", "first_seed_verdict", "seeds")  # issue 19: seeds
 
 
-def _write(path: Path, text: str) -> None:  # the pipeline's folder swap makes the run's files atomic
-    with open(path, "w", newline="") as f:
-        f.write(text)
+def _write(path: Path, text: str) -> None:  # atomic: `report`/`profiles` rewrite REPORT.md in a published folder
+    write_text(path, text, newline="")
 
 
 def _csv(rows, cols) -> str:

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _bad_surfaces import cases as _surface_cases
 
 import backends
 from backends.base import PlantDivergence, UnknownBackend
@@ -593,6 +594,7 @@ CASES: list[Case] = [
     Case("plan-module-name", "`plan(['grinding'])` (a module, not a figure)", "InvalidParameter listing figure ids",
          raises(IP, r"figure='grinding'.*one of", _plan(["grinding"]))),
 ]
+CASES += _surface_cases(Case, cli, raises)  # issue 26: sweep, cache, swap/lock, cluster, registration, ...
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
@@ -607,7 +609,8 @@ def test_case_ids_are_unique():
 
 def render() -> str:
     lines = ["# Bad inputs and what they give", "",
-             "Generated from `CASES` in `tests/test_bad_inputs.py` "
+             "Generated from `CASES` in `tests/test_bad_inputs.py` (issue 26's surfaces: `tests/_bad_surfaces.py`, "
+             "appended to it) "
              "(`PYTHONPATH=. python tests/test_bad_inputs.py` rewrites this file; "
              "`test_doc_table_is_generated_from_cases` fails when they drift apart). Each row is one "
              "parametrised case of `tests/test_bad_inputs.py::test_bad_input`, which feeds exactly that input and "

@@ -20,15 +20,14 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from core._io import staged, write_json
 from core.errors import HfpcError
 from paper_repro import calibration, report, scenarios
+from paper_repro._cli_checks import refuse_shrinking
 from paper_repro.pipeline import plan, run_all
 from paper_repro.sweep import engine
 from paper_repro.sweep.reading_section import reading_section
@@ -47,6 +46,8 @@ def resolve(spec: str, sweep_dir, space: Space | None = None) -> tuple[Reading, 
     Axes the sweep's readings.csv does not have (declared after it ran) are set to their literal
     option and named in ``source["axes_filled_literal"]``."""
     space = space or load_space()
+    if not isinstance(spec, str) or not spec.strip():
+        raise ReadingError(f"--reading {spec!r}: give 'literal', 'best' or a reading id of the sweep's readings.csv")
     if spec == "literal":
         return space.literal(), {"spec": spec, "sweep": "", "axes_filled_literal": []}
     d = Path(sweep_dir) / "sweep"
@@ -54,12 +55,20 @@ def resolve(spec: str, sweep_dir, space: Space | None = None) -> tuple[Reading, 
     if not (meta_p.is_file() and rd_p.is_file()):
         raise ReadingError(f"--reading {spec}: no sweep output in {str(d)!r} (needs meta.json and readings.csv); "
                            f"run `python -m paper_repro sweep --out {sweep_dir}` first or give --sweep DIR")
-    meta = json.loads(meta_p.read_text())
+    try:
+        meta = json.loads(meta_p.read_text())
+        if not isinstance(meta, dict):
+            raise ValueError("not a JSON object")
+    except (OSError, ValueError) as exc:
+        raise ReadingError(f"--reading {spec}: {str(meta_p)!r} is unreadable ({exc}); rerun the sweep") from None
     rid = meta.get("best", "") if spec == "best" else spec
     if not rid:
         raise ReadingError(f"the sweep in {str(d)!r} chose no best reading (its calibration claims were not measured)")
     with open(rd_p, newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["reading_id"] == rid]
+        rd = csv.DictReader(f)
+        if "reading_id" not in (rd.fieldnames or []):
+            raise ReadingError(f"--reading {spec}: {str(rd_p)!r} has no reading_id column; rerun the sweep")
+        rows = [r for r in rd if r["reading_id"] == rid]
     if not rows:
         raise ReadingError(f"--reading {spec}: reading {rid!r} is not in {str(rd_p)!r}")
     row = rows[0]
@@ -127,39 +136,28 @@ def plan_reading(todo, reading: Reading, cal: dict, space: Space | None = None) 
     return jobs, uniq
 
 
-def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, jobs: int = 1, progress=True) -> dict:
-    """Run the reproduction under the reading ``spec`` into ``out`` (swapped in whole); the run's summary."""
+def run_reading(out, spec: str, sweep_dir, figures=None, backend_names=None, jobs: int = 1, progress=True,
+                force: bool = False) -> dict:
+    """Run the reproduction under the reading ``spec`` into ``out`` (swapped in whole, locked); the run's summary.
+    A folder holding jobs this run would not recompute is refused unless ``force`` (names them)."""
     space = load_space()
     reading, source = resolve(spec, sweep_dir, space)
     cal = calibration.load()
     planned, applicability = plan_reading(plan(figures, backend_names), reading, cal, space)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage_dir = Path(tempfile.mkdtemp(prefix=f".{out.name}.reading-", dir=out.parent))
-    stage = stage_dir / "run"
-    try:
+    refuse_shrinking(out, [tuple(map(str, j[:3])) for j in planned], force)  # before any job
+    with staged(out, force=force, what="paper_repro run --reading") as st:
+        stage = st.path
         summary = run_all(stage, figures, backend_names, jobs, progress, planned=planned, reading=reading.rid)
         info = {"reading_id": reading.rid, "deviations": space.deviations(reading), "reading": reading.as_dict(),
                 "source": source, "code_version": engine.code_version(), "applicability": applicability,
                 "jobs": ["/".join(map(str, j[:3])) for j in planned]}
-        with open(stage / "reading.json", "w") as f:
-            json.dump(info, f, indent=2, sort_keys=True)
-            f.write("\n")
+        write_json(stage / "reading.json", info)
         _add_reading_column(stage / "claims.csv", reading.rid)
         info["shared_traces"] = share_traces(stage / "traces", Path(sweep_dir) / "traces")
         report.rewrite(stage)  # REPORT.md with the reading section (report._with_sweep); links shared traces
-        with open(stage / "reading.json", "w") as f:
-            json.dump(info, f, indent=2, sort_keys=True)
-            f.write("\n")
-        old = None
-        if out.exists():
-            old = out.with_name(f".{out.name}.old-{os.getpid()}")
-            os.replace(out, old)
-        os.replace(stage, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    finally:
-        shutil.rmtree(stage_dir, ignore_errors=True)
+        write_json(stage / "reading.json", info)
+        st.commit()
     summary["reading"] = info
     return summary
 
@@ -184,11 +182,9 @@ def share_traces(traces: Path, literal: Path) -> list[str]:
             shared.append(f.name)
     for name in shared:
         (Path(traces) / name).unlink()
-    with open(Path(traces) / "SHARED.json", "w") as fh:
-        json.dump({"same_as": str(Path(literal).name), "note": "these traces equal the literal run's traces of "
-                   "the same name bit for bit (results/traces/) and are not stored twice", "names": shared},
-                  fh, indent=2)
-        fh.write("\n")
+    write_json(Path(traces) / "SHARED.json", {"same_as": str(Path(literal).name), "note": "these traces equal the "
+               "literal run's traces of the same name bit for bit (results/traces/) and are not stored twice",
+               "names": shared})
     return shared
 
 

@@ -18,8 +18,8 @@ from paper_repro.registry import load_claims
 __all__ = ["sweep_section", "headline", "rates"]
 
 
-def _load(out: Path):
-    d = Path(out) / "sweep"
+def _load(out: Path, folder=None):
+    d = Path(folder) if folder is not None else Path(out) / "sweep"
     rob = pd.read_csv(d / "robust.csv", keep_default_na=False)
     sens = pd.read_csv(d / "sensitivity.csv", keep_default_na=False)
     meta = json.loads((d / "meta.json").read_text())
@@ -124,9 +124,10 @@ def _csv_or_none(p: Path):
     return pd.read_csv(p, keep_default_na=False) if p.is_file() else None
 
 
-def heldout_lines(out: Path, meta: dict) -> list[str]:
-    """The issue-20 sections: held-out rates, calibration choice and reach, the search, specification curves."""
-    d = out / "sweep"
+def heldout_lines(out: Path, meta: dict, folder=None) -> list[str]:
+    """The issue-20 sections: held-out rates, calibration choice and reach, the search, specification curves
+    (of ``out/sweep/``, or of ``folder``: the sweep's staged set before its swap)."""
+    d = Path(folder) if folder is not None else out / "sweep"
     L = []
     ho, folds = _csv_or_none(d / "holdout.csv"), _csv_or_none(d / "holdout_folds.csv")
     if ho is not None and len(ho):
@@ -184,8 +185,9 @@ def heldout_lines(out: Path, meta: dict) -> list[str]:
     return L
 
 
-def sweep_section(out) -> str:
-    rob, sens, meta, nr = _load(Path(out))
+def sweep_section(out, folder=None) -> str:
+    """The section of the sweep in ``out/sweep/`` (or in ``folder``: the sweep's staged set before its swap)."""
+    rob, sens, meta, nr = _load(Path(out), folder)
     pre = meta["preregistration"]
     mark = " (EXPLORATORY: pre-registration not enforced)" if meta["exploratory"] else ""
     lines = [f"## Reconstruction sweep{mark}", "",
@@ -222,7 +224,7 @@ def sweep_section(out) -> str:
                   "(an [[incompatible]] entry or a declared-not-run option, reason in the file). Every other option "
                   "pair ran together in some reading."]
     lines += ["", best_run_note(Path(out), meta)]
-    lines += heldout_lines(Path(out), meta)
+    lines += heldout_lines(Path(out), meta, folder)
     lines += ["", "### Sensitivity (validation verdicts changed when only one axis moves)", "",
               _md(sens[["axis", "options_run", "options_not_run", "n_changed"]]),
               "Files: `sweep/readings.csv`, `sweep/claims_by_reading.csv`, `sweep/robust.csv`, "
