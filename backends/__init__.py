@@ -85,7 +85,9 @@ class BackendSpec:
     Plant class itself; ``module`` is the simulator module whose presence makes the
     backend available (``None``: always available); ``extra`` is the hfpc-suite pip
     extra that installs it; ``dist`` is the distribution whose version
-    :func:`versions` reports; ``kwargs`` are default options of :func:`make`.
+    :func:`versions` reports; ``kwargs`` are default options of :func:`make`;
+    ``profiles`` the engine profiles it supports (``backends._profiles``) and ``integrators``
+    its other integrators (both read by ``backends.accuracy``).
     """
 
     name: str
@@ -95,6 +97,8 @@ class BackendSpec:
     dist: str | None = None
     description: str = ""
     kwargs: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    profiles: tuple = ("normalised",)
+    integrators: tuple = ()
 
     def installed(self) -> bool:
         return _module_installed(self.module)
@@ -120,7 +124,8 @@ _PLUGINS_LOADED = False
 
 def register(name: str, entry_point: str | Callable[..., Plant], *, module: str | None = None,
              extra: str | None = None, dist: str | None = None, description: str = "",
-             kwargs: dict | None = None, override: bool = False) -> BackendSpec:
+             kwargs: dict | None = None, override: bool = False, profiles: tuple = ("normalised",),
+             integrators: tuple = ()) -> BackendSpec:
     """Add a plant to the registry and return its :class:`BackendSpec`.
 
     ``entry_point``: ``"package.module:PlantClass"`` (imported lazily) or a Plant
@@ -139,10 +144,16 @@ def register(name: str, entry_point: str | Callable[..., Plant], *, module: str 
     elif not (isinstance(entry_point, type) and issubclass(entry_point, Plant)):
         raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' or a subclass of "
                                "backends.base.Plant")
+    profiles = tuple(_profiles.check(p) for p in profiles)
+    if "normalised" not in profiles:
+        raise InvalidParameter("profiles", profiles, "a tuple of profiles that includes 'normalised'")
+    if not all(isinstance(i, str) and i for i in integrators):
+        raise InvalidParameter("integrators", integrators, "a tuple of non-empty integrator names")
     if name in _REGISTRY and not override:
         raise InvalidParameter("name", name, "a name not registered yet (or override=True)")
     opts = _check_kwargs(name, entry_point, module, kwargs)
-    s = BackendSpec(name, entry_point, module, extra, dist, str(description), MappingProxyType(opts))
+    s = BackendSpec(name, entry_point, module, extra, dist, str(description), MappingProxyType(opts), profiles,
+                    tuple(integrators))
     _REGISTRY[name] = s
     return s
 
@@ -345,9 +356,10 @@ def versions(name: str) -> dict:
 
 register("reference", "backends.reference.rigid6:ReferencePlant", dist="pin",
          description="Pinocchio ABA, semi-implicit Euler (embedded default)")
+_ALL = ("normalised", "native", "defaults")
 register("mujoco", "backends.mujoco_plant:MujocoPlant", module="mujoco", extra="mujoco", dist="mujoco",
-         description="MuJoCo")
+         description="MuJoCo", profiles=_ALL, integrators=("implicitfast", "RK4"))
 register("pybullet", "backends.pybullet_plant:PyBulletPlant", module="pybullet", extra="pybullet", dist="pybullet",
-         description="PyBullet")
+         description="PyBullet", profiles=_ALL)
 register("dart", "backends.dart_plant:DartPlant", module="dartpy", extra="dart", dist="dartpy",
-         description="DART (dartpy)")
+         description="DART (dartpy)", profiles=_ALL)

@@ -8,7 +8,7 @@ force and joint laws, ``mode="admittance"``), :func:`closed_loop` runs the
 whole run instead, in one numba call:
 
 * the disturbance schedule (per-step ``tau_d`` / ``w_ext`` arrays, written where they change),
-* the hybrid step (:func:`core._hybrid_kernel.hybrid_step`) and its log signals,
+* the hybrid step (the force law's fused copy, :func:`core._hybrid_kernel.fused_step`) and its log signals,
 * the plant step of :mod:`core.plant_step` (torque check, friction, contact torque,
   external wrench, log row; time, divergence check, plane contact (38), sensor),
 * the engine's own step through ONE callback per step (a ``ctypes`` function pointer into
@@ -26,13 +26,14 @@ import ctypes
 import numpy as np
 from numba import njit
 
-from core._hybrid_kernel import H_FD, H_FN, H_XC, H_XM, I_QD, ROW_HS, hybrid_step
+from core._hybrid_kernel import H_FD, H_FN, H_XC, H_XM, I_QD, ROW_HS, fused_step
 from core.force.law import H_BD, H_KD, H_KH, H_TH, H_XD
+from core.force.registry import LawEntry, specialise
 from core.layout import field
 from core.plant_step import HAS_WEXT, NEED_CONTACT, TAU_D, W_EXT, post_engine, pre_engine, sense
 from core.position._kernels import W_TAU, W_XI
 
-__all__ = ["closed_loop", "make_callback", "CALLBACK", "CB_ENGINE", "CB_CONTACT", "CB_EVENT",
+__all__ = ["closed_loop_for", "make_callback", "CALLBACK", "CB_ENGINE", "CB_CONTACT", "CB_EVENT",
            "ERR_CONTROLLER", "ERR_TORQUE", "ERR_STATE", "ERR_CALLBACK"]
 
 #: callback codes: advance the engine one step / contact force of a non-plane surface / on_step(k, t)
@@ -94,8 +95,16 @@ def _signals(row, s0, se, sx, HS, oh, FB, W, q, n):
         row[s0 + sx + i] = W[n + W_XI, i]
 
 
-@njit(cache=True, nogil=True)
-def closed_loop(steps, t, dt, log_every, q, qd, wrench, tau, fb, off, log, loff, s0, se, sx,
+#: in each force law's copy of :func:`_closed_loop_template`, that law's fused hybrid step
+_HYBRID_STEP = None
+
+
+def closed_loop_for(law: LawEntry):
+    """The whole-run kernel of the registered force law ``law`` (its own copy, cached; calls its fused step)."""
+    return specialise(_closed_loop_template, law, step=fused_step(law), name="_HYBRID_STEP", nogil=True)
+
+
+def _closed_loop_template(steps, t, dt, log_every, q, qd, wrench, tau, fb, off, log, loff, s0, se, sx,
                 tau_d, w_ext, change, events, cb, MD, B, TK, HS, OFF, FB, W, C, lastq, out):
     """``steps`` control steps of the runner's loop (twin: ``core.runner._loop_fast``).
 
@@ -123,7 +132,7 @@ def closed_loop(steps, t, dt, log_every, q, qd, wrench, tau, fb, off, log, loff,
                 if w_ext[k, i] != 0.0:
                     any_w = True
             fb[off[HAS_WEXT]] = 1.0 if any_w else 0.0
-        st = hybrid_step(t, q, qd, wrench, MD, B, TK, HS, OFF, FB, W, C)
+        st = _HYBRID_STEP(t, q, qd, wrench, MD, B, TK, HS, OFF, FB, W, C)
         if st:
             out[1] = st
             return ERR_CONTROLLER

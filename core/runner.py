@@ -247,7 +247,7 @@ def _whole_loop_ok(plant, controller, names) -> bool:
 
 def _loop_whole(plant, controller, steps, log_every, data, n, dist, on_step, tau):
     """The whole run in one compiled call (twin: :func:`_loop_fast`)."""
-    from core.compiled_loop import ERR_CALLBACK, ERR_CONTROLLER, ERR_TORQUE, closed_loop, make_callback
+    from core.compiled_loop import ERR_CALLBACK, ERR_CONTROLLER, ERR_TORQUE, closed_loop_for, make_callback
     from core.hybrid import _STATUS
 
     q, qd, wrench = plant._views()
@@ -258,10 +258,11 @@ def _loop_whole(plant, controller, steps, log_every, data, n, dist, on_step, tau
     cb, holder = make_callback(plant, on_step, q, qd)
     c = controller
     out = np.zeros(2, dtype=np.int64)
-    err = closed_loop(steps, plant.t, plant.dt, log_every, q, qd, wrench, tau, plant._fb, plant._off, plant._log,
-                      plant._log_off, LOG.bind(n=n).size, c._SIG_E, c._SIG_XI, tau_d, w_ext, change,
-                      on_step is not None, cb, c._MD, c._B, c._TK, c._HS, c._OFF, c.force_controller.buffer, c._W,
-                      c._C, c._last_q, out)
+    kernel = closed_loop_for(c.force_law_entry)
+    err = kernel(steps, plant.t, plant.dt, log_every, q, qd, wrench, tau, plant._fb, plant._off, plant._log,
+                 plant._log_off, LOG.bind(n=n).size, c._SIG_E, c._SIG_XI, tau_d, w_ext, change,
+                 on_step is not None, cb, c._MD, c._B, c._TK, c._HS, c._OFF, c.force_controller.buffer, c._W,
+                 c._C, c._last_q, out)
     if dist is not None:  # the plant's Python-side flag of the wrench set last (its setter's twin)
         plant._has_wext = bool(plant._fv.has_wext[0])
     if not err:

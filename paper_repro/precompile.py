@@ -2,8 +2,8 @@
 
 A cold ``run --jobs 1`` compiles every numba kernel family in turn, in the one process that
 runs the jobs: first the 6-DOF family (the fused hybrid step, the plant step, the whole-loop
-kernel: the slowest jobs run first), later the 1-DOF loop (``run_force_1d``: one kernel with
-every built-in force law).  :func:`start` launches ONE helper process that runs a tiny
+kernel: the slowest jobs run first), later the 1-DOF loop (``run_force_1d``: one kernel per
+force law, ``force1d_kernel.loop_kernel``).  :func:`start` launches ONE helper process that runs a tiny
 ``run_force_1d`` per family member while the main process works on the 6-DOF jobs, so the two
 families compile on two cores; numba's on-disk cache hands the result to the main process.
 Warm (the kernel's cache index exists), no helper is started.
@@ -20,9 +20,10 @@ import subprocess
 import sys
 
 from backends.reference.force1d import ForcePlant1D, SensorModel, run_force_1d
-from backends.reference.force1d_kernel import run_loop
+from backends.reference.force1d_kernel import loop_kernel
 from core.force.controllers import make_force_controller
 from core.force.params import ContactParams
+from core.force.registry import entry
 
 __all__ = ["start", "finish", "warm_force1d", "WAIT_S"]
 
@@ -38,9 +39,11 @@ def warm_force1d() -> None:
 
 
 def _cached() -> bool:
-    """The 1-DOF loop kernel has an on-disk cache index (compiled before; a stale one is recompiled as usual)."""
+    """The paper laws' 1-DOF loop kernels have on-disk cache indexes (compiled before; a stale one is recompiled as
+    usual)."""
     try:
-        return os.path.exists(run_loop._cache._cache_file._index_path)
+        return all(os.path.exists(loop_kernel(entry(k))._cache._cache_file._index_path)
+                   for k in ("basic", "aic", "avic"))
     except AttributeError:  # another numba's internals: assume cold
         return False
 

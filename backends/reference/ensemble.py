@@ -18,12 +18,13 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
-from numba import njit, prange
+from numba import prange
 
 from backends.reference.force1d import COLUMNS, STATS, _checked, _compiled_inputs, run_force_1d
-from backends.reference.force1d_kernel import law_of, run_loop
+from backends.reference.force1d_kernel import law_of, loop_kernel
 from core._validate import check_int
 from core.errors import InvalidParameter, SimulationDiverged
+from core.force.registry import entry_of, specialise
 
 __all__ = ["run_force_1d_ensemble", "run_ensemble", "default_workers"]
 
@@ -36,19 +37,21 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-@njit(cache=True, parallel=True)
-def _lanes_parallel(law, cbufs, sidx, outs, env, fd, noises, res, delay, hists, servo, x0, v0, clamp, dt, status):
+#: in each law's copy of the lane kernels, that law's compiled 1-DOF loop (force1d_kernel.loop_kernel)
+_FORCE_LOOP = None
+
+
+def _lanes_parallel(cbufs, sidx, outs, env, fd, noises, res, delay, hists, servo, x0, v0, clamp, dt, status):
     for i in prange(cbufs.shape[0]):
-        st, k, x, v = run_loop(law, cbufs[i], sidx, outs[i], env, fd, noises[i], res, delay, hists[i], servo,
+        st, k, x, v = _FORCE_LOOP(cbufs[i], sidx, outs[i], env, fd, noises[i], res, delay, hists[i], servo,
                                x0, v0, clamp, dt)
         status[i, 0] = st
         status[i, 1] = k
 
 
-@njit(cache=True)
-def _lanes_serial(law, cbufs, sidx, outs, env, fd, noises, res, delay, hists, servo, x0, v0, clamp, dt, status):
+def _lanes_serial(cbufs, sidx, outs, env, fd, noises, res, delay, hists, servo, x0, v0, clamp, dt, status):
     for i in range(cbufs.shape[0]):
-        st, k, x, v = run_loop(law, cbufs[i], sidx, outs[i], env, fd, noises[i], res, delay, hists[i], servo,
+        st, k, x, v = _FORCE_LOOP(cbufs[i], sidx, outs[i], env, fd, noises[i], res, delay, hists[i], servo,
                                x0, v0, clamp, dt)
         status[i, 0] = st
         status[i, 1] = k
@@ -84,7 +87,8 @@ def run_force_1d_ensemble(controllers, plant, f_d_schedule, T: float, dt: float,
         return [run_force_1d(c, p, f_d_schedule, T, dt) for c, p in zip(ctrls, lanes)]
     for c in ctrls:
         _checked(c, plant, f_d_schedule, T, dt)
-    code, _, sidx = laws[0]
+    _, _, sidx = laws[0]
+    law = entry_of(ctrls[0])
     env, fd, servo = _compiled_inputs(plant, f_d_schedule, fd_fun, n, dt)
     x, v = float(plant.x0), float(plant.v0)
     cbufs = np.empty((N, laws[0][1].size))
@@ -100,8 +104,9 @@ def run_force_1d_ensemble(controllers, plant, f_d_schedule, T: float, dt: float,
     outs = np.empty((N, n, len(COLUMNS)))
     status = np.zeros((N, 2), dtype=np.int64)
     STATS["steps"] += N * n
-    run = _lanes_parallel if parallel else _lanes_serial
-    run(code, cbufs, sidx, outs, env, fd, noises, float(sens.resolution), int(sens.delay_steps), np.zeros((N, n)),
+    run = specialise(_lanes_parallel if parallel else _lanes_serial, law, step=loop_kernel(law), name="_FORCE_LOOP",
+                     **({"parallel": True} if parallel else {}))
+    run(cbufs, sidx, outs, env, fd, noises, float(sens.resolution), int(sens.delay_steps), np.zeros((N, n)),
         servo, x, v, bool(plant.clamp), dt, status)
     for i, c in enumerate(ctrls):  # each controller's state is its lane's final state
         if many or i == 0:

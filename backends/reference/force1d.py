@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from backends.reference.force1d_kernel import SERVO, law_of, ramp_array, run_loop
+from backends.reference.force1d_kernel import SERVO, law_of, ramp_array
 from core._validate import as_float, check_force_setpoint, check_int, check_range
 from core.errors import InvalidParameter, SimulationDiverged
 from core.force.contact import contact_force_scalar
@@ -300,13 +300,13 @@ def _compiled_inputs(plant, f_d_schedule, fd_fun, n, dt):
 
 
 def _run_compiled(law, controller, plant, f_d_schedule, fd_fun, n, dt, noise) -> pd.DataFrame:
-    code, cbuf, sidx = law
+    loop, cbuf, sidx = law
     env, fd, servo = _compiled_inputs(plant, f_d_schedule, fd_fun, n, dt)
     out = np.empty((n, len(COLUMNS)))
     x, v = float(plant.x0), float(plant.v0)
     controller.reset(x, v)
     sens = plant.sensor
-    st, k, x, v = run_loop(code, controller.buffer, sidx, out, env, fd, noise, float(sens.resolution),
+    st, k, x, v = loop(controller.buffer, sidx, out, env, fd, noise, float(sens.resolution),
                            int(sens.delay_steps), np.zeros(n), servo, x, v, bool(plant.clamp), dt)
     if st == 1:
         raise SimulationDiverged(f"{getattr(controller, 'kind', 'force')} force controller: non-finite command",

@@ -1,6 +1,10 @@
 """Force loop of the controller core: contact (38), impedance (39)-(41), adaptive
 estimator (47)-(57), recurrent variable-impedance network (60)-(62), controllers.
 
+The paper's force laws are in :mod:`core.force.paper`, the reconstruction variants in
+:mod:`core.force.variants`; every law registers itself in :mod:`core.force.registry`
+(docs/ARCHITECTURE.md, "Layouts and laws").
+
 See docs/RECONSTRUCTION.md (section F) for every reconstruction choice.
 """
 from core.force.contact import InclinedPlane, Plane, SplineSurface, contact_force
@@ -48,7 +52,7 @@ __all__ = [
     "BasicImpedanceController",
     "AICController",
     "AVICController",
-    "ReferenceForceController",
+    "PaperLawTwin",
     "make_force_controller",
 ]
 
@@ -58,7 +62,7 @@ def __getattr__(name: str):
     if name == "ImpedanceRNN":
         from core.force.rnn_net import ImpedanceRNN
         return ImpedanceRNN
-    if name == "ReferenceForceController":
-        from core.force.reference import ReferenceForceController
-        return ReferenceForceController
+    if name == "PaperLawTwin":
+        from core.force.paper.twin import PaperLawTwin
+        return PaperLawTwin
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -29,7 +29,7 @@ def test_best_reading_uses_calibration_rows_only_and_prefers_fewer_changes():
     assert ("fig10a.avic.max", "force1d") in cal and ("fig10a.aic.max", "force1d") not in cal
     force_cal = sorted(c for c, b in cal if b == "force1d")
     a = LIT.replace(fig10_servo="servo_50hz")
-    b = LIT.replace(avic_eta="1e-3")
+    b = LIT.replace(avic_eta="5")
     base = {c: -1.0 for c in force_cal}  # every calibration row measured (and missed) ...
     vals = {LIT: {**base, "fig10a.aic.max": 20.76},
             a: {**base, "fig10a.avic.max": 16.0, "fig10a.aic.max": 30.0},  # ... a reproduces one of them

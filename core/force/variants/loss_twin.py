@@ -1,9 +1,9 @@
-"""Readable (numpy + torch) twin of the AVIC loss readings (:mod:`core.force.avic_lookahead`,
-:mod:`core.force.avic_rtrl`, :mod:`core.force.avic_refmodel`, :mod:`core.force.avic_dampmap`).
+"""Readable (numpy + torch) twin of the AVIC loss readings (:mod:`core.force.variants.lookahead`,
+:mod:`core.force.variants.rtrl`, :mod:`core.force.variants.refmodel`, :mod:`core.force.variants.dampmap`).
 
 Imports torch (through :mod:`core.force.rnn_net`); the compiled laws do not.  The network's
 weight gradient is torch autograd of the surrogate ``delta_K K_d + delta_B B_d`` (clip masks
-included, floor excluded), as in :func:`core.force.rnn_net.rnn_reference_step`; the error signals
+included, floor excluded), as in :func:`core.force.rnn_net.rnn_twin_step`; the error signals
 ``(delta_K, delta_B)`` are each law's, written here in plain Python from the module docstrings.
 Tested equal to the compiled laws to 1e-12 (torch's ELU uses expm1, the kernel exp - 1: <= 1 ulp).
 """
@@ -15,19 +15,19 @@ import numpy as np
 import torch
 
 from core.errors import InvalidParameter, SimulationDiverged
-from core.force.avic_dampmap import DampingMapParams
-from core.force.avic_lookahead import LookaheadParams
-from core.force.avic_refmodel import RefModelParams
-from core.force.controllers import _ForceControllerBase
 from core.force.estimator import EstimatorState, adaptive_reference, estimator_update
 from core.force.impedance import ImpedanceState, semi_implicit_step
+from core.force.paper.common import ForceControllerBase
+from core.force.paper.twin import ReadableSignals
 from core.force.params import RNNParams
-from core.force.reference import ReadableSignals
 from core.force.rnn_init import RNNState
 from core.force.rnn_kernels import floor_zeta, step_rates, theta_slices
 from core.force.rnn_net import ImpedanceRNN, _floor
+from core.force.variants.dampmap import DampingMapParams
+from core.force.variants.lookahead import LookaheadParams
+from core.force.variants.refmodel import RefModelParams
 
-__all__ = ["ReferenceAVICLoss", "filter_sensitivities"]
+__all__ = ["LossLawTwin", "filter_sensitivities"]
 
 _PARAMS = {"avic_lookahead": LookaheadParams, "avic_rtrl": None, "avic_refmodel": RefModelParams,
            "avic_dampmap": DampingMapParams}
@@ -50,7 +50,7 @@ def filter_sensitivities(s: tuple, e: float, ed: float, df: float, m: float, b: 
     return ske + dt * skv1, skv1, sbe + dt * sbv1, sbv1
 
 
-class ReferenceAVICLoss(ReadableSignals, _ForceControllerBase):
+class LossLawTwin(ReadableSignals, ForceControllerBase):
     """Readable version of an AVIC loss reading ``kind`` (a key of ``_PARAMS``); same protocol and signals."""
 
     def __init__(self, kind: str, dt: float, estimator=None, rnn: RNNParams | None = None, learn: bool = True,
@@ -98,7 +98,7 @@ class ReferenceAVICLoss(ReadableSignals, _ForceControllerBase):
 
     def step(self, f_meas: float, x_m: float, xd_m: float, f_d: float) -> float:
         if not all(math.isfinite(v) for v in (f_meas, x_m, xd_m, f_d)):
-            raise SimulationDiverged(f"{self.kind} reference controller: non-finite input")
+            raise SimulationDiverged(f"{self.kind} readable twin: non-finite input")
         p, dt = self.rnn, self.dt
         estimator_update(self.est, self.estimator, dt, f_meas, x_m, xd_m)
         contact = f_meas > self.estimator.contact_threshold
