@@ -200,6 +200,7 @@ def run_one(backend, kind, ctx: RunContext, *, path=None, joint="nftsmc", T=T_LO
             out = np.zeros(6)
             wr = plant.tool_wrench()
             lat = np.empty(2000)
+            ctrl(T, st.q, st.qd, wr, out)  # one untimed call: the first loads the law's kernel (not a step's cost)
             for i in range(lat.size):
                 t0 = time.perf_counter()
                 ctrl(T + (i + 1) * DT, st.q, st.qd, wr, out)
