@@ -32,15 +32,17 @@ JL_NFTSMC, JL_SMC, JL_PID = range(3)
 HYBRID = Layout("hybrid_state", [
     ("t_prev", 1), ("first", 1), ("xc_prev", 1), ("f_n", 1), ("f_d", 1), ("x_m", 1), ("xd_m", 1), ("x_c", 1),
     ("lam", 1), ("tau_f", 1), ("dt", 1), ("status", 1), ("d_path", 1), ("force_law", 1), ("joint_law", 1),
-    ("joint_code", 1),
+    ("joint_code", 1), ("ns_gain", 1),
     ("q_d", "n"), ("qd_d", "n"), ("qdd_d", "n"), ("err", 6), ("A", (6, 6)), ("y", 6), ("L", (6, 6)),
-    ("pp", 3), ("vp", 3), ("ap", 3), ("vc", 6), ("dq", "n"), ("nrm", 3), ("Rdes", (3, 3))])
+    ("pp", 3), ("vp", 3), ("ap", 3), ("vc", 6), ("dq", "n"), ("nrm", 3), ("Rdes", (3, 3)),
+    ("q_post", "n"), ("ns", "n")])
 (H_TPREV, H_FIRST, H_XCPREV, H_FN, H_FD, H_XM, H_XDM, H_XC, H_LAM, H_TAUF, H_DT, H_STATUS,
- H_DPATH, H_FLAW, H_JLAW, H_JCODE) = HYBRID.offsets(
+ H_DPATH, H_FLAW, H_JLAW, H_JCODE, H_NSK) = HYBRID.offsets(
     "t_prev", "first", "xc_prev", "f_n", "f_d", "x_m", "xd_m", "x_c", "lam", "tau_f", "dt", "status", "d_path",
-    "force_law", "joint_law", "joint_code")
-(I_QD, I_QDD, I_QDDD, I_ERR, I_A, I_Y, I_L, I_PP, I_VP, I_AP, I_VC, I_DQ, I_NRM, I_RDES) = HYBRID.indices(
-    "q_d", "qd_d", "qdd_d", "err", "A", "y", "L", "pp", "vp", "ap", "vc", "dq", "nrm", "Rdes")
+    "force_law", "joint_law", "joint_code", "ns_gain")
+(I_QD, I_QDD, I_QDDD, I_ERR, I_A, I_Y, I_L, I_PP, I_VP, I_AP, I_VC, I_DQ, I_NRM, I_RDES, I_QPOST,
+ I_NS) = HYBRID.indices("q_d", "qd_d", "qdd_d", "err", "A", "y", "L", "pp", "vp", "ap", "vc", "dq", "nrm", "Rdes",
+                        "q_post", "ns")
 #: the packed task ``TK`` (:meth:`core.task.GrindingTask.packed`)
 TASK = Layout("grinding_task", [("tangent", 3), ("xe_nom", 1), ("n_sched", 1), ("f_times", "nf"), ("f_vals", "nf"),
                                 ("n_frame", 1), ("frame", "nfr"), ("path", "npath")])
@@ -78,6 +80,20 @@ def dls_solve(J, lam, rhs, A, L, y, out):
         for i in range(6):
             acc += J[i, k] * y[i]
         out[k] = acc
+
+
+@njit(cache=True)
+def posture_rate(J, lam, k_ns, q, q_post, e6, A, L, y, out):
+    """out = k_ns (I - J^+ J)(q_post - q), J^+ the DLS inverse of :func:`dls_solve` (the null-space posture task)."""
+    n = J.shape[1]
+    for i in range(6):
+        acc = 0.0
+        for k in range(n):
+            acc += J[i, k] * (q_post[k] - q[k])
+        e6[i] = acc
+    dls_solve(J, lam, e6, A, L, y, out)
+    for k in range(n):
+        out[k] = k_ns * ((q_post[k] - q[k]) - out[k])
 
 
 @njit(cache=True)
@@ -191,7 +207,16 @@ def command(t, q, x_c, MD, B, TK, HS, OFF, W):
     dls_solve(J_k, lam, err, A, L, y, dq)
     for k in range(n):
         q_d[k] += dq[k]
+    kns = HS[H_NSK]  # null-space posture task (core.nullspace; 0 = off, the default for n <= 6)
+    if kns > 0.0:
+        ns = field(HS, oh, I_NS)
+        posture_rate(J_k, lam, kns, q_d, field(HS, oh, I_QPOST), err, A, L, y, ns)
+        for k in range(n):
+            q_d[k] += dt_ctl * ns[k]
     dls_solve(J_k, lam, vc, A, L, y, dq)
+    if kns > 0.0:
+        for k in range(n):
+            dq[k] += ns[k]
     tau_f = HS[H_TAUF]
     for k in range(n):
         if first:

@@ -14,8 +14,13 @@ Default reading (``mode="admittance"``, docs/RECONSTRUCTION.md §2, the
 4. joint references by damped-least-squares IK (one warm-started DLS iteration
    per control step), ``qd_d = J^+ v_c`` and ``qdd_d`` = backward difference of
    ``qd_d`` through a first-order low-pass (time constant ``qdd_filter_tau``);
-5. all six joints driven by a DOB joint law: DOB-NFTSMC (25) by default
-   (:mod:`core.position.joint_law`: also DOB-SMC, DOB-PID).
+5. all joints driven by a DOB joint law: DOB-NFTSMC (25) by default
+   (:mod:`core.position.joint_law`: also DOB-SMC, DOB-PID);
+6. on an arm with more than 6 joints, a null-space posture task (ours, not the paper's; off for
+   n <= 6, so a 6-joint arm's step is unchanged): the IK update and ``qd_d`` get
+   ``k_ns (I - J^+ J)(q_post - q_d)`` with ``J^+`` the same DLS inverse, ``q_post`` the joint
+   configuration at ``reset`` (the start pose) and ``k_ns = NULLSPACE_GAIN`` (1/s) unless
+   ``nullspace_gain=`` says otherwise (:func:`core._hybrid_kernel.posture_rate`).
 
 The task (path, surface, force schedule) is described in :mod:`core.task`.
 The force law is any :class:`core.force.law.ForceLaw`, the joint law any
@@ -67,7 +72,10 @@ from core.position._kernels import W_TAU, W_TAU_PREV, controller_step
 from core.position.joint_law import JointLaw, make_joint_law
 from core.task import CubicPath, GrindingTask, _frame_eval, tool_orientation
 
-__all__ = ["CubicPath", "GrindingTask", "HybridController", "SELECTION", "tool_orientation"]
+__all__ = ["CubicPath", "GrindingTask", "HybridController", "SELECTION", "tool_orientation", "NULLSPACE_GAIN"]
+
+#: k_ns (1/s) of the null-space posture task on arms with more than 6 joints (step 6 of the module doc)
+NULLSPACE_GAIN = 2.0
 
 SELECTION = np.diag([1.0, 1.0, 0.0, 1.0, 1.0, 1.0])  # S of (4), task frame [t1 t2 n r1 r2 r3]
 
@@ -99,6 +107,8 @@ class HybridController:
     ik_damping : DLS damping lambda (m)
     qdd_filter_tau : time constant (s) of the low-pass on the differentiated ``qd_d``
     k_f : force gain of the ``joint_literal`` mode (m/N)
+    nullspace_gain : k_ns (1/s) of the null-space posture task; None: ``NULLSPACE_GAIN`` on an arm with
+        more than 6 joints, 0 (off) otherwise; must be 0 for n <= 6 (no null space)
     """
 
     signal_names = ("f_n", "f_d", "x_m", "x_c", "x_d", "K_d", "B_d", "k_e_hat", "x_e_hat",
@@ -108,7 +118,7 @@ class HybridController:
 
     def __init__(self, model: RobotModel, task: GrindingTask, force_controller, nftsmc,
                  dob: DOBParams, *, dt: float = 1e-3, mode: str = "admittance", ik_damping: float = 1e-3,
-                 qdd_filter_tau: float = 0.005, k_f: float = 0.5) -> None:
+                 qdd_filter_tau: float = 0.005, k_f: float = 0.5, nullspace_gain: float | None = None) -> None:
         if not isinstance(model, RobotModel):
             raise InvalidParameter("model", model, "a core.model.RobotModel")
         if not isinstance(task, GrindingTask):
@@ -138,10 +148,19 @@ class HybridController:
         if self.qdd_filter_tau < 0:
             raise InvalidParameter("qdd_filter_tau", qdd_filter_tau, "qdd_filter_tau >= 0")
         self.k_f = as_float("k_f", k_f)
+        self.nullspace_gain = (NULLSPACE_GAIN if model.dof > 6 else 0.0) if nullspace_gain is None else \
+            as_float("nullspace_gain", nullspace_gain)
+        if self.nullspace_gain < 0 or (model.dof <= 6 and self.nullspace_gain != 0):
+            raise InvalidParameter("nullspace_gain", nullspace_gain, "k_ns >= 0 on an arm with more than 6 joints, "
+                                   f"0 on a {model.dof}-joint arm (no null space)")
         self.model, self.task, self.force_controller = model, task, force_controller
         self.joint_law, self.dob_params, self.mode = law, dob, mode
         self.nftsmc = law.params
         self.dof = n = model.dof
+        if n != 6:  # the joint signals e1..en, xi1..xin (the class attribute is the 6-joint arm's)
+            self.signal_names = self.signal_names[:self._SIG_E] + tuple(f"e{j + 1}" for j in range(n)) + \
+                tuple(f"xi{j + 1}" for j in range(n))
+            self._SIG_XI = self._SIG_E + n
         self._kernel = SerialChainKernel(model.model, model.tool_id)
         self._MD = pack_model(self._kernel)
         bm, bw = bind_rbd(n)
@@ -155,6 +174,7 @@ class HybridController:
         self._M, self._nle = wv.M, wv.nle
         self._W, self._C = law.W, law.C
         self.q_d, self.qd_d, self.qdd_d = hv.q_d, hv.qd_d, hv.qdd_d
+        self.q_post = hv.q_post
         self.last_tau = law.tau
         self.last_xi_hat = law.xi_hat
         self._last_q = np.zeros(n)
@@ -179,6 +199,7 @@ class HybridController:
         self._HS[H_DT] = self.dt
         self._HS[H_TPREV] = float(t)
         self._HS[K.H_FLAW], self._HS[K.H_JLAW], self._HS[K.H_JCODE] = self._law_ids
+        self._HS[K.H_NSK] = self.nullspace_gain
         self.joint_law.reset(qd)  # xi_hat(0) = 0
         p, _ = self.model.fk(q)
         J = self.model.jacobian(q)
@@ -188,6 +209,7 @@ class HybridController:
         self.force_controller.reset(x_m, float(nrm @ (J[:3] @ qd)))
         # the desired configuration starts at the measured one (the standoff pose)
         self.q_d[:] = q
+        self.q_post[:] = q  # the null-space posture (used only when nullspace_gain > 0)
 
     def __call__(self, t: float, q, qd, wrench, out: np.ndarray) -> np.ndarray:
         self._last_q[:] = q

@@ -84,19 +84,19 @@ def _run(a) -> int:
 def _robot(a):
     """The --robot block: a RobotSpec (validated, nothing simulated) or None; prints what is skipped."""
     from paper_repro import _cli_checks as chk
+    from paper_repro import robot_options
 
-    if a.robot is None and a.tool_frame is None and a.task_scale is None:
+    if a.robot is None and a.tool_frame is None and a.task_scale is None and not robot_options.given(a):
         return None
     if a.robot is None or a.tool_frame is None:
-        raise chk.CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
+        raise chk.CliError("--robot PATH and --tool-frame NAME go together (--task-scale, --lock, "
+                           "--regularise-inertia and --robot-profile need both)")
     if a.check:
         raise chk.CliError("--check compares with the project arm's verdicts; it does not apply to --robot")
     if a.out == "results" or Path(a.out).resolve() == chk.REPO_RESULTS.resolve():
         raise chk.CliError("a --robot run does not write results/ (the project arm's results): pass --out DIR")
     from paper_repro.pipeline import robot_skipped
-    from paper_repro.robot_task import load_robot
-
-    spec = load_robot(a.robot, a.tool_frame, a.task_scale)
+    spec = robot_options.load_from_args(a)
     print(f"robot: {spec.label()}; task scale {spec.scale:.4g} ({spec.scale_source})")
     for job, why in robot_skipped(a.figure, chk.check_backends(a.backend)):
         print(f"skipped on this robot: {job}: {why}")
@@ -251,11 +251,14 @@ def main(argv=None) -> int:
     r.add_argument("--baseline", default=None,
                    help="claims.csv to compare with under --check (default: the repository's results/claims.csv)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    r.add_argument("--robot", metavar="PATH", help="run on your own arm (a 6-joint URDF): Figs. 8-9, the Fig. 10 "
+    r.add_argument("--robot", metavar="PATH", help="run on your own arm (a URDF): Figs. 8-9, the Fig. 10 "
                    "press and grinding, home poses by IK; the other figures are skipped and listed (docs/ROBOT.md)")
     r.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot (e.g. tool0)")
     r.add_argument("--task-scale", type=float, metavar="S", help="scale of the task placement on --robot "
                    "(default: the ratio of the robot's reach to the project arm's)")
+    from paper_repro.robot_options import add_arguments as _robot_arguments
+
+    _robot_arguments(r)  # --lock, --lock-outside-chain, --regularise-inertia, --robot-profile
     r.add_argument("--reading", help="run every scenario under one sweep reading: a reading id of the sweep's "
                                      "readings.csv, 'best' (the calibrated best reading) or 'literal'; --out "
                                      "defaults to results/best")  # issue 8 item 10

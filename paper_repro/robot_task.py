@@ -24,9 +24,12 @@ trajectory stays inside the limits).  A target farther from the shoulder than th
 IK cannot reach within the limits from any seed, raises :class:`core.errors.TaskOutOfReach`
 naming the robot, the tool frame, the target and the reach, before any simulation.
 
-The scenarios' gains, disturbances and the hybrid controller's task frame are 6-joint quantities,
-so the robot must have 6 joints (UR5, UR10, Z1 without gripper, ...); another count is an
-:class:`~core.errors.InvalidParameter` naming the robot and its joint count.
+The robot's description is derived once (:func:`core.robot_reduce.derive`): joints locked with
+``--lock JOINT=VALUE`` and, by default, every joint off the chain from the base to the tool frame
+(grippers, fingers) become fixed joints, and ``--regularise-inertia EPS`` floors degenerate link
+inertias; every plant then loads that one URDF (``RobotSpec.plant_urdf``).  The scenarios' per-joint
+6-vectors (gains, disturbances, friction) reach an n-joint arm by the joint-role rule of
+:mod:`core.position.joint_roles` (or a robot profile's ``roles``, :mod:`paper_repro.robot_options`).
 """
 from __future__ import annotations
 
@@ -85,13 +88,24 @@ class RobotSpec:
     project_reach: float
     project_shoulder: tuple
     homes: dict = field(default_factory=dict, compare=False)  # scenario -> q (filled by preflight)
+    roles: tuple = ()  # the paper joint (0..5) of each joint (core.position.joint_roles)
+    roles_source: str = "joint-role rule"
+    model_urdf: str = ""  # the derived description every plant loads ("" = urdf itself)
+    derivation: dict = field(default_factory=dict, compare=False)  # core.robot_reduce.Derivation.as_dict()
 
     @property
     def name(self) -> str:
         return Path(self.urdf).stem
 
+    @property
+    def plant_urdf(self) -> str:
+        """The URDF the model and every plant load (the derived one when joints are locked or inertias floored)."""
+        return self.model_urdf or self.urdf
+
     def label(self) -> str:
-        return f"{self.urdf} (tool frame {self.tool_frame!r}, {self.dof} DOF)"
+        locks = self.derivation.get("locked", [])
+        lk = (", locked " + ", ".join(f"{d['joint']}={d['value']:g}" for d in locks)) if locks else ""
+        return f"{self.urdf} (tool frame {self.tool_frame!r}, {self.dof} DOF{lk})"
 
     def place(self, point) -> np.ndarray:
         """The project arm's world point ``point`` as a point of this robot's task (see the module doc)."""
@@ -102,30 +116,41 @@ class RobotSpec:
         from core._urdf import frame_names
         from core.model import SENSOR_FRAME, RobotModel
 
-        sensor = SENSOR_FRAME if SENSOR_FRAME in frame_names(self.urdf) else None
-        return RobotModel(self.urdf, tool_frame=self.tool_frame, sensor_frame=sensor)
+        sensor = SENSOR_FRAME if SENSOR_FRAME in frame_names(self.plant_urdf) else None
+        return RobotModel(self.plant_urdf, tool_frame=self.tool_frame, sensor_frame=sensor)
 
     def key(self) -> str:
         """A short digest of what the numbers depend on (the sweep's cache folder name)."""
         import hashlib
 
-        h = hashlib.sha256(Path(self.urdf).read_bytes() + f"|{self.tool_frame}|{self.scale!r}".encode())
+        h = hashlib.sha256(Path(self.plant_urdf).read_bytes() + f"|{self.tool_frame}|{self.scale!r}".encode()
+                           + (f"|{self.roles!r}".encode() if self.dof != DOF else b""))
         return f"{self.name}-{h.hexdigest()[:10]}"
 
     def as_dict(self) -> dict:
         return {"urdf": self.urdf, "tool_frame": self.tool_frame, "dof": self.dof, "reach_m": self.reach,
                 "shoulder": list(self.shoulder), "task_scale": self.scale, "task_scale_source": self.scale_source,
                 "project_reach_m": self.project_reach, "project_shoulder": list(self.project_shoulder),
-                "homes": {k: list(map(float, v)) for k, v in self.homes.items()}}
+                "homes": {k: list(map(float, v)) for k, v in self.homes.items()},
+                "joint_roles": list(self.roles), "joint_roles_source": self.roles_source,
+                "description": self.derivation or {"source_urdf": self.urdf, "model_urdf": self.urdf, "locked": [],
+                                                   "regularise_inertia": None, "inertia_changes": []}}
 
 
-def load_robot(path, tool_frame, task_scale: float | None = None) -> RobotSpec:
-    """Validate ``--robot PATH --tool-frame NAME [--task-scale S]`` and measure the robot (no simulation).
+def load_robot(path, tool_frame, task_scale: float | None = None, *, lock=None, lock_outside_chain: bool = True,
+               regularise_inertia: float | None = None, roles=None, roles_source: str = "robot profile") -> RobotSpec:
+    """Validate ``--robot PATH --tool-frame NAME [--task-scale S] [--lock J=V ...] [--regularise-inertia EPS]``,
+    derive the description every plant loads (:func:`core.robot_reduce.derive`) and measure the robot (no
+    simulation).  ``roles``: the paper joint of each joint (default: the joint-role rule).
 
     Raises :class:`InvalidParameter`: a missing file, a frame the URDF does not have (listing its
-    frames, with a "did you mean" hint), a robot without exactly 6 joints, a bad scale."""
+    frames, with a "did you mean" hint), a bad lock, scale, EPS or roles; the checks of
+    :class:`core.model.RobotModel` on the derived description (a degenerate inertia names the link and
+    ``--regularise-inertia``)."""
     from core._urdf import build_model
     from core.model import RobotModel
+    from core.position.joint_roles import check_roles, role_rule
+    from core.robot_reduce import derive
 
     if not isinstance(path, (str, os.PathLike)) or not str(path):
         raise InvalidParameter("robot", path, "a path to a URDF file")
@@ -139,20 +164,27 @@ def load_robot(path, tool_frame, task_scale: float | None = None) -> RobotSpec:
         close = difflib.get_close_matches(str(tool_frame), names, n=1, cutoff=0.5)
         hint = f"Did you mean {close[0]!r}?" if close else f"the last frame of {p.name} is {names[-1]!r}"
         raise InvalidParameter("tool_frame", tool_frame, f"one of the frames of {p.name}: {names}", hint)
-    if md.nv != DOF:
-        raise InvalidParameter("robot", str(p), f"an arm with {DOF} joints (the scenarios' gains, disturbances "
-                               "and the hybrid controller's task frame are 6-joint quantities)",
-                               f"{p.name} has {md.nv} joints: " + ", ".join(md.names[1:]))
     if task_scale is not None:
         s = float(task_scale)
         if not (np.isfinite(s) and s > 0):
             raise InvalidParameter("task_scale", task_scale, "a finite number > 0")
+    der = derive(p, tool_frame=tool_frame, lock=lock, lock_outside_chain=lock_outside_chain,
+                 regularise_inertia=regularise_inertia)
+    md = build_model(der.urdf)
+    if md.nv < 1:
+        raise InvalidParameter("lock", lock, "locks leaving at least one moving joint", f"{p.name} has none left")
+    if roles is None:
+        roles, roles_source = role_rule(int(md.nv)), "joint-role rule"
+    roles = check_roles(roles, int(md.nv))
     reach, shoulder = _chain_reach(md, md.getFrameId(tool_frame))
     proj = RobotModel()
     preach, pshoulder = _chain_reach(proj.model, proj.tool_id)
     scale, src = (reach / preach, "reach ratio") if task_scale is None else (float(task_scale), "--task-scale")
-    return RobotSpec(str(p), tool_frame, int(md.nv), reach, tuple(map(float, shoulder)), scale, src, preach,
-                     tuple(map(float, pshoulder)))
+    spec = RobotSpec(str(p), tool_frame, int(md.nv), reach, tuple(map(float, shoulder)), scale, src, preach,
+                     tuple(map(float, pshoulder)), roles=roles, roles_source=roles_source,
+                     model_urdf=der.urdf if der.changed else "", derivation=der.as_dict())
+    spec.model()  # the checks of RobotModel (inertias, M(q) positive definite) on what every plant loads
+    return spec
 
 
 def solve_ik(spec: RobotSpec, model, p_target, R_target, seeds=(), margin: float = 0.0, what: str = "task"):

@@ -93,7 +93,7 @@ def make_plant(backend, ctx, **options):
     spec = robot_spec(ctx)
     if spec is None:
         return backends.make(backend, **options)
-    return backends.make(backend, robot=spec.urdf, tool_frame=spec.tool_frame, **options)
+    return backends.make(backend, robot=spec.plant_urdf, tool_frame=spec.tool_frame, **options)  # derived URDF
 
 
 def place(ctx, point) -> np.ndarray:

@@ -101,6 +101,7 @@ def _press_run(backend, case, kind, ctx, native=False):
     from core.params import DOBParams, NFTSMCParams
     from core.plant_models import FrictionParams, SensorParams
     from core.runner import run_closed_loop
+    from paper_repro.robot_options import per_joint
     from paper_repro.scenarios.fig8_9 import dob_params
 
     dt = float(ctx.get("press_dt", 1e-3))
@@ -118,12 +119,13 @@ def _press_run(backend, case, kind, ctx, native=False):
     q0 = initial_configuration(task, model, ctx)
     fc = _controller(ctx, kind, dt, ctx.get("press_convention", "inverse"))
     beta = ctx.get("dob_beta")
-    z6 = np.zeros(6)
-    dob = DOBParams() if beta is None else dob_params(model, lambda t: (q0, z6, z6), 0.0, beta)
-    ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(**ctx.get("nftsmc", {})), dob, dt=dt)
+    z6 = np.zeros(model.dof)
+    dob = per_joint(ctx, DOBParams()) if beta is None else dob_params(model, lambda t: (q0, z6, z6), 0.0, beta, ctx)
+    ctrl = HybridController(model, task, fc, per_joint(ctx, NFTSMCParams.paper_fig8(**ctx.get("nftsmc", {}))), dob,
+                            dt=dt)
     contact = backends.Contact(surf, KE, 0.0, mode="native" if native else "analytic")
     plant = make_plant(backend, ctx, dt=dt, contact=contact, sensor=SensorParams.ideal(),
-                       friction=FrictionParams.ur5_like())
+                       friction=per_joint(ctx, FrictionParams.ur5_like()))
 
     def on_step(k, t, pl):
         if case not in ("b", "c") or t < T_EV or t > T_EV + ramp + dt:

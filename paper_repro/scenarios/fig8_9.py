@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from paper_repro.robot_options import per_joint
 from paper_repro.scenarios.common import Result, joint_home, make_plant, robot_model
 from paper_repro.scenarios.suite import SUITE
 
@@ -56,7 +57,8 @@ def jobs(backends6):
 
 def reference(t, home=Q_HOME):
     w = 2 * np.pi * F
-    return home + A * np.sin(w * t), np.full(6, A * w * np.cos(w * t)), np.full(6, -A * w * w * np.sin(w * t))
+    n = len(home)  # 6 on the project arm; the robot's joints under --robot
+    return home + A * np.sin(w * t), np.full(n, A * w * np.cos(w * t)), np.full(n, -A * w * w * np.sin(w * t))
 
 
 def regulation(t):
@@ -96,25 +98,25 @@ def reference_of(ctx, model):
     if name == "sinusoid":
         return reference if home is Q_HOME else (lambda t: reference(t, home))
     if name == "regulation":
-        return regulation if home is Q_HOME else (lambda t: (home.copy(), np.zeros(6), np.zeros(6)))
+        return regulation if home is Q_HOME else (lambda t: (home.copy(), np.zeros(len(home)), np.zeros(len(home))))
     if name == "grinding_path":
         return grinding_reference(model)
     raise InvalidParameter("fig8_trajectory", name, "one of " + ", ".join(TRAJECTORIES))
 
 
-def dob_params(model, ref, T_end, beta):
+def dob_params(model, ref, T_end, beta, ctx=None):
     """``DOBParams()`` (Y = 20 I) if ``beta`` is None, else ``DOBParams.from_bounds`` with the bounds of
     M(q) and Mdot along ``ref`` over [0, T_end] (sampled every BOUNDS_STEP)."""
     from core.params import DOBParams
 
     if beta is None:
-        return DOBParams()
+        return per_joint(ctx, DOBParams())  # Y = 20 I on the robot's joints (paper_repro.robot_options)
     sigma = zeta = 0.0
     for t in np.arange(0.0, T_end + BOUNDS_STEP / 2, BOUNDS_STEP):
         q, qd, _ = ref(t)
         sigma = max(sigma, float(np.linalg.eigvalsh(model.mass(q))[-1]))
         zeta = max(zeta, float(np.linalg.norm(model.mass_dot(q, qd), 2)))
-    return DOBParams.from_bounds(sigma, zeta, float(beta))
+    return DOBParams.from_bounds(sigma, zeta, float(beta), dof=model.dof)
 
 
 def _controller(name, model, ctx=None, ref=None, dob=None):
@@ -132,10 +134,11 @@ def _controller(name, model, ctx=None, ref=None, dob=None):
         law, p = "pid", PIDParams.paper_fig8()
     else:
         law, p = "smc", SMCParams(**(ctx or {}).get("smc", {"c": 5.0, "h": 6.0}))
+    p = per_joint(ctx, p)  # the paper's 6-joint gains on the robot's joints (identity on 6 joints)
     if ref is None:  # the sinusoid about ctx's home (another arm's IK home under --robot, else Q_HOME)
         home = (ctx or {}).get("q_home", Q_HOME)
         ref = reference if home is Q_HOME else (lambda t: reference(t, home))
-    return DOBTrackingController(model, law, p, DOBParams() if dob is None else dob, ref)
+    return DOBTrackingController(model, law, p, per_joint(ctx, DOBParams()) if dob is None else dob, ref)
 
 
 @SUITE.add(figures=FIGURES, jobs=jobs, claims=CLAIMS, cost=8.0)
@@ -153,18 +156,19 @@ def run(backend, part, ctx) -> Result:
     home = joint_home(ctx, Q_HOME, A + OFFSET, model)  # Q_HOME itself on the project arm
     ctx = {**ctx, "q_home": home}
     ref = reference_of(ctx, model)
-    dob = dob_params(model, ref, T, ctx.get("dob_beta"))
+    dob = dob_params(model, ref, T, ctx.get("dob_beta"), ctx)
+    nj = model.dof
     q0 = ref(0.0)[0] + OFFSET
     cols = {}
     for name in CTRLS:
-        with make_plant(backend, ctx, dt=DT, friction=FrictionParams.ur5_like()) as plant:  # closed on error too
+        with make_plant(backend, ctx, dt=DT, friction=per_joint(ctx, FrictionParams.ur5_like())) as plant:
             df = run_closed_loop(plant, _controller(name, model, ctx, ref, dob), T, q0,
-                                 disturbances=[Disturbance(T_DIST, D_DIST, tau=TAU_DIST)])
+                                 disturbances=[Disturbance(T_DIST, D_DIST, tau=per_joint(ctx, TAU_DIST))])
         t = df["t"].to_numpy()
         qd = np.array([ref(x)[0] for x in t])
-        e = np.degrees(df[[f"q{i + 1}" for i in range(6)]].to_numpy() - qd)
+        e = np.degrees(df[[f"q{i + 1}" for i in range(nj)]].to_numpy() - qd)
         cols["t"] = t
-        for j in range(6):
+        for j in range(nj):
             cols[f"tau{j + 1}_{name}"] = df[f"tau{j + 1}"].to_numpy()
         cols[f"emax_{name}"] = np.max(np.abs(e), axis=1)
         cols[f"erms_{name}"] = np.sqrt(np.mean(e * e, axis=1))
@@ -189,10 +193,10 @@ def run(backend, part, ctx) -> Result:
         r.measure("conclusion.smc_improvement", backend, tr, (f"erms_{prim}", "erms_smc"), "rms_error",
                   combine="improve_pct", scenario=sc, variant=variant)
         r.measure("fig9.smc.chattering", backend, tr,
-                  tuple(f"tau{j}_smc" for j in range(1, 7)) + tuple(f"tau{j}_{prim}" for j in range(1, 7)),
+                  tuple(f"tau{j}_smc" for j in range(1, nj + 1)) + tuple(f"tau{j}_{prim}" for j in range(1, nj + 1)),
                   "chattering_index", combine="ratio_halves", scenario=sc, variant=variant, t0=0.5)
     r.measure("fig9.nftsmc_sgn.chattering", backend, tr,
-              tuple(f"tau{j}_nftsmc_sgn" for j in range(1, 7)) + tuple(f"tau{j}_nftsmc" for j in range(1, 7)),
+              tuple(f"tau{j}_nftsmc_sgn" for j in range(1, nj + 1)) + tuple(f"tau{j}_nftsmc" for j in range(1, nj + 1)),
               "chattering_index", combine="ratio_halves", scenario=sc, t0=0.5)
     for name in CTRLS:
         kw = dict(scenario=sc, controller=name)
@@ -201,7 +205,7 @@ def run(backend, part, ctx) -> Result:
         r.measure(None, backend, tr, f"erms_{name}", "rms_error", label="RMS e [deg]", **kw)
         r.measure(None, backend, tr, f"emax_{name}", "peak", label="max |e| in disturbance [deg]", t0=T_DIST,
                   t1=T_DIST + D_DIST + 1.0, **kw)
-        r.measure(None, backend, tr, tuple(f"tau{j}_{name}" for j in range(1, 7)), "chattering_index",
+        r.measure(None, backend, tr, tuple(f"tau{j}_{name}" for j in range(1, nj + 1)), "chattering_index",
                   combine="max", label="chattering (max over joints) [N m]", t0=0.5, **kw)
     r.info["choices"] = {"fig8_9": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
     return r

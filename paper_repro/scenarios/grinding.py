@@ -69,7 +69,7 @@ def _run(backend, kind, T, ctx, **kw):
 
 
 def _emax(df):
-    e = np.degrees(df[[f"e{j}" for j in range(1, 7)]].to_numpy())
+    e = np.degrees(df[[c for c in df.columns if c[:1] == "e" and c[1:].isdigit()]].to_numpy())  # e1..en
     return e, np.max(np.abs(e), axis=1), np.sqrt(np.mean(e * e, axis=1))
 
 
@@ -107,7 +107,7 @@ def run(backend, part, ctx) -> Result:
     dfa = runs["avic"]
     full = {c: dfa[c].to_numpy()[sl] for c in ("t", "f_n", "f_d", "K_d", "B_d")}
     e, emax, _ = _emax(dfa)
-    for j in range(6):
+    for j in range(model.dof):
         full[f"q{j + 1}"] = dfa[f"q{j + 1}"].to_numpy()[sl]
         full[f"e{j + 1}_deg"] = e[sl, j]
     full["emax_deg"] = emax[sl]
@@ -145,7 +145,8 @@ def run(backend, part, ctx) -> Result:
     r.measure(None, backend, tr1, "f_n_aic", "half_p2p", scenario=sc, controller="aic", label="fluctuation [N]",
               t0=q0, t1=q1)
     dwin = dict(t0=D1, t1=D1 + D1_LEN + 0.5)
-    r.measure("fig17.joints34.largest", backend, tr2, tuple(f"e{j}_deg" for j in range(1, 7)), "max_abs_error",
+    r.measure("fig17.joints34.largest", backend, tr2, tuple(f"e{j}_deg" for j in range(1, model.dof + 1)),
+              "max_abs_error",
               combine="top2_margin", scenario=sc, controller="avic", **dwin)
     # The words: "outside the approach and disturbance windows" -> the whole run minus the declared
     # DOMAIN_EXCLUDE windows (approach + contact onset, each disturbance, each with RECOVERY after it).

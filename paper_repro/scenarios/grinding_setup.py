@@ -117,7 +117,7 @@ def reading(ctx) -> dict:
     return out
 
 
-def disturbances(tk, direction: str):
+def disturbances(tk, direction: str, ctx=None):
     """The two disturbance windows of the paper (7 s for 2 s, 26.5 s for 1.5 s) in ``direction``."""
     from core.runner import Disturbance
 
@@ -132,7 +132,9 @@ def disturbances(tk, direction: str):
     elif direction == "tool_moment":
         kw["wrench"] = np.concatenate([np.zeros(3), F_DIST * LEVER * lat])
     elif direction == "joint_torque":
-        kw["tau"] = TAU_DIST
+        from paper_repro.robot_options import per_joint
+
+        kw["tau"] = per_joint(ctx, TAU_DIST)  # by joint role on another arm (TAU_DIST itself on 6 joints)
     else:
         raise InvalidParameter("grinding_disturbance", direction, f"one of {DISTURBANCES}")
     return [Disturbance(D1, D1_LEN, **kw), Disturbance(D2, D2_LEN, **kw)]
@@ -153,6 +155,7 @@ def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, dis
     from core.plant_models import FrictionParams, SensorParams
     from core.runner import run_closed_loop
     from paper_repro import removal
+    from paper_repro.robot_options import per_joint
     from paper_repro.scenarios.common import force_controller, initial_configuration, make_plant, robot_model
 
     rctx = {"robot": rd.get("robot")}
@@ -165,18 +168,19 @@ def run_one(backend, kind, rd: dict, *, path=None, joint="nftsmc", T=T_LONG, dis
         jp = PIDParams.paper_fig8()
     else:
         raise InvalidParameter("joint", joint, "'nftsmc' or 'pid'")
-    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", rd["cal"]), jp, DOBParams(), dt=DT)
+    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", rd["cal"]), per_joint(rctx, jp),
+                            per_joint(rctx, DOBParams()), dt=DT)
     surface, on_step = removal.process_surface(tk, rd["process"], DT)  # process disturbances (opt-in)
     plant = make_plant(backend, rctx, dt=DT, contact=backends.Contact(surface, KE, 0.0),
                        sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=7),
-                       friction=FrictionParams.ur5_like() if friction is None else friction)
+                       friction=per_joint(rctx, FrictionParams.ur5_like()) if friction is None else friction)
     try:
-        dist = disturbances(tk, rd["disturbance"]) if (disturbed and T > D1) else []
+        dist = disturbances(tk, rd["disturbance"], rctx) if (disturbed and T > D1) else []
         df = run_closed_loop(plant, ctrl, T, q0, disturbances=dist, on_step=on_step)
         lat = None
         if latency:
             st = plant.state()
-            out = np.zeros(6)
+            out = np.zeros(model.dof)
             wr = plant.tool_wrench()
             lat = np.empty(2000)
             for i in range(lat.size):

@@ -28,11 +28,14 @@ def add_parser(sub) -> None:
                    help="allow a results/ folder with uncommitted space.toml / calibration_set.toml (marked)")
     s.add_argument("--fig10-only", action="store_true", help="skip the literal-only jobs (Figs. 3, 5, 7, 8-9, 15-18)")
     s.add_argument("--quiet", action="store_true")
-    s.add_argument("--robot", metavar="PATH", help="sweep on your own arm (a 6-joint URDF; as `run --robot`): "
+    s.add_argument("--robot", metavar="PATH", help="sweep on your own arm (a URDF; as `run --robot`): "
                    "the Figs. 8-9, press and grinding jobs on the reference plant; the others are skipped and listed")
     s.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot")
     s.add_argument("--task-scale", type=float, metavar="S",
                    help="task placement scale on --robot (default: reach ratio)")
+    from paper_repro.robot_options import add_arguments as _robot_arguments
+
+    _robot_arguments(s)  # --lock, --lock-outside-chain, --regularise-inertia, --robot-profile
     s.set_defaults(func=main)
 
 
@@ -42,13 +45,14 @@ def main(a) -> int:
 
     try:
         robot = None
-        if a.robot is not None or a.tool_frame is not None or a.task_scale is not None:  # your own arm
+        from paper_repro import robot_options
+
+        if a.robot is not None or a.tool_frame is not None or a.task_scale is not None or robot_options.given(a):
             from paper_repro._cli_checks import CliError
-            from paper_repro.robot_task import load_robot
 
             if a.robot is None or a.tool_frame is None:
                 raise CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
-            robot = load_robot(a.robot, a.tool_frame, a.task_scale)
+            robot = robot_options.load_from_args(a)
             print(f"robot: {robot.label()}; task scale {robot.scale:.4g} ({robot.scale_source})")
         meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed,
                          plants=tuple(_list(a.backend) or ()), jobs=a.jobs, scheduler=a.scheduler,
