@@ -7,7 +7,9 @@
   detail instead of the terminal.
 * :func:`check_inertials` checks every ``<inertial>`` of the file: mass >= 0, the
   inertia tensor symmetric positive definite and its principal moments satisfying
-  the triangle inequality (a zero mass needs a zero tensor: a frame link).
+  the triangle inequality (a zero mass needs a zero tensor: a frame link).  A
+  degenerate tensor is refused naming the link and ``--regularise-inertia``
+  (:func:`core.robot_reduce.derive` floors it on the description every plant loads).
 * :func:`package_dirs` finds the directory of every ROS package a ``package://``
   URI of the file names, by walking up from the URDF's directory.
 """
@@ -106,7 +108,9 @@ def check_inertials(path: str) -> None:
             continue
         if not lam[0] > 0.0:
             raise InvalidParameter("urdf_path", path, "positive-definite link inertia tensors",
-                                   f"link {name!r} has principal moments {lam.tolist()}")
+                                   f"link {name!r} has principal moments {lam.tolist()}; to floor a degenerate "
+                                   "link (e.g. a rod) pass --regularise-inertia EPS (API: "
+                                   "core.robot_reduce.derive(path, regularise_inertia=EPS))")
         if lam[0] + lam[1] < lam[2] * (1.0 - TRIANGLE_RTOL):
             raise InvalidParameter("urdf_path", path, "principal moments obeying the triangle inequality "
                                    f"I1 + I2 >= I3 (to {TRIANGLE_RTOL:g} relative)",

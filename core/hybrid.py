@@ -19,7 +19,7 @@ Default reading (``mode="admittance"``, docs/RECONSTRUCTION.md §2, the
 6. on an arm with more than 6 joints, a null-space posture task (ours, not the paper's; off for
    n <= 6, so a 6-joint arm's step is unchanged): the IK update and ``qd_d`` get
    ``k_ns (I - J^+ J)(q_post - q_d)`` with ``J^+`` the same DLS inverse, ``q_post`` the joint
-   configuration at ``reset`` (the start pose) and ``k_ns = NULLSPACE_GAIN`` (1/s) unless
+   configuration at ``reset`` (the start pose; ``posture=`` sets another) and ``k_ns = NULLSPACE_GAIN`` (1/s) unless
    ``nullspace_gain=`` says otherwise (:func:`core._hybrid_kernel.posture_rate`).
 
 The task (path, surface, force schedule) is described in :mod:`core.task`.
@@ -62,7 +62,7 @@ from core._hybrid_kernel import (  # noqa: F401  (re-exported: layouts and helpe
 from core._linalg import log3
 from core._rbd import SerialChainKernel, pack_model
 from core._rbd import bind as bind_rbd
-from core._validate import as_float
+from core._validate import as_float, state_vector
 from core.errors import InvalidParameter, InvalidShape, SimulationDiverged
 from core.force.law import H_BD, H_KD, H_KH, H_TH, H_XD, check_law
 from core.layout import stack_offsets
@@ -109,6 +109,7 @@ class HybridController:
     k_f : force gain of the ``joint_literal`` mode (m/N)
     nullspace_gain : k_ns (1/s) of the null-space posture task; None: ``NULLSPACE_GAIN`` on an arm with
         more than 6 joints, 0 (off) otherwise; must be 0 for n <= 6 (no null space)
+    posture : the null-space task's joint configuration ``q_post`` (dof); None: the configuration at ``reset``
     """
 
     signal_names = ("f_n", "f_d", "x_m", "x_c", "x_d", "K_d", "B_d", "k_e_hat", "x_e_hat",
@@ -118,9 +119,13 @@ class HybridController:
 
     def __init__(self, model: RobotModel, task: GrindingTask, force_controller, nftsmc,
                  dob: DOBParams, *, dt: float = 1e-3, mode: str = "admittance", ik_damping: float = 1e-3,
-                 qdd_filter_tau: float = 0.005, k_f: float = 0.5, nullspace_gain: float | None = None) -> None:
+                 qdd_filter_tau: float = 0.005, k_f: float = 0.5, nullspace_gain: float | None = None,
+                 posture=None) -> None:
         if not isinstance(model, RobotModel):
             raise InvalidParameter("model", model, "a core.model.RobotModel")
+        if model.dof < 6:
+            raise InvalidParameter("model", model, "an arm with at least 6 joints (the task is a full 6-D tool pose: "
+                                   "3 positions and 3 rotations)", f"{model.dof} joints")
         if not isinstance(task, GrindingTask):
             raise InvalidParameter("task", task, "a core.hybrid.GrindingTask")
         if not isinstance(dob, DOBParams) or dob.dof != model.dof:
@@ -175,6 +180,7 @@ class HybridController:
         self._W, self._C = law.W, law.C
         self.q_d, self.qd_d, self.qdd_d = hv.q_d, hv.qd_d, hv.qdd_d
         self.q_post = hv.q_post
+        self._posture = None if posture is None else state_vector("posture", posture, n, finite=True).copy()
         self.last_tau = law.tau
         self.last_xi_hat = law.xi_hat
         self._last_q = np.zeros(n)
@@ -209,7 +215,7 @@ class HybridController:
         self.force_controller.reset(x_m, float(nrm @ (J[:3] @ qd)))
         # the desired configuration starts at the measured one (the standoff pose)
         self.q_d[:] = q
-        self.q_post[:] = q  # the null-space posture (used only when nullspace_gain > 0)
+        self.q_post[:] = q if self._posture is None else self._posture  # used only when nullspace_gain > 0
 
     def __call__(self, t: float, q, qd, wrench, out: np.ndarray) -> np.ndarray:
         self._last_q[:] = q

@@ -57,25 +57,26 @@ def plan(figures=None, backend_names=None, robot=None) -> list[tuple[str, str, s
         if figs is not None and not (set(spec.figures) & figs):
             continue
         for be, part in spec.jobs(b6):
-            if robot is not None and not _on_robot(name, be, part):
+            if robot is not None and not _on_robot(name, be, part, robot):
                 continue
             out.append((name, be, part))
     out.sort(key=lambda j: -reg[j[0]].cost_of(j[2]))  # slowest first (stable: registry order otherwise)
     return out
 
 
-def _on_robot(mod, be, part) -> bool:
-    from paper_repro.robot_task import ROBOT_SCENARIOS
+def _on_robot(mod, be, part, robot=True) -> bool:
+    from paper_repro.robot_task import ROBOT_SCENARIOS, full_pose_missing
 
     parts = ROBOT_SCENARIOS.get(mod, ())
-    return be not in ("force1d", "model") and (parts is None or part in parts)
+    return (be not in ("force1d", "model") and (parts is None or part in parts)
+            and not full_pose_missing(robot, mod, part))
 
 
-def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
+def robot_skipped(figures=None, backend_names=None, robot=True) -> list[tuple[str, str]]:
     """[(job, why)] of the planned jobs a ``--robot`` run skips (printed by the CLI, listed in REPORT.md)."""
     from paper_repro.robot_task import skipped
 
-    return skipped(plan(figures, backend_names), plan(figures, backend_names, robot=True))
+    return skipped(plan(figures, backend_names), plan(figures, backend_names, robot=robot), robot)
 
 
 def _worker(args):
@@ -208,7 +209,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         from paper_repro.robot_task import preflight
 
         robot = preflight(robot, {j[0] for j in todo})
-        skipped = robot_skipped(figures, backend_names)
+        skipped = robot_skipped(figures, backend_names, robot)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, jobs, address) if own else executor
     out.parent.mkdir(parents=True, exist_ok=True)

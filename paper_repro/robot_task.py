@@ -225,6 +225,15 @@ def solve_ik(spec: RobotSpec, model, p_target, R_target, seeds=(), margin: float
         q = np.where(bounded, np.clip(q, lo, hi), q)
         for _ in range(IK_ITERS):
             pin.framesForwardKinematics(md, data, q)
+            if model.dof < DOF:  # fewer than 6 joints: the tool position only (docs/ROBOT.md)
+                err = p_target - data.oMf[fid].translation
+                if np.linalg.norm(err) < IK_EPS:
+                    return model.from_pinocchio(q)
+                J = pin.computeFrameJacobian(md, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+                v = J.T @ np.linalg.solve(J @ J.T + IK_DAMP * np.eye(3), err)
+                q = pin.integrate(md, q, v * IK_DT)
+                q = np.where(bounded, np.clip(q, lo, hi), q)
+                continue
             iMd = data.oMf[fid].actInv(oMdes)
             err = pin.log6(iMd).vector
             if np.linalg.norm(err) < IK_EPS:
@@ -268,7 +277,19 @@ def preflight(spec: RobotSpec, modules) -> RobotSpec:
     return RobotSpec(**{**{f: getattr(spec, f) for f in spec.__dataclass_fields__}, "homes": homes})
 
 
-def skipped(plan_all, planned) -> list[tuple[str, str]]:
+#: scenario -> parts whose task is a full 6-D tool pose (the hybrid controller's task frame; None: every part):
+#: not run on an arm with fewer than 6 joints (``full_pose_missing``)
+FULL_POSE = {"fig10": ("press",), "grinding": None}
+
+
+def full_pose_missing(robot, mod, part) -> bool:
+    """Whether job (``mod``, ``part``) needs a full 6-D tool pose that ``robot`` (a RobotSpec) cannot hold."""
+    parts = FULL_POSE.get(mod, ())
+    return (isinstance(robot, RobotSpec) and robot.dof < DOF and mod in FULL_POSE
+            and (parts is None or part in parts))
+
+
+def skipped(plan_all, planned, robot=None) -> list[tuple[str, str]]:
     """[(scenario job, why)] of the jobs a ``--robot`` run does not run (never silently)."""
     from paper_repro import scenarios
 
@@ -284,6 +305,9 @@ def skipped(plan_all, planned) -> list[tuple[str, str]]:
         elif mod not in ROBOT_SCENARIOS:
             why = ("the paper's own-arm figure (" + ", ".join(reg[mod].figures) + "): not declared runnable on "
                    "another arm (paper_repro.robot_task.ROBOT_SCENARIOS)")
+        elif full_pose_missing(robot, mod, part):
+            why = (f"needs a full 6-D tool pose (the hybrid controller's task frame: 3 positions + 3 rotations); "
+                   f"this robot has {robot.dof} joints")
         else:
             why = f"part {part!r} is not one of the parts that run on another arm {ROBOT_SCENARIOS[mod]}"
         out.setdefault(f"{mod}/{be}/{part}" if be in ("force1d", "model") else f"{mod}/{part}", why)
@@ -317,6 +341,8 @@ def write_robot_outputs(out, rows, spec: RobotSpec, skipped_jobs) -> None:
         text = md.read_text().split("\n", 1)
         md.write_text(text[0] + f"\n\nRobot: {spec.label()} (a `--robot` run, not the project arm).\n"
                       + (text[1] if len(text) > 1 else ""))
+    if spec.model_urdf:  # the derived description every plant loaded (locks, inertia floor), for provenance
+        (out / "robot_model.urdf").write_bytes(Path(spec.model_urdf).read_bytes())
     run = json.loads((out / "run.json").read_text())
     run["robot"] = spec.as_dict()
     run["skipped"] = [list(s) for s in skipped_jobs]
@@ -350,9 +376,36 @@ def report_lines(run: dict) -> list[str]:
          "| scenario | home q [rad] |", "|---|---|"]
     for k, q in sorted(rb.get("homes", {}).items()):
         L.append(f"| {k} | {[round(x, 4) for x in q]} |")
+    L += ["", *description_lines(rb)]
     L += ["", "**Skipped on this robot** (not run, and why):", ""]
     L += [f"- `{job}`: {why}" for job, why in run.get("skipped", [])] or ["- nothing"]
     return L + [""]
+
+
+def description_lines(rb: dict) -> list[str]:
+    """The robot section's lines on the description every plant loaded: locks, inertia floor, joint roles."""
+    d = rb.get("description") or {}
+    locks, inert = d.get("locked", []), d.get("inertia_changes", [])
+    L = ["**Description every plant loads** (`core/robot_reduce.py`): "
+         + (f"`{d['model_urdf']}` (copied as `robot_model.urdf`), derived from the URDF above" if locks or inert
+            else "the URDF above, unchanged") + "."]
+    if locks:
+        L += ["", "Locked joints (fixed joints, the value folded into the joint origin; M and g agree with "
+              f"`pinocchio.buildReducedModel` to {d.get('reduced_model_check_rel_err', float('nan')):.2g} relative):",
+              "", "| joint | value | why |", "|---|---|---|"]
+        L += [f"| {x['joint']} | {x['value']:g} | {x['why']} |" for x in locks]
+    if d.get("regularise_inertia") is not None:
+        L += ["", f"Inertia floor `--regularise-inertia {d['regularise_inertia']:g}`: "
+              + (f"{len(inert)} link(s) changed:" if inert else "no link below the floor.")]
+        L += [f"- `{x['link']}`: principal moments {[float(f'{v:.4g}') for v in x['moments_before']]} -> "
+              f"{[float(f'{v:.4g}') for v in x['moments_after']]} kg m^2" for x in inert]
+    if rb.get("dof", 6) != 6:
+        L += ["", f"**Per-joint values on {rb['dof']} joints** ({rb.get('joint_roles_source', 'joint-role rule')}, "
+              "`core/position/joint_roles.py`): joint i takes the paper joint "
+              f"{[r + 1 for r in rb.get('joint_roles', [])]}'s gains, disturbance and friction."
+              + (" The hybrid controller adds its null-space posture task (`core.hybrid.NULLSPACE_GAIN`)."
+                 if rb["dof"] > 6 else "")]
+    return L
 
 
 # ------------------------------------------------------------------ the sweep (python -m paper_repro sweep --robot)

@@ -84,7 +84,7 @@ def task(path: str = "straight", ctx=None):
     if path not in PATHS:
         raise InvalidParameter("grinding_path", path, f"one of {PATHS}")
     spec = robot_spec(ctx)
-    key = path if spec is None else (path, spec.urdf, spec.tool_frame, spec.scale)
+    key = path if spec is None else (path, spec.plant_urdf, spec.tool_frame, spec.scale)
     if key not in _TASKS:
         kw = dict(duration=T_LONG, t_approach=T_APPROACH, path_time=T_LONG - 1.5, f_d=FD)
         if path == "curved":  # the same face, its centre placed like the straight one's
