@@ -18,13 +18,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from test_robots import robot_args
 
 import backends
 from core.errors import InvalidParameter
 from core.model import RobotModel, default_urdf
 from core.position.joint_roles import check_roles, extend, role_rule
 from core.robot_reduce import REDUCE_RTOL, derive
-from test_robots import robot_args
 
 
 @pytest.fixture(autouse=True)
@@ -116,7 +116,7 @@ def test_lock_option_parsing(items, ok):
 
 # ---------------------------------------------------------------------------- degenerate inertias
 def _rod_urdf(tmp_path) -> str:
-    """The project arm with a rod-like upper arm: its axial principal moment 0 (Pinocchio, PyBullet, DART simulate it)."""
+    """The project arm with a rod-like upper arm: axial principal moment 0 (Pinocchio, PyBullet, DART simulate it)."""
     text = open(default_urdf()).read()
     old = 'iyy="0.22689067591" iyz="0" izz="0.0151074"'
     assert text.count(old) == 1

@@ -1,0 +1,126 @@
+"""``python -m paper_repro.robot_table``: which public robots run which scenarios on which plants (docs/ROBOT.md).
+
+Runs the README's command, ``python -m paper_repro run --robot PATH --tool-frame NAME [options]
+--figure fig8 fig10 fig15 --backend reference ENGINE --jobs 1 --out OUT/<robot>``, once per entry of
+:data:`ROBOTS` (example-robot-data's UR5, UR10, Panda with its fingers locked, Z1 with its gripper locked,
+Kinova Gen2), each in a fresh process, and writes the table of what ran (per plant: the jobs of Figs. 8-9,
+the Fig. 10 press and grinding with their seconds from ``run.json``, the ``other-robot:`` verdict counts from
+``claims.csv``, and the run's wall time) to ``OUT/robot_table.md`` and, with ``--write-docs``, between the
+markers of docs/ROBOT.md.  Wall times are this machine's, under whatever load it had: indicative only.
+
+The Kinova runs twice: its joint limits admit the Fig. 8 home only at ``--task-scale 0.6`` and the grinding
+start only at 0.9 (docs/ROBOT.md), so Figs. 8-9 run at 0.6 and the press and grinding at 0.9.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+__all__ = ["ROBOTS", "main", "table"]
+
+BEGIN, END = "<!-- robot-table:begin (python -m paper_repro.robot_table --write-docs) -->", "<!-- robot-table:end -->"
+FIGURES = ("fig8", "fig10", "fig15")
+#: (label, path inside example-robot-data's robots/, tool frame, extra options, figures)
+ROBOTS = (
+    ("UR5", "ur_description/urdf/ur5_robot.urdf", "tool0", (), FIGURES),
+    ("UR10", "ur_description/urdf/ur10_robot.urdf", "tool0", (), FIGURES),
+    ("Panda (fingers locked: the default)", "panda_description/urdf/panda.urdf", "panda_hand_tcp", (), FIGURES),
+    ("Z1 (gripper locked)", "z1_description/urdf/z1.urdf", "gripperMover", ("--lock", "jointGripper=0"), FIGURES),
+    ("Kinova Gen2 j2s6s200 (Figs. 8-9)", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
+     ("--task-scale", "0.6"), ("fig8",)),
+    ("Kinova Gen2 j2s6s200 (press, grinding)", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
+     ("--task-scale", "0.9"), ("fig10", "fig15")),
+)
+SCEN = (("fig8_9", "Figs. 8-9"), ("fig10", "press"), ("grinding", "grinding"))
+
+
+def _robots_dir() -> Path:
+    from importlib import metadata
+
+    try:
+        d = Path(str(metadata.distribution("example-robot-data").locate_file(
+            "cmeel.prefix/share/example-robot-data/robots")))
+    except metadata.PackageNotFoundError:
+        d = None
+    if d is None or not d.is_dir():
+        sys.exit("error: example-robot-data is not installed: pip install 'example-robot-data>=4'")
+    return d
+
+
+def _one(label, rel, tool, extra, figs, plants, out: Path) -> dict:
+    folder = out / "".join(c if c.isalnum() else "_" for c in label).strip("_").lower()
+    cmd = [sys.executable, "-m", "paper_repro", "run", "--robot", str(_robots_dir() / rel), "--tool-frame", tool,
+           *extra, "--figure", *figs, "--backend", *plants, "--jobs", "1", "--out", str(folder), "--quiet", "--force"]
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    rec = {"label": label, "rc": r.returncode, "wall_s": wall, "plants": list(plants), "figures": list(figs),
+           "command": "python -m paper_repro run --robot .../" + rel + f" --tool-frame {tool} "
+                      + " ".join(extra) + f" --figure {' '.join(figs)} --backend {' '.join(plants)}",
+           "stderr": r.stderr.strip().splitlines()[-1:] if r.returncode else []}
+    if (folder / "run.json").is_file():
+        run = json.loads((folder / "run.json").read_text())
+        rec["job_seconds"], rec["errors"] = run.get("job_seconds", {}), [e[0] for e in run.get("errors", [])]
+        rec["dof"] = run.get("robot", {}).get("dof")
+        with open(folder / "claims.csv", newline="") as f:
+            rec["verdicts"] = Counter(f"{x['backend']}|{x['verdict']}" for x in csv.DictReader(f))
+    return rec
+
+
+def table(records) -> str:
+    L = ["| robot | DOF | plant | " + " | ".join(s for _, s in SCEN) + " | other-robot: reproduced / deviates | "
+         "wall time of the run |", "|---|---|---|" + "---|" * len(SCEN) + "---|---|"]
+    for r in records:
+        js, errs = r.get("job_seconds", {}), r.get("errors", [])
+        for pl in r["plants"]:
+            cells = []
+            for mod, _ in SCEN:
+                done = [s for j, s in js.items() if j.startswith(f"{mod}/{pl}/") or j == f"{mod}/{pl}"]
+                bad = [j for j in errs if j.startswith(f"{mod}/{pl}")]
+                cells.append("error" if bad else f"yes ({sum(done):.0f} s)" if done else "–")
+            v = r.get("verdicts", {})
+            rep, dev = v.get(f"{pl}|other-robot:reproduced", 0), v.get(f"{pl}|other-robot:deviates", 0)
+            status = f"{rep} / {dev}" if r["rc"] == 0 else f"run failed (exit {r['rc']}): {' '.join(r['stderr'])}"
+            L.append(f"| {r['label']} | {r.get('dof', '?')} | {pl} | " + " | ".join(cells) + f" | {status} | "
+                     f"{r['wall_s']:.0f} s |")
+    return "\n".join(L) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m paper_repro.robot_table", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--engine", default="mujoco", help="the engine run next to the reference plant (default mujoco)")
+    ap.add_argument("--out", default="/tmp/robot-table", help="folder of the runs (default /tmp/robot-table)")
+    ap.add_argument("--only", nargs="+", default=None, help="labels (prefixes) of ROBOTS to run")
+    ap.add_argument("--write-docs", action="store_true", help="replace the table in docs/ROBOT.md")
+    a = ap.parse_args(argv)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    recs = []
+    for label, rel, tool, extra, figs in ROBOTS:
+        if a.only and not any(label.startswith(o) for o in a.only):
+            continue
+        rec = _one(label, rel, tool, extra, figs, ("reference", a.engine), out)
+        print(f"{label}: exit {rec['rc']}, {rec['wall_s']:.0f} s", flush=True)
+        recs.append(rec)
+    text = table(recs)
+    (out / "robot_table.md").write_text(text)
+    (out / "robot_table.json").write_text(json.dumps(recs, indent=2, default=dict) + "\n")
+    print(text)
+    if a.write_docs:
+        doc = Path(__file__).resolve().parents[1] / "docs" / "ROBOT.md"
+        s = doc.read_text()
+        if BEGIN not in s or END not in s:
+            sys.exit(f"error: {doc} has no robot-table markers")
+        head, rest = s.split(BEGIN, 1)
+        doc.write_text(head + BEGIN + "\n\n" + text + "\n" + END + rest.split(END, 1)[1])
+    return 0 if all(r["rc"] == 0 for r in recs) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
