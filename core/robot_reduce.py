@@ -63,6 +63,8 @@ class Derivation:
     inertia: tuple = ()  # ((link, moments before, moments after), ...)
     regularise_eps: float | None = None
     check_rel_err: float | None = None  # max relative M/g difference to pinocchio.buildReducedModel
+    tool_rpy: tuple | None = None  # the added tool frame TOOL_LINK's rotation from ``tool_parent``
+    tool_parent: str | None = None
 
     @property
     def changed(self) -> bool:
@@ -74,7 +76,8 @@ class Derivation:
                 "regularise_inertia": self.regularise_eps,
                 "inertia_changes": [{"link": k, "moments_before": list(a), "moments_after": list(b)}
                                     for k, a, b in self.inertia],
-                "reduced_model_check_rel_err": self.check_rel_err}
+                "reduced_model_check_rel_err": self.check_rel_err,
+                "tool_rpy": None if self.tool_rpy is None else list(self.tool_rpy), "tool_parent": self.tool_parent}
 
 
 def robot_cache_dir() -> Path:
@@ -262,12 +265,37 @@ def _write(text: str, stem: str) -> str:
     return str(path)
 
 
+TOOL_LINK = "hfpc_tool"
+
+
+def _add_tool(root, tool_frame: str, rpy, path: str) -> None:
+    """A massless link ``TOOL_LINK`` fixed to the link of ``tool_frame`` (a link, or a joint's child link),
+    rotated by ``rpy`` (roll, pitch, yaw, rad): a tool frame whose z is along the tool."""
+    links = {el.get("name") for el in root.iter("link")}
+    joints = {j.get("name"): j for j in root.iter("joint")}
+    if tool_frame in links:
+        parent = tool_frame
+    elif tool_frame in joints and joints[tool_frame].find("child") is not None:
+        parent = joints[tool_frame].find("child").get("link")
+    else:
+        raise InvalidParameter("tool_frame", tool_frame, f"a link or joint of {Path(path).name} (with --tool-rpy)")
+    if TOOL_LINK in links:
+        raise InvalidParameter("tool_rpy", rpy, f"a URDF without a link named {TOOL_LINK!r}")
+    j = ET.SubElement(root, "joint", {"name": TOOL_LINK + "_joint", "type": "fixed"})
+    ET.SubElement(j, "parent", {"link": parent})
+    ET.SubElement(j, "child", {"link": TOOL_LINK})
+    ET.SubElement(j, "origin", {"xyz": "0 0 0", "rpy": " ".join(repr(float(x)) for x in rpy)})
+    ET.SubElement(root, "link", {"name": TOOL_LINK})
+
+
 def derive(path, *, tool_frame: str | None = None, lock: dict | None = None, lock_outside_chain: bool = False,
-           regularise_inertia: float | None = None) -> Derivation:
+           regularise_inertia: float | None = None, tool_rpy=None) -> Derivation:
     """The one description every plant loads for ``path`` with these options (see the module doc).
 
     ``lock``: ``{joint: value}``; ``lock_outside_chain`` needs ``tool_frame``; ``regularise_inertia``:
-    EPS with 0 < EPS < 1.  Bad input is an :class:`InvalidParameter` naming the option."""
+    EPS with 0 < EPS < 1; ``tool_rpy``: (roll, pitch, yaw) of a new tool frame ``TOOL_LINK`` fixed to
+    ``tool_frame`` (for a tool frame whose z is not along the tool; the model then uses ``TOOL_LINK``).
+    Bad input is an :class:`InvalidParameter` naming the option."""
     from core._urdf import _root, build_model
 
     src = str(Path(path).expanduser().resolve())
@@ -297,7 +325,17 @@ def derive(path, *, tool_frame: str | None = None, lock: dict | None = None, loc
                 lock[name] = _default_value(joints[name])
                 why[name] = f"outside the chain to {tool_frame!r} (0 clipped into its limits)"
     changes = _regularise(root, eps) if eps is not None else []
-    if not lock and not changes:
+    if tool_rpy is not None:
+        try:
+            rpy = tuple(float(x) for x in tool_rpy)
+        except (TypeError, ValueError):
+            rpy = ()
+        if len(rpy) != 3 or not np.all(np.isfinite(rpy)):
+            raise InvalidParameter("tool_rpy", tool_rpy, "three finite angles ROLL PITCH YAW (rad)")
+        if tool_frame is None:
+            raise InvalidParameter("tool_frame", None, "a frame name (tool_rpy rotates it)")
+        _add_tool(root, tool_frame, rpy, src)
+    if not lock and not changes and tool_rpy is None:
         return Derivation(src, src, regularise_eps=eps)
     _absolute_meshes(root, src)
     text_full = ET.tostring(root, encoding="unicode")
@@ -312,4 +350,5 @@ def derive(path, *, tool_frame: str | None = None, lock: dict | None = None, loc
     err = _check_against_pinocchio(text_full, text, lock) if lock else 0.0
     locks = tuple((n, lock[n], why[n]) for n in order if n in lock)
     out = _write(text, Path(src).stem)
-    return Derivation(src, out, locks, tuple(changes), eps, err)
+    return Derivation(src, out, locks, tuple(changes), eps, err, None if tool_rpy is None else rpy,
+                      None if tool_rpy is None else tool_frame)

@@ -6,6 +6,8 @@
   ``--lock`` gives its value.
 * ``--regularise-inertia EPS``: every principal moment of a link below EPS times its largest is raised
   to that floor (default: a degenerate link is refused, naming the link and this option).
+* ``--tool-rpy ROLL PITCH YAW``: a tool frame ``hfpc_tool`` fixed to ``--tool-frame``, rotated by these
+  angles, for a tool frame whose z axis is not along the tool (the tasks put the tool frame's z into the work).
 * ``--robot-profile FILE``: a TOML file that may give ``roles`` (the paper joint 0..5 of each of the
   robot's joints, base to wrist; overrides the joint-role rule of :mod:`core.position.joint_roles`),
   a ``[lock]`` table (``JOINT = VALUE``, merged under the command line's ``--lock``),
@@ -23,7 +25,7 @@ from core.errors import InvalidParameter
 
 __all__ = ["add_arguments", "given", "parse_locks", "load_profile", "load_from_args", "per_joint", "dof"]
 
-_PROFILE_KEYS = ("roles", "lock", "lock_outside_chain", "regularise_inertia", "task_scale")
+_PROFILE_KEYS = ("roles", "lock", "lock_outside_chain", "regularise_inertia", "task_scale", "tool_rpy")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--regularise-inertia", type=float, metavar="EPS", default=None,
                    help="raise every principal moment of a link below EPS times its largest to that floor "
                         "(0 < EPS < 1; default: refuse a degenerate link)")
+    p.add_argument("--tool-rpy", nargs=3, type=float, metavar=("ROLL", "PITCH", "YAW"), default=None,
+                   help="a tool frame 'hfpc_tool' fixed to --tool-frame, rotated by these angles (rad), for a "
+                        "tool frame whose z axis is not along the tool (e.g. the Z1's gripperMover: x)")
     p.add_argument("--robot-profile", metavar="FILE", default=None,
                    help="TOML robot profile: roles = [...] (paper joint of each joint), [lock], "
                         "lock_outside_chain, regularise_inertia, task_scale (docs/ROBOT.md)")
@@ -44,7 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def given(a) -> bool:
     """Whether any option of this module is on the command line (they need --robot)."""
     return any(getattr(a, k, None) is not None for k in ("lock", "lock_outside_chain", "regularise_inertia",
-                                                         "robot_profile"))
+                                                         "robot_profile", "tool_rpy"))
 
 
 def parse_locks(items) -> dict:
@@ -99,8 +104,10 @@ def load_from_args(a):
     eps = getattr(a, "regularise_inertia", None)
     eps = prof.get("regularise_inertia") if eps is None else eps
     scale = a.task_scale if a.task_scale is not None else prof.get("task_scale")
+    rpy = getattr(a, "tool_rpy", None)
+    rpy = prof.get("tool_rpy") if rpy is None else rpy
     return load_robot(a.robot, a.tool_frame, scale, lock=lock, lock_outside_chain=loc, regularise_inertia=eps,
-                      roles=prof.get("roles"), roles_source=f"robot profile {a.robot_profile}")
+                      roles=prof.get("roles"), roles_source=f"robot profile {a.robot_profile}", tool_rpy=rpy)
 
 
 def dof(ctx) -> int:

@@ -9,7 +9,12 @@ the Fig. 10 press and grinding with their seconds from ``run.json``, the ``other
 markers of docs/ROBOT.md.  Wall times are this machine's, under whatever load it had: indicative only.
 
 The Kinova runs twice: its joint limits admit the Fig. 8 home only at ``--task-scale 0.6`` and the grinding
-start only at 0.9 (docs/ROBOT.md), so Figs. 8-9 run at 0.6 and the press and grinding at 0.9.
+start only at 0.9 (docs/ROBOT.md), so Figs. 8-9 run at 0.6 and the press and grinding at 0.9.  So does the
+Z1: its ``gripperMover`` frame has the tool along x, so ``--tool-rpy`` adds a tool frame with z along it;
+its joint-6 range (+-2.79 rad) admits the Fig. 8 home with one roll about the tool axis (pitch pi/2) and
+the press and grinding starts only with the other (the same tool axis, rolled by pi).
+
+``--only LABEL ...`` runs those entries and keeps the other rows of ``OUT/robot_table.json``.
 """
 from __future__ import annotations
 
@@ -31,7 +36,10 @@ ROBOTS = (
     ("UR5", "ur_description/urdf/ur5_robot.urdf", "tool0", (), FIGURES),
     ("UR10", "ur_description/urdf/ur10_robot.urdf", "tool0", (), FIGURES),
     ("Panda (fingers locked: the default)", "panda_description/urdf/panda.urdf", "panda_hand_tcp", (), FIGURES),
-    ("Z1 (gripper locked)", "z1_description/urdf/z1.urdf", "gripperMover", ("--lock", "jointGripper=0"), FIGURES),
+    ("Z1 (gripper locked; Figs. 8-9)", "z1_description/urdf/z1.urdf", "gripperMover",
+     ("--lock", "jointGripper=0", "--tool-rpy", "0", "1.5707963267948966", "0"), ("fig8",)),
+    ("Z1 (gripper locked; press, grinding)", "z1_description/urdf/z1.urdf", "gripperMover",
+     ("--lock", "jointGripper=0", "--tool-rpy", "0", "-1.5707963267948966", "3.141592653589793"), ("fig10", "fig15")),
     ("Kinova Gen2 j2s6s200 (Figs. 8-9)", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
      ("--task-scale", "0.6"), ("fig8",)),
     ("Kinova Gen2 j2s6s200 (press, grinding)", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
@@ -101,16 +109,21 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    old = out / "robot_table.json"
+    keep = {r["label"]: r for r in json.loads(old.read_text())} if a.only and old.is_file() else {}
     recs = []
     for label, rel, tool, extra, figs in ROBOTS:
         if a.only and not any(label.startswith(o) for o in a.only):
             continue
         rec = _one(label, rel, tool, extra, figs, ("reference", a.engine), out)
+        keep[label] = rec
         print(f"{label}: exit {rec['rc']}, {rec['wall_s']:.0f} s", flush=True)
         recs.append(rec)
-    text = table(recs)
+    order = [r[0] for r in ROBOTS]
+    every = sorted(keep.values(), key=lambda r: order.index(r["label"]) if r["label"] in order else len(order))
+    text = table(every)
     (out / "robot_table.md").write_text(text)
-    (out / "robot_table.json").write_text(json.dumps(recs, indent=2, default=dict) + "\n")
+    (out / "robot_table.json").write_text(json.dumps(every, indent=2, default=dict) + "\n")
     print(text)
     if a.write_docs:
         doc = Path(__file__).resolve().parents[1] / "docs" / "ROBOT.md"

@@ -138,7 +138,8 @@ class RobotSpec:
 
 
 def load_robot(path, tool_frame, task_scale: float | None = None, *, lock=None, lock_outside_chain: bool = True,
-               regularise_inertia: float | None = None, roles=None, roles_source: str = "robot profile") -> RobotSpec:
+               regularise_inertia: float | None = None, roles=None, roles_source: str = "robot profile",
+               tool_rpy=None) -> RobotSpec:
     """Validate ``--robot PATH --tool-frame NAME [--task-scale S] [--lock J=V ...] [--regularise-inertia EPS]``,
     derive the description every plant loads (:func:`core.robot_reduce.derive`) and measure the robot (no
     simulation).  ``roles``: the paper joint of each joint (default: the joint-role rule).
@@ -169,8 +170,12 @@ def load_robot(path, tool_frame, task_scale: float | None = None, *, lock=None, 
         if not (np.isfinite(s) and s > 0):
             raise InvalidParameter("task_scale", task_scale, "a finite number > 0")
     der = derive(p, tool_frame=tool_frame, lock=lock, lock_outside_chain=lock_outside_chain,
-                 regularise_inertia=regularise_inertia)
+                 regularise_inertia=regularise_inertia, tool_rpy=tool_rpy)
     md = build_model(der.urdf)
+    if tool_rpy is not None:  # the model's tool frame: the added one, z along the tool
+        from core.robot_reduce import TOOL_LINK
+
+        tool_frame = TOOL_LINK
     if md.nv < 1:
         raise InvalidParameter("lock", lock, "locks leaving at least one moving joint", f"{p.name} has none left")
     if roles is None:

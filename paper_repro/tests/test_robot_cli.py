@@ -183,10 +183,12 @@ def test_missing_urdf_is_a_typed_error(tmp_path, capsys):
     assert "nope.urdf" in _one_line_error(capsys, rc)
 
 
-def test_an_arm_without_six_joints_is_a_typed_error_naming_its_joints():
-    with pytest.raises(InvalidParameter, match="6 joints") as e:
-        load_robot(_robot(PANDA), "panda_hand_tcp")
-    assert "9 joints" in str(e.value) and "panda_finger_joint1" in str(e.value)
+def test_the_panda_loads_with_its_fingers_locked_by_default_and_with_them_on_request():
+    """Issue 24: no joint-count refusal any more; the fingers, off the chain to the TCP, are locked by default."""
+    spec = load_robot(_robot(PANDA), "panda_hand_tcp")
+    assert spec.dof == 7 and spec.model_urdf and spec.plant_urdf != spec.urdf
+    assert [x["joint"] for x in spec.derivation["locked"]] == ["panda_finger_joint1", "panda_finger_joint2"]
+    assert load_robot(_robot(PANDA), "panda_hand_tcp", lock_outside_chain=False).dof == 9
 
 
 @pytest.mark.parametrize("argv, words", [
