@@ -181,3 +181,19 @@ def test_extend_is_the_identity_on_6_joints_and_maps_vectors_by_role():
     np.testing.assert_array_equal(extend((10.0, 10.0, 5.0, 2.0, 2.0, 1.0), (0, 2, 5)), [10.0, 5.0, 1.0])
     with pytest.raises(InvalidParameter, match="diagonal"):
         extend(DOBParams(Y=np.eye(6) + 0.1), role_rule(7))
+
+
+def test_tool_rpy_adds_a_tool_frame_with_z_along_the_tool():
+    from core.robot_reduce import TOOL_LINK
+
+    path, tool = robot_args("z1")
+    d = derive(path, tool_frame=tool, lock={"jointGripper": 0.0}, tool_rpy=(0.0, np.pi / 2, 0.0))
+    m = RobotModel(d.urdf, tool_frame=TOOL_LINK, sensor_frame=None)
+    q = np.array([0.3, 1.0, -1.2, 0.2, 0.4, 0.5])
+    (p0, R0), (p1, R1) = m.fk(q, tool), m.fk(q)
+    np.testing.assert_allclose(p1, p0, atol=1e-14)
+    np.testing.assert_allclose(R1[:, 2], R0[:, 0], atol=1e-12)  # the new z is the gripper's x
+    assert d.tool_rpy == (0.0, np.pi / 2, 0.0) and d.tool_parent == tool
+    for bad in ((0.0, 1.0), (0.0, float("nan"), 0.0)):
+        with pytest.raises(InvalidParameter, match="tool_rpy"):
+            derive(path, tool_frame=tool, tool_rpy=bad)
