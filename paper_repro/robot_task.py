@@ -391,14 +391,18 @@ def description_lines(rb: dict) -> list[str]:
     """The robot section's lines on the description every plant loaded: locks, inertia floor, joint roles."""
     d = rb.get("description") or {}
     locks, inert = d.get("locked", []), d.get("inertia_changes", [])
+    derived = d.get("model_urdf") != d.get("source_urdf")
     L = ["**Description every plant loads** (`core/robot_reduce.py`): "
-         + (f"`{d['model_urdf']}` (copied as `robot_model.urdf`), derived from the URDF above" if locks or inert
+         + (f"`{d['model_urdf']}` (copied as `robot_model.urdf`), derived from the URDF above" if derived
             else "the URDF above, unchanged") + "."]
     if locks:
         L += ["", "Locked joints (fixed joints, the value folded into the joint origin; M and g agree with "
               f"`pinocchio.buildReducedModel` to {d.get('reduced_model_check_rel_err', float('nan')):.2g} relative):",
               "", "| joint | value | why |", "|---|---|---|"]
         L += [f"| {x['joint']} | {x['value']:g} | {x['why']} |" for x in locks]
+    if d.get("tool_rpy") is not None:
+        L += ["", f"Tool frame `{rb['tool_frame']}`: fixed to `{d['tool_parent']}`, rotated by roll-pitch-yaw "
+              f"{[round(x, 6) for x in d['tool_rpy']]} rad (`--tool-rpy`: z along the tool)."]
     if d.get("regularise_inertia") is not None:
         L += ["", f"Inertia floor `--regularise-inertia {d['regularise_inertia']:g}`: "
               + (f"{len(inert)} link(s) changed:" if inert else "no link below the floor.")]
@@ -406,8 +410,8 @@ def description_lines(rb: dict) -> list[str]:
               f"{[float(f'{v:.4g}') for v in x['moments_after']]} kg m^2" for x in inert]
     if rb.get("dof", 6) != 6:
         L += ["", f"**Per-joint values on {rb['dof']} joints** ({rb.get('joint_roles_source', 'joint-role rule')}, "
-              "`core/position/joint_roles.py`): joint i takes the paper joint "
-              f"{[r + 1 for r in rb.get('joint_roles', [])]}'s gains, disturbance and friction."
+              "`core/position/joint_roles.py`): joints 1, 2, ... take the gains, disturbance and friction of the "
+              f"paper's joints {[r + 1 for r in rb.get('joint_roles', [])]}."
               + (" The hybrid controller adds its null-space posture task (`core.hybrid.NULLSPACE_GAIN`)."
                  if rb["dof"] > 6 else "")]
     return L
