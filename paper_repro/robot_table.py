@@ -106,14 +106,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="/tmp/robot-table", help="folder of the runs (default /tmp/robot-table)")
     ap.add_argument("--only", nargs="+", default=None, help="labels (prefixes) of ROBOTS to run")
     ap.add_argument("--write-docs", action="store_true", help="replace the table in docs/ROBOT.md")
+    ap.add_argument("--table-only", action="store_true", help="run nothing: the table of OUT/robot_table.json")
     a = ap.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     old = out / "robot_table.json"
-    keep = {r["label"]: r for r in json.loads(old.read_text())} if a.only and old.is_file() else {}
+    keep = {r["label"]: r for r in json.loads(old.read_text())} if (a.only or a.table_only) and old.is_file() else {}
     recs = []
     for label, rel, tool, extra, figs in ROBOTS:
-        if a.only and not any(label.startswith(o) for o in a.only):
+        if a.table_only or (a.only and not any(label.startswith(o) for o in a.only)):
             continue
         rec = _one(label, rel, tool, extra, figs, ("reference", a.engine), out)
         keep[label] = rec
@@ -132,7 +133,7 @@ def main(argv=None) -> int:
             sys.exit(f"error: {doc} has no robot-table markers")
         head, rest = s.split(BEGIN, 1)
         doc.write_text(head + BEGIN + "\n\n" + text + "\n" + END + rest.split(END, 1)[1])
-    return 0 if all(r["rc"] == 0 for r in recs) else 1
+    return 0 if all(r["rc"] == 0 for r in every) else 1
 
 
 if __name__ == "__main__":
