@@ -10,7 +10,7 @@ what the controller needs every step:
 * ``nle = C(q, qd) qd + G(q)`` by world-frame recursive Newton-Euler,
 * tool pose and the 6 x n tool Jacobian (LOCAL_WORLD_ALIGNED).
 
-Only chains of revolute joints (any axis) are supported; other models keep
+Only chains of revolute joints (any axis; continuous ones as angles) are supported; other models keep
 using Pinocchio directly.  Tests check every output against Pinocchio to 1e-12.
 """
 from __future__ import annotations
@@ -50,6 +50,9 @@ def bind(n: int):
     return MODEL.bind(n=n), WORK.bind(n=n, m=max(n, 8))
 
 _AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
+# continuous (unbounded revolute) joints: Pinocchio's (cos, sin) coordinates, the suite's angle here (core.model)
+_AXES.update({"JointModelRUBX": _AXES["JointModelRX"], "JointModelRUBY": _AXES["JointModelRY"],
+              "JointModelRUBZ": _AXES["JointModelRZ"]})
 
 
 @njit(cache=True, fastmath=False)
@@ -257,9 +260,7 @@ class SerialChainKernel:
     """
 
     def __init__(self, model: pin.Model, tool_frame_id: int) -> None:
-        n = model.nv
-        if model.nq != n:
-            raise InvalidParameter("model", model.name, "a serial chain of revolute joints (nq == nv)")
+        n = model.nv  # q is the suite's joint angles (continuous joints unwrapped, core.model), nv entries
         parents = list(model.parents)
         if parents != [0] + list(range(0, n)):
             raise InvalidParameter("model", model.name, "a serial chain (joint i's parent is joint i-1)")
@@ -269,10 +270,11 @@ class SerialChainKernel:
             short = jm.shortname()
             if short in _AXES:
                 ax[i - 1] = _AXES[short]
-            elif short == "JointModelRevoluteUnaligned":
+            elif short in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
                 ax[i - 1] = np.asarray(jm.extract().axis, dtype=float)
             else:
-                raise InvalidParameter("model", short, "revolute joints only (RX, RY, RZ, RevoluteUnaligned)")
+                raise InvalidParameter("model", short, "revolute joints only (RX, RY, RZ, RevoluteUnaligned and "
+                                       "their continuous (unbounded) forms)")
         frame = model.frames[tool_frame_id]
         if frame.parentJoint != n:
             raise InvalidParameter("tool_frame", frame.name, "a frame attached to the last joint")

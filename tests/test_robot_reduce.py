@@ -197,3 +197,20 @@ def test_tool_rpy_adds_a_tool_frame_with_z_along_the_tool():
     for bad in ((0.0, 1.0), (0.0, float("nan"), 0.0)):
         with pytest.raises(InvalidParameter, match="tool_rpy"):
             derive(path, tool_frame=tool, tool_rpy=bad)
+
+
+def test_compiled_chain_kernel_takes_continuous_joints_as_angles():
+    """The Kinova's three continuous joints: the hybrid controller's compiled kernel (core._rbd) equals Pinocchio."""
+    from core._rbd import SerialChainKernel
+
+    path, tool = robot_args("kinova")
+    m = RobotModel(path, tool_frame=tool, sensor_frame=None)
+    k = SerialChainKernel(m.model, m.tool_id)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q, qd = rng.uniform(-4.0, 4.0, 6), rng.uniform(-1.0, 1.0, 6)
+        k.terms(q, qd)
+        np.testing.assert_allclose(k.M, m.mass(q), atol=1e-12)
+        np.testing.assert_allclose(k.nle, m.nle(q, qd), atol=1e-12)
+        np.testing.assert_allclose(k.J, m.jacobian(q), atol=1e-12)
+        np.testing.assert_allclose(k.p_tool, m.fk(q)[0], atol=1e-12)
