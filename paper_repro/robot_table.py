@@ -75,7 +75,8 @@ def _one(label, rel, tool, extra, figs, plants, out: Path) -> dict:
     if (folder / "run.json").is_file():
         run = json.loads((folder / "run.json").read_text())
         rec["job_seconds"] = run.get("job_seconds", {})
-        rec["errors"] = ["/".join(e[0]) if isinstance(e[0], (list, tuple)) else str(e[0]) for e in run.get("errors", [])]
+        rec["errors"] = ["/".join(e[0]) if isinstance(e[0], (list, tuple)) else str(e[0])
+                         for e in run.get("errors", [])]
         rec["dof"] = run.get("robot", {}).get("dof")
         with open(folder / "claims.csv", newline="") as f:
             rec["verdicts"] = Counter(f"{x['backend']}|{x['verdict']}" for x in csv.DictReader(f))
