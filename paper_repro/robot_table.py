@@ -9,7 +9,8 @@ the Fig. 10 press and grinding with their seconds from ``run.json``, the ``other
 markers of docs/ROBOT.md.  Wall times are this machine's, under whatever load it had: indicative only.
 
 The Kinova runs twice: its joint limits admit the Fig. 8 home only at ``--task-scale 0.6`` and the grinding
-start only at 0.9 (docs/ROBOT.md), so Figs. 8-9 run at 0.6 and the press and grinding at 0.9.  So does the
+start (of every grinding path, the curved face included) only from 0.95 (docs/ROBOT.md), so Figs. 8-9
+run at 0.6 and the press and grinding at 0.95.  So does the
 Z1: its ``gripperMover`` frame has the tool along x, so ``--tool-rpy`` adds a tool frame with z along it;
 its joint-6 range (+-2.79 rad) admits the Fig. 8 home with one roll about the tool axis (pitch pi/2) and
 the press and grinding starts only with the other (the same tool axis, rolled by pi).
@@ -43,7 +44,7 @@ ROBOTS = (
     ("Kinova Gen2 j2s6s200 (Figs. 8-9)", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
      ("--task-scale", "0.6"), ("fig8",)),
     ("Kinova Gen2 j2s6s200 (press, grinding)", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
-     ("--task-scale", "0.9"), ("fig10", "fig15")),
+     ("--task-scale", "0.95"), ("fig10", "fig15")),
 )
 SCEN = (("fig8_9", "Figs. 8-9"), ("fig10", "press"), ("grinding", "grinding"))
 
@@ -75,8 +76,7 @@ def _one(label, rel, tool, extra, figs, plants, out: Path) -> dict:
     if (folder / "run.json").is_file():
         run = json.loads((folder / "run.json").read_text())
         rec["job_seconds"] = run.get("job_seconds", {})
-        rec["errors"] = ["/".join(e[0]) if isinstance(e[0], (list, tuple)) else str(e[0])
-                         for e in run.get("errors", [])]
+        rec["errors"] = [e if isinstance(e, str) else "/".join(e[0]) for e in run.get("errors", [])]
         rec["dof"] = run.get("robot", {}).get("dof")
         with open(folder / "claims.csv", newline="") as f:
             rec["verdicts"] = Counter(f"{x['backend']}|{x['verdict']}" for x in csv.DictReader(f))

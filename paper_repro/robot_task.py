@@ -279,6 +279,11 @@ def preflight(spec: RobotSpec, modules) -> RobotSpec:
     homes = {}
     for key, fn in robot_home_targets(modules).items():
         homes[key] = tuple(map(float, fn(spec, model)))
+    if "grinding" in modules:  # every grinding path's start (the variants and the curved face), not only the primary
+        from paper_repro.scenarios import grinding_setup as gs
+
+        for path in gs.PATHS:
+            task_home(spec, model, gs.task(path, {"robot": spec}), what=f"grinding start ({path} path)")
     return RobotSpec(**{**{f: getattr(spec, f) for f in spec.__dataclass_fields__}, "homes": homes})
 
 
