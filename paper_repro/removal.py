@@ -147,7 +147,7 @@ def tool_positions(model, q) -> np.ndarray:
     data = mdl.createData()
     out = np.empty((q.shape[0], 3))
     for k in range(q.shape[0]):
-        pin.forwardKinematics(mdl, data, q[k])
+        pin.forwardKinematics(mdl, data, model.to_pinocchio(q[k]))  # continuous joints: (cos, sin)
         out[k] = pin.updateFramePlacement(mdl, data, fid).translation
     return out
 
