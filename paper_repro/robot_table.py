@@ -84,9 +84,13 @@ def _one(label, rel, tool, extra, figs, plants, out: Path) -> dict:
 
 
 def table(records) -> str:
-    L = ["| robot | DOF | plant | " + " | ".join(s for _, s in SCEN) + " | other-robot: reproduced / deviates | "
-         "wall time of the run |", "|---|---|---|" + "---|" * len(SCEN) + "---|---|"]
+    L = ["| robot | options (`--tool-frame`, ...) | DOF | plant | " + " | ".join(s for _, s in SCEN)
+         + " | other-robot: reproduced / deviates | wall time of the run |",
+         "|---|---|---|---|" + "---|" * len(SCEN) + "---|---|"]
+    decl = {x[0]: x for x in ROBOTS}
     for r in records:
+        d = decl.get(r["label"])
+        opts = "" if d is None else f"`{d[2]}` " + " ".join(f"`{x}`" if x.startswith("--") else x for x in d[3])
         js, errs = r.get("job_seconds", {}), r.get("errors", [])
         for pl in r["plants"]:
             cells = []
@@ -97,7 +101,7 @@ def table(records) -> str:
             v = r.get("verdicts", {})
             rep, dev = v.get(f"{pl}|other-robot:reproduced", 0), v.get(f"{pl}|other-robot:deviates", 0)
             status = f"{rep} / {dev}" if r["rc"] == 0 else f"run failed (exit {r['rc']}): {' '.join(r['stderr'])}"
-            L.append(f"| {r['label']} | {r.get('dof', '?')} | {pl} | " + " | ".join(cells) + f" | {status} | "
+            L.append(f"| {r['label']} | {opts} | {r.get('dof', '?')} | {pl} | " + " | ".join(cells) + f" | {status} | "
                      f"{r['wall_s']:.0f} s |")
     return "\n".join(L) + "\n"
 
