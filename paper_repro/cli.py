@@ -13,6 +13,15 @@ import sys
 import time
 from pathlib import Path
 
+from core.errors import HfpcError
+from paper_repro import _cli_checks as chk
+from paper_repro import robot_options  # --lock, --lock-outside-chain, --regularise-inertia, --tool-rpy, --robot-profile
+from paper_repro._cli_checks import positive_jobs
+from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
+from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
+from paper_repro.registry import load_claims
+from paper_repro.sweep.cli import add_parser as _add_sweep  # issue 8: the reconstruction sweep
+
 __all__ = ["main"]
 
 
@@ -24,17 +33,16 @@ def _err(msg) -> int:
 def _run(a) -> int:
     if a.reading:  # issue 8 item 10: the whole run under one sweep reading
         return _run_reading(a)
-    from core.errors import HfpcError
-    from paper_repro import _cli_checks as chk
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro import calibration
+
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.pipeline import plan, run_all
 
     try:
         out = chk.check_out_dir(a.out)
         requested = chk.check_backends(a.backend)
         robot = _robot(a)  # --robot/--tool-frame: your own arm (paper_repro/robot_task.py); None otherwise
-        from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
-
         requested, notes = expand(requested, parse_profiles(a.profile) if a.profile else None)
         for n in notes:
             print(f"note: {n}")
@@ -83,9 +91,6 @@ def _run(a) -> int:
 
 def _robot(a):
     """The --robot block: a RobotSpec (validated, nothing simulated) or None; prints what is skipped."""
-    from paper_repro import _cli_checks as chk
-    from paper_repro import robot_options
-
     if a.robot is None and a.tool_frame is None and a.task_scale is None and not robot_options.given(a):
         return None
     if a.robot is None or a.tool_frame is None:
@@ -95,7 +100,9 @@ def _robot(a):
         raise chk.CliError("--check compares with the project arm's verdicts; it does not apply to --robot")
     if a.out == "results" or Path(a.out).resolve() == chk.REPO_RESULTS.resolve():
         raise chk.CliError("a --robot run does not write results/ (the project arm's results): pass --out DIR")
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.pipeline import robot_skipped
+
     spec = robot_options.load_from_args(a)
     print(f"robot: {spec.label()}; task scale {spec.scale:.4g} ({spec.scale_source})")
     for job, why in robot_skipped(a.figure, chk.check_backends(a.backend), spec):
@@ -105,8 +112,7 @@ def _robot(a):
 
 def _run_reading(a) -> int:
     """``run --reading ID|best|literal [--sweep DIR]``: --out defaults to results/best; results/ itself is refused."""
-    from core.errors import HfpcError
-    from paper_repro import _cli_checks as chk
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.sweep.best_run import run_reading
 
     try:
@@ -142,8 +148,6 @@ def _run_reading(a) -> int:
 
 
 def _check(a, out, s, requested, todo, baseline, stale) -> int:
-    from paper_repro import _cli_checks as chk
-
     rows = chk.read_claims_csv(out / "claims.csv")
     fails = []
     for r in s["unexpected"]:
@@ -165,8 +169,8 @@ def _check(a, out, s, requested, todo, baseline, stale) -> int:
 
 
 def _list(a) -> int:
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.pipeline import plan
-    from paper_repro.registry import load_claims
 
     for c in load_claims():
         print(f"{c.claim_id:40s} {c.kind:14s} {c.scenario:10s} {c.backends:13s} paper={c.paper_value:g} {c.unit}"
@@ -176,8 +180,7 @@ def _list(a) -> int:
 
 
 def _report(a) -> int:
-    from core.errors import HfpcError
-    from paper_repro import _cli_checks as chk
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro import report
 
     try:
@@ -190,7 +193,7 @@ def _report(a) -> int:
 
 
 def _calibrate(a) -> int:
-    from core.errors import HfpcError
+    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro import calibration
 
     t0 = time.perf_counter()
@@ -256,9 +259,7 @@ def main(argv=None) -> int:
     r.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot (e.g. tool0)")
     r.add_argument("--task-scale", type=float, metavar="S", help="scale of the task placement on --robot "
                    "(default: the ratio of the robot's reach to the project arm's)")
-    from paper_repro.robot_options import add_arguments as _robot_arguments
-
-    _robot_arguments(r)  # --lock, --lock-outside-chain, --regularise-inertia, --robot-profile
+    robot_options.add_arguments(r)
     r.add_argument("--reading", help="run every scenario under one sweep reading: a reading id of the sweep's "
                                      "readings.csv, 'best' (the calibrated best reading) or 'literal'; --out "
                                      "defaults to results/best")  # issue 8 item 10
@@ -275,9 +276,7 @@ def main(argv=None) -> int:
     c = sub.add_parser("calibrate", help="recompute data/calibration.json")
     c.add_argument("--dry-run", action="store_true", help="recompute and compare, do not write")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
-    from paper_repro.sweep.cli import add_parser as _add_sweep  # issue 8: the reconstruction sweep
     _add_sweep(sub)
-    from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
     _add_profiles(sub)
     a = p.parse_args(argv)
     if a.cmd in ("sweep", "profiles"):
@@ -286,8 +285,6 @@ def main(argv=None) -> int:
 
 
 def _jobs(text):
-    from paper_repro._cli_checks import positive_jobs
-
     return positive_jobs(text)
 
 

@@ -110,16 +110,24 @@ def load_from_args(a):
                       roles=prof.get("roles"), roles_source=f"robot profile {a.robot_profile}", tool_rpy=rpy)
 
 
-def dof(ctx) -> int:
-    """Joints of the run's robot (6: the project arm)."""
-    spec = (ctx or {}).get("robot")
+def _spec(robot):
+    """The RobotSpec of ``robot``: a RobotSpec, a RunContext or a dict with a ``robot`` entry, or None."""
+    if robot is None or hasattr(robot, "roles"):
+        return robot
+    return robot.get("robot") if isinstance(robot, dict) else getattr(robot, "robot", None)
+
+
+def dof(robot) -> int:
+    """Joints of the run's robot (6: the project arm); ``robot`` as for :func:`per_joint`."""
+    spec = _spec(robot)
     return 6 if spec is None else int(spec.dof)
 
 
-def per_joint(ctx, obj):
-    """A paper per-joint 6-vector or parameter set on the run's robot: ``obj`` itself on a 6-joint arm,
-    else extended by the robot's joint roles (:func:`core.position.joint_roles.extend`)."""
-    spec = (ctx or {}).get("robot")
+def per_joint(robot, obj):
+    """A paper per-joint 6-vector or parameter set on the run's robot (``robot``: a RobotSpec, a RunContext,
+    or None for the project arm): ``obj`` itself on a 6-joint arm, else extended by the robot's joint roles
+    (:func:`core.position.joint_roles.extend`)."""
+    spec = _spec(robot)
     if spec is None or spec.dof == 6:
         return obj
     from core.position.joint_roles import extend

@@ -3,6 +3,10 @@ from __future__ import annotations
 
 import sys
 
+from core.errors import HfpcError
+from paper_repro import robot_options
+from paper_repro._cli_checks import CliError
+
 __all__ = ["add_parser", "main"]
 
 
@@ -33,22 +37,17 @@ def add_parser(sub) -> None:
     s.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot")
     s.add_argument("--task-scale", type=float, metavar="S",
                    help="task placement scale on --robot (default: reach ratio)")
-    from paper_repro.robot_options import add_arguments as _robot_arguments
-
-    _robot_arguments(s)  # --lock, --lock-outside-chain, --regularise-inertia, --robot-profile
+    robot_options.add_arguments(s)  # --lock, --lock-outside-chain, --regularise-inertia, --tool-rpy, --robot-profile
     s.set_defaults(func=main)
 
 
 def main(a) -> int:
-    from core.errors import HfpcError
+    # why: `python -m paper_repro --help` builds this parser; the sweep (dask, numba) loads only to run
     from paper_repro.sweep.run import run_sweep
 
     try:
         robot = None
-        from paper_repro import robot_options
-
         if a.robot is not None or a.tool_frame is not None or a.task_scale is not None or robot_options.given(a):
-            from paper_repro._cli_checks import CliError
 
             if a.robot is None or a.tool_frame is None:
                 raise CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
