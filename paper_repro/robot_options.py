@@ -95,6 +95,7 @@ def load_profile(path) -> dict:
 def load_from_args(a):
     """The RobotSpec of the command line ``a`` (``--robot``, ``--tool-frame``, ``--task-scale`` and this
     module's options), the command line winning over the profile."""
+    # why: robot_task loads pinocchio; this module is imported by the CLI parsers (`--help` stays fast)
     from paper_repro.robot_task import load_robot
 
     prof = load_profile(a.robot_profile) if getattr(a, "robot_profile", None) else {}
@@ -130,6 +131,7 @@ def per_joint(robot, obj):
     spec = _spec(robot)
     if spec is None or spec.dof == 6:
         return obj
+    # why: core.position loads the numba kernels; this module is imported by the CLI parsers
     from core.position.joint_roles import extend
 
     return extend(obj, spec.roles)

@@ -11,7 +11,9 @@ import pytest
 
 from core.errors import InvalidParameter
 from paper_repro.cli import main
-from paper_repro.robot_task import load_robot, preflight
+from paper_repro.robot_plan import preflight
+from paper_repro.robot_task import load_robot
+from paper_repro.scenarios.context import RunContext
 from paper_repro.tests.test_robot_cli import _one_line_error, _robot
 
 PANDA = "panda_description/urdf/panda.urdf"
@@ -37,7 +39,7 @@ def _grind(spec, q0, nullspace_gain=None, posture=None):
     from paper_repro.scenarios import grinding_setup as gs
     from paper_repro.scenarios.common import force_controller, make_plant
 
-    ctx = {"robot": spec}
+    ctx = RunContext(robot=spec)
     model = spec.model()
     tk = gs.task("straight", ctx)
     ctrl = HybridController(model, tk, force_controller("avic", gs.DT, "inverse", calibration.load()),
@@ -107,10 +109,9 @@ def test_panda_scenarios_build_on_seven_joints(panda):
 
     s7 = preflight(panda[0], {"fig8_9", "fig10", "grinding"})
     assert set(s7.homes) == {"fig8_9", "fig10", "grinding"} and all(len(q) == 7 for q in s7.homes.values())
-    ctx = {"robot": s7, "q_home": np.array(s7.homes["fig8_9"])}
     m = s7.model()
     for name in fig8_9.CTRLS:
-        c = fig8_9._controller(name, m, ctx)
+        c = fig8_9._controller(name, m, None, None, None, np.array(s7.homes["fig8_9"]), s7)
         assert c.dof == 7 and c.params.dof == 7 and c.dob_params.Y.shape == (7, 7)
     d = s7.as_dict()["description"]
     assert [x["joint"] for x in d["locked"]] == ["panda_finger_joint1", "panda_finger_joint2"]
