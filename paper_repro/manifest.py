@@ -19,6 +19,7 @@ without the run failing (``paper_repro.pipeline.run_all``).  A trace shared with
 from __future__ import annotations
 
 import csv
+import dataclasses
 import fnmatch
 import json
 import re
@@ -109,6 +110,15 @@ def _jobs_ran(folder: Path) -> list[tuple[str, str, str]]:
     return [tuple(j.split("/", 2)) for j in sorted(run.get("job_seconds", {})) if j not in bad]
 
 
+def _part_skipped(folder: Path) -> set[str]:
+    """Scenarios some of whose jobs a ``--robot`` run skipped (run.json ``skipped``: ``scenario/...`` ids)."""
+    p = folder / "run.json"
+    if not p.is_file():
+        return set()
+    with open(p) as f:
+        return {str(j).split("/", 1)[0] for j, *_ in json.load(f).get("skipped", [])}
+
+
 def _trace_names(folder: Path) -> set[str]:
     td = folder / "traces"
     names = {p.name.split(".")[0] for p in td.glob("*") if p.suffix in (".parquet", ".csv", ".gz")}
@@ -149,8 +159,11 @@ def check(folder, jobs=None) -> list[tuple[str, str]]:
     for r in rows:
         claims_of.setdefault(r["backend"], set()).add(r["claim_id"])
     missing = []
+    part_skipped = _part_skipped(folder)
     for mod in sorted({j[0] for j in jobs}):
         out = getattr(reg[mod], "outputs", NONE) if mod in reg else NONE
+        if mod in part_skipped:  # a --robot run skipped some of its jobs: figures/tables/sections need them all
+            out = dataclasses.replace(out, figures=(), tables=(), sections=())
         for f in out.figures:
             if not (folder / "figures" / f"{f}.png").is_file():
                 missing.append((mod, f"figures/{f}.png"))
