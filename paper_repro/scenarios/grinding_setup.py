@@ -47,7 +47,7 @@ from core.plant_models import FrictionParams, SensorParams
 from core.process import ProcessDisturbance, Spindle
 from core.runner import Disturbance, run_closed_loop
 from core.task import CubicPath, GrindingTask
-from paper_repro import removal
+from paper_repro import removal, seeds, windows
 from paper_repro.robot_options import per_joint
 from paper_repro.scenarios.common import (
     RunContext,
@@ -121,8 +121,11 @@ class GrindingReading:
     process: ProcessDisturbance | None = None
     nftsmc: Mapping = field(default_factory=dict)
     variants: bool = True
+    recovery: float = windows.RECOVERY_LITERAL  # s after each event (paper_repro.windows; axis recovery_window)
 
     def __post_init__(self) -> None:
+        if self.recovery not in windows.RECOVERY_OPTIONS:
+            raise InvalidParameter("recovery", self.recovery, f"one of {windows.RECOVERY_OPTIONS} s")
         if not isinstance(self.variants, bool):
             raise InvalidParameter("variants", self.variants, "True or False (run the other-path variant runs)")
         if self.disturbance not in DISTURBANCES:
@@ -180,15 +183,18 @@ def run_one(backend, kind, ctx: RunContext, *, path=None, joint="nftsmc", T=T_LO
         jp = PIDParams.paper_fig8()
     else:
         raise InvalidParameter("joint", joint, "'nftsmc' or 'pid'")
-    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", ctx.cal, ctx.seeds.rnn),
+    ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", ctx.cal,
+                                                         seeds.seed(ctx, "network") if kind == "avic" else 0),
                             per_joint(ctx.robot, jp), per_joint(ctx.robot, DOBParams()), dt=DT)
     surface, on_step = removal.process_surface(tk, rd.process, DT)  # process disturbances (opt-in)
     plant = make_plant(backend, ctx, dt=DT, contact=backends.Contact(surface, KE, 0.0),
-                       sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1, seed=ctx.seeds.sensor),
+                       sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1,
+                                           seed=seeds.seed(ctx, "sensor")),  # the declared seed set
                        friction=per_joint(ctx.robot, FrictionParams.ur5_like()) if friction is None else friction)
     try:
         dist = disturbances(tk, rd.disturbance, ctx.robot) if (disturbed and T > D1) else []
         df = run_closed_loop(plant, ctrl, T, q0, disturbances=dist, on_step=on_step)
+        df["dist"] = _logged_disturbance(dist, len(df), model.dof)
         lat = None
         if latency:
             st = plant.state()
@@ -204,10 +210,21 @@ def run_one(backend, kind, ctx: RunContext, *, path=None, joint="nftsmc", T=T_LO
     return df, lat
 
 
+def _logged_disturbance(dist, steps: int, dof: int) -> np.ndarray:
+    """|tau_d| + |w_ext| per step, from the runner's own disturbance schedule (what it applied): the
+    logged disturbance whose edges paper_repro.windows reads."""
+    if not dist:
+        return np.zeros(steps)
+    from core.runner import _disturbance_schedule
+
+    tau_d, w_ext, _ = _disturbance_schedule(dist, steps, DT, dof)
+    return np.linalg.norm(tau_d, axis=1) + np.linalg.norm(w_ext, axis=1)
+
+
 #: space.toml axes this scenario reads (axis -> literal option) and the process axes' units
 SWEEP_AXES = {"grinding_disturbance": "normal", "grinding_path": "straight", "process_spindle": "none",
               "process_waviness": "none", "process_stiffness": "none", "conv13": "literal",
-              "nftsmc_fig8": "m5_n5_h0.5"}
+              "nftsmc_fig8": "m5_n5_h0.5", "recovery_window": windows.option(windows.RECOVERY_LITERAL)}
 PROCESS_WAVELENGTH = 2e-3  # m, the wavelength the process_waviness / process_stiffness axes declare
 SPINDLE_RPM = 10_000.0  # the paper's maximum spindle speed: the process_spindle axis runs at it (1st harmonic)
 
@@ -250,7 +267,7 @@ def sweep_ctx(options: dict, cal) -> RunContext:
         raise InvalidParameter("nftsmc_fig8", r["nftsmc_fig8"], "'m5_n5_h0.5' or 'm1_n1_h0.1'")
     return RunContext(cal=cal, reading=GrindingReading(  # validates the direction and the path
         disturbance=r["grinding_disturbance"], path=r["grinding_path"], process=proc if proc.active else None,
-        nftsmc=nf, variants=False))
+        nftsmc=nf, variants=False, recovery=windows.recovery_of(r["recovery_window"])))
 
 
 def sweep_reading(rd, cal, backend, part, *, full_run=False) -> tuple:

@@ -23,6 +23,9 @@ def add_parser(sub) -> None:
     s.add_argument("--axes", help="comma-separated axes (oat: only these; factorial: these; random: sample these)")
     s.add_argument("--n", type=int, default=20, help="readings of the random design")
     s.add_argument("--seed", type=int, default=0, help="seed of the random design")
+    s.add_argument("--seeds", type=int, default=1, metavar="N",
+                   help="run every stochastic job of every reading under the first N seeds of the declared seed set "
+                        "(paper_repro/seeds.py); a reading's verdict is the verdict over its seeds (default: 1)")
     s.add_argument("--backend", default="force1d,reference", help="plants, comma-separated: force1d, reference")
     s.add_argument("--jobs", type=int, default=2, help="LocalCluster worker processes (no --scheduler)")
     s.add_argument("--scheduler", help="address of a running dask scheduler, e.g. tcp://host:8786")
@@ -31,6 +34,10 @@ def add_parser(sub) -> None:
     s.add_argument("--exploratory", action="store_true",
                    help="allow a results/ folder with uncommitted space.toml / calibration_set.toml (marked)")
     s.add_argument("--fig10-only", action="store_true", help="skip the literal-only jobs (Figs. 3, 5, 7, 8-9, 15-18)")
+    s.add_argument("--optuna-readings", type=int, default=None, metavar="N",
+                   help="readings the optuna (TPE) study may run on the calibration objective (default design: 24; "
+                   "other designs: 0 = no study)")
+    s.add_argument("--optuna-seconds", type=float, default=240.0, metavar="S", help="wall-time budget of the study")
     s.add_argument("--quiet", action="store_true")
     s.add_argument("--robot", metavar="PATH", help="sweep on your own arm (a URDF; as `run --robot`): "
                    "the Figs. 8-9, press and grinding jobs on the reference plant; the others are skipped and listed")
@@ -77,10 +84,12 @@ def main(a) -> int:
             robot = robot_options.load_from_args(a)
             print(f"robot: {robot.label()}; task scale {robot.scale:.4g} ({robot.scale_source})")
         base = _baseline_copy(a) if getattr(a, "check", False) else None
-        meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed,
+        meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed, seeds=a.seeds,
                          plants=tuple(_list(a.backend) or ()), jobs=a.jobs, scheduler=a.scheduler,
                          executor="serial" if a.serial else "dask", exploratory=a.exploratory,
-                         progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot)
+                         progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot,
+                         optuna_readings=(24 if a.design == "default" else 0) if a.optuna_readings is None
+                         else a.optuna_readings, optuna_seconds=a.optuna_seconds)
     except HfpcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -92,6 +101,11 @@ def main(a) -> int:
           + (" [EXPLORATORY]" if meta["exploratory"] else ""))
     print(f"space.toml blob {pre['space_toml']['blob']}, calibration_set.toml blob {pre['calibration_set']['blob']}")
     print(f"best reading {meta['best']}: {meta['best_deviations'] or 'literal'}")
+    srch = meta.get("search", {})
+    if srch.get("optuna"):
+        o, db = srch["optuna"], srch.get("design_best") or {}
+        print(f"optuna: {o['n_evaluated']} readings ({o['n_pruned']} pruned) in {o['seconds']:.0f} s, best "
+              f"{(o['best'] or {}).get('objective')} vs one-at-a-time/factorial best {db.get('objective')}")
     for job, rid, err in meta["errors"]:
         print(f"ERROR in {job} under reading {rid}:\n{err}", file=sys.stderr)
     if meta["errors"]:
