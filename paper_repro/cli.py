@@ -15,6 +15,7 @@ from pathlib import Path
 
 from core.errors import HfpcError
 from paper_repro import _cli_checks as chk
+from paper_repro import robot_options  # --lock, --lock-outside-chain, --regularise-inertia, --tool-rpy, --robot-profile
 from paper_repro._cli_checks import positive_jobs
 from paper_repro.diff import main as _diff
 from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
@@ -114,10 +115,11 @@ def _run(a) -> int:
 
 def _robot(a):
     """The --robot block: a RobotSpec (validated, nothing simulated) or None; prints what is skipped."""
-    if a.robot is None and a.tool_frame is None and a.task_scale is None:
+    if a.robot is None and a.tool_frame is None and a.task_scale is None and not robot_options.given(a):
         return None
     if a.robot is None or a.tool_frame is None:
-        raise chk.CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
+        raise chk.CliError("--robot PATH and --tool-frame NAME go together (--task-scale, --lock, "
+                           "--regularise-inertia and --robot-profile need both)")
     if a.check:
         raise chk.CliError("--check compares with the project arm's verdicts; it does not apply to --robot")
     if a.out in (None, "results") or Path(a.out).resolve() == chk.REPO_RESULTS.resolve():
@@ -125,12 +127,9 @@ def _robot(a):
     # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
     from paper_repro.pipeline import robot_skipped
 
-    # why: heavy (numba kernels, pinocchio), loaded by this command only: `--help` stays fast
-    from paper_repro.robot_task import load_robot
-
-    spec = load_robot(a.robot, a.tool_frame, a.task_scale)
+    spec = robot_options.load_from_args(a)
     print(f"robot: {spec.label()}; task scale {spec.scale:.4g} ({spec.scale_source})")
-    for job, why in robot_skipped(a.figure, chk.check_backends(a.backend)):
+    for job, why in robot_skipped(a.figure, chk.check_backends(a.backend), spec):
         print(f"skipped on this robot: {job}: {why}")
     return spec
 
@@ -305,11 +304,12 @@ def main(argv=None) -> int:
     r.add_argument("--baseline", default=None,
                    help="claims.csv to compare with under --check (default: the repository's results/claims.csv)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    r.add_argument("--robot", metavar="PATH", help="run on your own arm (a 6-joint URDF): Figs. 8-9, the Fig. 10 "
+    r.add_argument("--robot", metavar="PATH", help="run on your own arm (a URDF): Figs. 8-9, the Fig. 10 "
                    "press and grinding, home poses by IK; the other figures are skipped and listed (docs/ROBOT.md)")
     r.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot (e.g. tool0)")
     r.add_argument("--task-scale", type=float, metavar="S", help="scale of the task placement on --robot "
                    "(default: the ratio of the robot's reach to the project arm's)")
+    robot_options.add_arguments(r)
     r.add_argument("--reading", help="run every scenario under one sweep reading: a reading id of the sweep's "
                                      "readings.csv, 'best' (the calibrated best reading) or 'literal'; --out "
                                      "defaults to results/best")  # issue 8 item 10

@@ -59,16 +59,16 @@ def plan(figures=None, backend_names=None, robot=None) -> list[tuple[str, str, s
         if figs is not None and not (set(spec.figures) & figs):
             continue
         for be, part in spec.jobs(b6):
-            if robot is not None and not on_robot(name, be, part):
+            if robot is not None and not on_robot(name, be, part, robot):
                 continue
             out.append((name, be, part))
     out.sort(key=lambda j: -reg[j[0]].cost_of(j[2]))  # slowest first (stable: registry order otherwise)
     return out
 
 
-def robot_skipped(figures=None, backend_names=None) -> list[tuple[str, str]]:
+def robot_skipped(figures=None, backend_names=None, robot=True) -> list[tuple[str, str]]:
     """[(job, why)] of the planned jobs a ``--robot`` run skips (printed by the CLI, listed in REPORT.md)."""
-    return skipped(plan(figures, backend_names), plan(figures, backend_names, robot=True))
+    return skipped(plan(figures, backend_names), plan(figures, backend_names, robot=robot), robot)
 
 
 def _worker(args):
@@ -233,7 +233,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
     skipped = []
     if robot is not None:  # every home pose solved (and every target checked for reach) before any job
         robot = preflight(robot, {j[0] for j in todo})
-        skipped = robot_skipped(figures, backend_names)
+        skipped = robot_skipped(figures, backend_names, robot)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, jobs, address) if own else executor
     with staged(out, force=force, what="paper_repro run") as st:  # locked; swapped in whole by commit()

@@ -13,9 +13,13 @@ from paper_repro.robot_task import ROBOT_COLUMNS, RobotSpec
 __all__ = ["preflight", "skipped", "sweep_jobs", "write_robot_outputs", "on_robot"]
 
 
-def on_robot(mod, be, part) -> bool:
-    """Does job (scenario ``mod``, plant ``be``, part ``part``) run on another arm?"""
-    return scenarios.registry().on_robot(mod, be, part)
+def _dof(robot) -> int:
+    return robot.dof if isinstance(robot, RobotSpec) else 6
+
+
+def on_robot(mod, be, part, robot=None) -> bool:
+    """Does job (scenario ``mod``, plant ``be``, part ``part``) run on another arm (``robot``, a RobotSpec)?"""
+    return scenarios.registry().on_robot(mod, be, part, _dof(robot))
 
 
 def preflight(spec: RobotSpec, modules) -> RobotSpec:
@@ -32,7 +36,7 @@ def preflight(spec: RobotSpec, modules) -> RobotSpec:
     return RobotSpec(**{**{f: getattr(spec, f) for f in spec.__dataclass_fields__}, "homes": homes})
 
 
-def _why(mod, be, part) -> str:
+def _why(mod, be, part, robot=None) -> str:
     reg = scenarios.registry()
     if be in ("force1d", "model"):
         return (f"runs on the {'1-DOF force plant' if be == 'force1d' else 'closed forms / 1-DOF model'} "
@@ -41,17 +45,21 @@ def _why(mod, be, part) -> str:
         figs = ", ".join(reg[mod].figures) if mod in reg else mod
         return (f"the paper's own-arm figure ({figs}): not declared runnable on another arm (the scenario's "
                 "@SUITE.add(robot=...))")
+    if reg[mod].robot.runs(part) and reg[mod].robot.full_pose and _dof(robot) < 6:
+        return ("needs a full 6-D tool pose (the hybrid controller's task frame: 3 positions + 3 rotations); "
+                f"this robot has {_dof(robot)} joints")
     return f"part {part!r} is not one of the parts that run on another arm {reg[mod].robot.parts}"
 
 
-def skipped(plan_all, planned) -> list[tuple[str, str]]:
+def skipped(plan_all, planned, robot=None) -> list[tuple[str, str]]:
     """[(scenario job, why)] of the jobs a ``--robot`` run does not run (never silently)."""
     ran = set(planned)
     out = {}
     for mod, be, part in plan_all:
         if (mod, be, part) in ran:
             continue
-        out.setdefault(f"{mod}/{be}/{part}" if be in ("force1d", "model") else f"{mod}/{part}", _why(mod, be, part))
+        out.setdefault(f"{mod}/{be}/{part}" if be in ("force1d", "model") else f"{mod}/{part}",
+                       _why(mod, be, part, robot))
     return sorted(out.items())
 
 
@@ -89,6 +97,8 @@ def write_robot_outputs(out, rows, spec: RobotSpec, skipped_jobs) -> None:
             rd = csv.DictReader(f)
             cols, crow = list(rd.fieldnames or []), [{**r, **extra} for r in rd]
         cs.write_text(report._csv(crow, (*cols, *ROBOT_COLUMNS)))
+    if spec.model_urdf:  # the derived description every plant loaded (locks, inertia floor), for provenance
+        (out / "robot_model.urdf").write_bytes(Path(spec.model_urdf).read_bytes())
     md = out / "cross_sim.md"
     if md.is_file():
         text = md.read_text().split("\n", 1)

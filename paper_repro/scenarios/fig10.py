@@ -42,6 +42,7 @@ from core.plant_models import FrictionParams, SensorParams
 from core.runner import run_closed_loop
 from paper_repro import figures_paper as fp
 from paper_repro import seeds
+from paper_repro.robot_options import per_joint
 from paper_repro.scenarios import _fig10_theory
 from paper_repro.scenarios.common import (
     Result,
@@ -197,12 +198,12 @@ def _press_run(backend, case, kind, ctx: RunContext, native=False):
     q0 = initial_configuration(task, model, ctx)
     fc = _controller(ctx, kind, dt, rd.press_convention)
     beta = rd.dob_beta
-    z6 = np.zeros(6)
-    dob = DOBParams() if beta is None else dob_params(model, lambda t: (q0, z6, z6), 0.0, beta)
-    ctrl = HybridController(model, task, fc, NFTSMCParams.paper_fig8(**rd.nftsmc), dob, dt=dt)
+    z6 = np.zeros(model.dof)
+    dob = per_joint(ctx, DOBParams()) if beta is None else dob_params(model, lambda t: (q0, z6, z6), 0.0, beta, ctx)
+    ctrl = HybridController(model, task, fc, per_joint(ctx, NFTSMCParams.paper_fig8(**rd.nftsmc)), dob, dt=dt)
     contact = backends.Contact(surf, KE, 0.0, mode="native" if native else "analytic")
     plant = make_plant(backend, ctx, dt=dt, contact=contact, sensor=SensorParams.ideal(),
-                       friction=FrictionParams.ur5_like())
+                       friction=per_joint(ctx, FrictionParams.ur5_like()))
 
     def on_step(k, t, pl):
         if case not in ("b", "c") or t < T_EV or t > T_EV + ramp + dt:
@@ -269,7 +270,7 @@ def _robot_home(spec, model):
 @SUITE.add(figures={"fig10": fp.fig10}, jobs=jobs, claims=CLAIMS, cost={"inverse": 6.0, "direct": 6.0, "press": 7.0},
            sweep={"fig10/force1d": SweepJob("force1d", None, cost=0.3),
                   "fig10/reference": SweepJob("reference", None, cost=10.0)}, reading=sweep_reading,
-           robot=RobotParts(home=_robot_home, parts=("press",)),
+           robot=RobotParts(home=_robot_home, parts=("press",), full_pose=True),
            windows={"run": (0.0, T), "after_event": (T_EV, T)}, events={"event": T_EV},
            # tag: the plant, or convention_shape on the 1-DOF plant
            outputs=Outputs(traces=("fig10{case}_{tag}", "fig10all_{tag}", "fig10_sserr_{tag}",

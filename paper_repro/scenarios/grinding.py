@@ -73,20 +73,24 @@ def _run(backend, kind, T, ctx: RunContext, **kw):
 
 
 def _robot_home(spec, model):
-    """The start pose on another arm (``--robot``): the straight path's start, as the run solves it."""
+    """The start pose on another arm (``--robot``): the straight path's start, as the run solves it; the
+    other paths' starts (the variant, the curved face) are solved too, so an unreachable one fails here."""
     ctx = RunContext(robot=spec)
+    for path in gs.PATHS:
+        if path != "straight":
+            initial_configuration(gs.task(path, ctx), model, ctx)
     return initial_configuration(gs.task("straight", ctx), model, ctx)
 
 
 def _emax(df):
-    e = np.degrees(df[[f"e{j}" for j in range(1, 7)]].to_numpy())
+    e = np.degrees(df[[c for c in df.columns if c[:1] == "e" and c[1:].isdigit()]].to_numpy())  # e1..en
     return e, np.max(np.abs(e), axis=1), np.sqrt(np.mean(e * e, axis=1))
 
 
 @SUITE.add(figures={"fig15": fp.fig15, "fig16_17": fp.fig16_17, "grinding_joint_error": fp.grinding_joint_error,
                      "removal": removal_report.draw}, selected_by=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0,
            sweep={"grinding/reference": SweepJob("reference", "grinding", cost=30.0)}, reading=gs.sweep_reading,
-           robot=RobotParts(home=_robot_home),
+           robot=RobotParts(home=_robot_home, full_pose=True),
            windows={"quiet": QUIET, "disturbance_1": (D1, D1 + D1_LEN), "disturbance_2": (D2, D2 + D2_LEN),
                     "exclude_approach": DOMAIN_EXCLUDE[0], "exclude_disturbance_1": DOMAIN_EXCLUDE[1],
                     "exclude_disturbance_2": DOMAIN_EXCLUDE[2]},
@@ -126,7 +130,7 @@ def run(backend, part, ctx: RunContext) -> Result:
     dfa = runs["avic"]
     full = {c: dfa[c].to_numpy()[sl] for c in ("t", "f_n", "f_d", "K_d", "B_d", "dist")}
     e, emax, _ = _emax(dfa)
-    for j in range(6):
+    for j in range(model.dof):
         full[f"q{j + 1}"] = dfa[f"q{j + 1}"].to_numpy()[sl]
         full[f"e{j + 1}_deg"] = e[sl, j]
     full["emax_deg"] = emax[sl]
@@ -164,7 +168,8 @@ def run(backend, part, ctx: RunContext) -> Result:
     r.measure(None, backend, tr1, "f_n_aic", "half_p2p", scenario=sc, controller="aic", label="fluctuation [N]",
               t0=q0, t1=q1)
     dwin = dict(t0=D1, t1=D1 + D1_LEN + 0.5)
-    r.measure("fig17.joints34.largest", backend, tr2, tuple(f"e{j}_deg" for j in range(1, 7)), "max_abs_error",
+    r.measure("fig17.joints34.largest", backend, tr2, tuple(f"e{j}_deg" for j in range(1, model.dof + 1)),
+              "max_abs_error",
               combine="top2_margin", scenario=sc, controller="avic", **dwin)
     # The words: "outside the approach and disturbance windows" -> the whole run minus the named windows of
     # paper_repro.windows, from the trace: the measured contact onset and the logged disturbance edges, each

@@ -48,6 +48,7 @@ from core.process import ProcessDisturbance, Spindle
 from core.runner import Disturbance, run_closed_loop
 from core.task import CubicPath, GrindingTask
 from paper_repro import removal, seeds, windows
+from paper_repro.robot_options import per_joint
 from paper_repro.scenarios.common import (
     RunContext,
     as_context,
@@ -100,7 +101,7 @@ def task(path: str = "straight", ctx=None):
     if path not in PATHS:
         raise InvalidParameter("grinding_path", path, f"one of {PATHS}")
     spec = robot_spec(ctx)
-    key = path if spec is None else (path, spec.urdf, spec.tool_frame, spec.scale)
+    key = path if spec is None else (path, spec.plant_urdf, spec.tool_frame, spec.scale)
     if key not in _TASKS:
         kw = dict(duration=T_LONG, t_approach=T_APPROACH, path_time=T_LONG - 1.5, f_d=FD)
         if path == "curved":  # the same face, its centre placed like the straight one's
@@ -143,7 +144,7 @@ def reading(ctx) -> GrindingReading:
     return as_context(ctx).reading_of(GrindingReading)
 
 
-def disturbances(tk, direction: str):
+def disturbances(tk, direction: str, robot=None):
     """The two disturbance windows of the paper (7 s for 2 s, 26.5 s for 1.5 s) in ``direction``."""
     n = np.asarray(tk.normal, dtype=float)
     lat = np.cross(n, tk.tangent)
@@ -156,7 +157,7 @@ def disturbances(tk, direction: str):
     elif direction == "tool_moment":
         kw["wrench"] = np.concatenate([np.zeros(3), F_DIST * LEVER * lat])
     elif direction == "joint_torque":
-        kw["tau"] = TAU_DIST
+        kw["tau"] = per_joint(robot, TAU_DIST)  # by joint role on another arm (TAU_DIST itself on 6 joints)
     else:
         raise InvalidParameter("grinding_disturbance", direction, f"one of {DISTURBANCES}")
     return [Disturbance(D1, D1_LEN, **kw), Disturbance(D2, D2_LEN, **kw)]
@@ -183,21 +184,21 @@ def run_one(backend, kind, ctx: RunContext, *, path=None, joint="nftsmc", T=T_LO
     else:
         raise InvalidParameter("joint", joint, "'nftsmc' or 'pid'")
     ctrl = HybridController(model, tk, force_controller(kind, DT, "inverse", ctx.cal,
-                                                             seeds.seed(ctx, "network") if kind == "avic" else 0), jp,
-                            DOBParams(), dt=DT)
+                                                         seeds.seed(ctx, "network") if kind == "avic" else 0),
+                            per_joint(ctx.robot, jp), per_joint(ctx.robot, DOBParams()), dt=DT)
     surface, on_step = removal.process_surface(tk, rd.process, DT)  # process disturbances (opt-in)
     plant = make_plant(backend, ctx, dt=DT, contact=backends.Contact(surface, KE, 0.0),
                        sensor=SensorParams(noise_std=0.05, resolution=0.05, delay_steps=1,
                                            seed=seeds.seed(ctx, "sensor")),  # the declared seed set
-                       friction=FrictionParams.ur5_like() if friction is None else friction)
+                       friction=per_joint(ctx.robot, FrictionParams.ur5_like()) if friction is None else friction)
     try:
-        dist = disturbances(tk, rd.disturbance) if (disturbed and T > D1) else []
+        dist = disturbances(tk, rd.disturbance, ctx.robot) if (disturbed and T > D1) else []
         df = run_closed_loop(plant, ctrl, T, q0, disturbances=dist, on_step=on_step)
         df["dist"] = _logged_disturbance(dist, len(df), model.dof)
         lat = None
         if latency:
             st = plant.state()
-            out = np.zeros(6)
+            out = np.zeros(model.dof)
             wr = plant.tool_wrench()
             lat = np.empty(2000)
             ctrl(T, st.q, st.qd, wr, out)  # one untimed call: the first loads the law's kernel (not a step's cost)

@@ -89,10 +89,13 @@ class SweepJob:
 @dataclass(frozen=True)
 class RobotParts:
     """How a scenario runs on another arm (``--robot``): ``parts`` (None: every 6-DOF part) and ``home``,
-    ``fn(robot_spec, model) -> q``, the start pose the scenario solves, checked before any simulation."""
+    ``fn(robot_spec, model) -> q``, the start pose the scenario solves, checked before any simulation.
+    ``full_pose``: the task is a full 6-D tool pose (the hybrid controller's task frame), so it does not
+    run on an arm with fewer than 6 joints (issue 24)."""
 
     home: Callable
     parts: tuple[str, ...] | None = None
+    full_pose: bool = False
 
     def __post_init__(self) -> None:
         if not callable(self.home):
@@ -258,11 +261,11 @@ class Suite:
         """{job id: (scenario, SweepJob)} of every declared sweep job."""
         return {job: (s.name, sj) for s in self.values() for job, sj in s.sweep.items()}
 
-    def on_robot(self, name: str, backend: str, part) -> bool:
-        """Does job (scenario ``name``, ``backend``, ``part``) run on another arm (``--robot``)?"""
+    def on_robot(self, name: str, backend: str, part, dof: int = 6) -> bool:
+        """Does job (scenario ``name``, ``backend``, ``part``) run on another arm (``--robot``) of ``dof`` joints?"""
         spec = self._specs.get(name)
         return (backend not in ("force1d", "model") and spec is not None and spec.robot is not None
-                and spec.robot.runs(part))
+                and spec.robot.runs(part) and not (spec.robot.full_pose and dof < 6))
 
 
 SUITE = Suite()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 
 from core.errors import HfpcError, InvalidParameter
+from paper_repro import robot_options
 from paper_repro._cli_checks import REPO_RESULTS, CliError, sigterm_as_interrupt
 from paper_repro.diff import diff_sweeps, summary_line, table
 from paper_repro.executor import WORKER_TIMEOUT
@@ -52,11 +53,12 @@ def add_parser(sub) -> None:
                    "other designs: 0 = no study)")
     s.add_argument("--optuna-seconds", type=float, default=240.0, metavar="S", help="wall-time budget of the study")
     s.add_argument("--quiet", action="store_true")
-    s.add_argument("--robot", metavar="PATH", help="sweep on your own arm (a 6-joint URDF; as `run --robot`): "
+    s.add_argument("--robot", metavar="PATH", help="sweep on your own arm (a URDF; as `run --robot`): "
                    "the Figs. 8-9, press and grinding jobs on the reference plant; the others are skipped and listed")
     s.add_argument("--tool-frame", metavar="NAME", help="the tool frame of --robot")
     s.add_argument("--task-scale", type=float, metavar="S",
                    help="task placement scale on --robot (default: reach ratio)")
+    robot_options.add_arguments(s)  # --lock, --lock-outside-chain, --regularise-inertia, --tool-rpy, --robot-profile
     s.add_argument("--check", action="store_true", help="after the sweep, compare claims_by_reading.csv and "
                    "robust.csv with the baseline's row by row (python -m paper_repro diff --sweep); exit 1 on a change")
     s.add_argument("--baseline", default=None, help="folder holding the baseline sweep/ for --check (default: the "
@@ -92,12 +94,11 @@ def main(a) -> int:
             raise InvalidParameter("backend", a.backend, "one or more of " + ", ".join(PLANTS) + " (comma-separated)")
         if a.axes is not None and not _list(a.axes):
             raise InvalidParameter("axes", a.axes, "comma-separated axis names of paper_repro/space.toml")
-        if a.robot is not None or a.tool_frame is not None or a.task_scale is not None:  # your own arm
-            from paper_repro.robot_task import load_robot
+        if a.robot is not None or a.tool_frame is not None or a.task_scale is not None or robot_options.given(a):
 
             if a.robot is None or a.tool_frame is None:
                 raise CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
-            robot = load_robot(a.robot, a.tool_frame, a.task_scale)
+            robot = robot_options.load_from_args(a)
             print(f"robot: {robot.label()}; task scale {robot.scale:.4g} ({robot.scale_source})")
         sigterm_as_interrupt()
         base = _baseline_copy(a) if getattr(a, "check", False) else None
