@@ -121,7 +121,13 @@ def best_run_note(out: Path, meta: dict) -> str:
 
 
 def _csv_or_none(p: Path):
-    return pd.read_csv(p, keep_default_na=False) if p.is_file() else None
+    """The table, or None when the file is missing or holds no columns (an empty table of a small sweep)."""
+    if not p.is_file():
+        return None
+    try:
+        return pd.read_csv(p, keep_default_na=False)
+    except pd.errors.EmptyDataError:
+        return None
 
 
 def heldout_lines(out: Path, meta: dict, folder=None) -> list[str]:
