@@ -81,7 +81,7 @@ def _version_bump(mp, tmp):
 
 def _urdf_edit_misses(mp, tmp):
     """A URDF mass edited in a copy of the project: the sweep's cache misses (every run recomputed)."""
-    from paper_repro.sweep import engine
+    from paper_repro.sweep import code_version as code_version_mod
     from paper_repro.sweep.run import run_sweep
 
     lines = []
@@ -99,7 +99,7 @@ def _urdf_edit_misses(mp, tmp):
     new = re.sub(r'(<mass value=")([0-9.]+)(")', lambda m: f"{m[1]}{float(m[2]) * 1.1!r}{m[3]}", text, count=1)
     assert new != text
     urdf.write_text(new)
-    mp.setattr(engine, "ROOT", root)
+    mp.setattr(code_version_mod, "ROOT", root)  # the one cache key reads the project from here
     m3 = run_sweep(tmp / "s", announce=lines.append, **one)
     assert m3["code_version"] != m1["code_version"] and m3["computed"] == 1 and m3["cached"] == 0
 
