@@ -21,6 +21,7 @@ import hashlib
 import io
 from pathlib import Path
 
+from paper_repro.gitstate import blob_hash, dirty
 from paper_repro.registry import CLAIMS_FILE
 
 __all__ = ["TOL_COLUMNS", "PREREG_FILE", "LOG_FILE", "tolerance_hash", "pending", "state", "preregister",
@@ -69,8 +70,6 @@ def pending(claims=CLAIMS_FILE, prereg=None) -> list[dict]:
 
 def state(claims=CLAIMS_FILE, prereg=None) -> dict:
     """The sweep's pre-registration entry for the tolerances."""
-    from paper_repro.sweep.space import blob_hash, dirty
-
     prereg = PREREG_FILE if prereg is None else Path(prereg)
     changes = pending(claims, prereg)
     return {"path": "paper_repro/sweep/tolerances_prereg.csv", "blob": blob_hash(prereg),

@@ -23,6 +23,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from paper_repro.tolerance import check
+from paper_repro.tolspec import RegistryError, parse_tolerance
+
 __all__ = ["Claim", "load_claims", "CLAIMS_FILE", "KINDS", "ROLES", "VERDICTS", "parse_tolerance", "parse_expect"]
 
 CLAIMS_FILE = Path(__file__).with_name("claims.csv")
@@ -33,24 +36,6 @@ BACKEND_SETS = ("model", "force1d", "6dof", "force1d+6dof", "none")
 COLUMNS = ("claim_id", "source", "sentence", "quantity", "paper_value", "unit", "tolerance", "tol_reason", "tol_rule",
            "kind",
            "scenario", "backends", "role", "expect", "note")
-
-
-class RegistryError(ValueError):
-    pass
-
-
-def parse_tolerance(spec: str) -> tuple[str, tuple[float, ...]]:
-    """``"rel:0.1"`` -> ("rel", (0.1,)); raises RegistryError on a malformed spec."""
-    parts = spec.split(":")
-    op = parts[0]
-    arity = {"rel": 1, "abs": 1, "factor": 1, "lt": 1, "le": 1, "gt": 1, "ge": 1, "range": 2, "none": 0}
-    if op not in arity or len(parts) - 1 != arity[op]:
-        raise RegistryError(f"bad tolerance {spec!r}")
-    try:
-        vals = tuple(float(p) for p in parts[1:])
-    except ValueError:
-        raise RegistryError(f"bad tolerance {spec!r}") from None
-    return op, vals
 
 
 def parse_expect(spec: str) -> tuple[str, dict[str, str]]:
@@ -132,8 +117,6 @@ def load_claims(path: str | Path | None = None) -> list[Claim]:
             raise RegistryError(f"{path}:{i}: {e}") from None
         pv = float(r["paper_value"]) if r["paper_value"] not in ("", None) else math.nan
         claim = Claim(**{**r, "paper_value": pv})
-        from paper_repro.tolerance import check
-
         why = check(claim)
         if why:
             raise RegistryError(f"{path}:{i}: {cid}: {why} (the tolerance rule: paper_repro/tolerance.py)")

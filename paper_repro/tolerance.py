@@ -43,6 +43,8 @@ from __future__ import annotations
 import math
 from decimal import Decimal
 
+from paper_repro.tolspec import parse_tolerance
+
 __all__ = ["RULES", "R_PRINTED", "NOISE_FLOOR", "ZERO_BOUND", "DEPARTS", "derived", "half_unit", "check", "floor"]
 
 RULES = ("printed", "printed-difference", "as-worded", "ordinal", "zero", "derived", "none")
@@ -129,8 +131,6 @@ def check(claim) -> str | None:
 
 
 def _same(a: str, b: str) -> bool:
-    from paper_repro.registry import parse_tolerance
-
     (oa, va), (ob, vb) = parse_tolerance(a), parse_tolerance(b)
     return oa == ob and len(va) == len(vb) and all(math.isclose(x, y, rel_tol=1e-9) for x, y in zip(va, vb))
 

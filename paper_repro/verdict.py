@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+from paper_repro import prereg, scenarios, seeds, windows
 from paper_repro.registry import Claim, parse_tolerance
 from paper_repro.tolerance import floor
 
@@ -48,12 +49,10 @@ def tolerance_text(claim: Claim) -> str:
 
 def main_run_options() -> list[tuple[str, str, dict]]:
     """[(scenario, part, {axis: option})] of the declared non-literal options the main run takes
-    (a scenario module's ``MAIN_RUN_OPTIONS``; the sweep's literal reading differs there)."""
-    from paper_repro import scenarios
-
+    (``@SUITE.add(main_run_options=...)``; the sweep's literal reading differs there)."""
     out = []
-    for name in scenarios.registry():
-        for part, opts in sorted(getattr(scenarios.module(name), "MAIN_RUN_OPTIONS", {}).items()):
+    for name, spec in scenarios.registry().items():
+        for part, opts in sorted(spec.main_run_options.items()):
             out.append((name, part, dict(opts)))
     return out
 
@@ -61,8 +60,6 @@ def main_run_options() -> list[tuple[str, str, dict]]:
 def headline_lines(rows) -> list[str]:
     """Generated headline lines of REPORT.md (issue 19): fragile rows over seeds, the main run's declared
     non-literal options, the tolerance pre-registration."""
-    from paper_repro import prereg, seeds
-
     L = []
     nseed = sorted({int(r["n_seeds"]) for r in rows if str(r.get("n_seeds", "")) not in ("", "nan")})
     frag = [r for r in rows if r["verdict"].endswith("fragile")]
@@ -84,8 +81,6 @@ def headline_lines(rows) -> list[str]:
 def window_lines(rows) -> list[str]:
     """One line per (claim, plant) whose verdict depends on the declared recovery window
     (paper_repro/windows.py: the primary row is the literal 1 s, variant rows ``recovery_<x>s``)."""
-    from paper_repro import windows
-
     lit = f"recovery_{windows.option(windows.RECOVERY_LITERAL)}"
     by: dict = {}
     for r in rows:

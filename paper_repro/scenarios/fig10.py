@@ -71,8 +71,9 @@ CASES = ("a", "b", "c", "d")
 T, T_EV, RAMP = 3.0, 1.5, 0.2
 KE, KE2, XE, XE2, FD, FD2 = 3500.0, 5500.0, 0.055, 0.065, 15.0, 30.0
 #: the declared non-literal options of space.toml the main run takes, per part (the press ramps its events
-#: over RAMP; the literal reading is the ideal step).  REPORT.md's headline states them (report.main_run_line)
-#: and paper_repro/tests/test_sweep_literal_is_main_run.py runs the main run against that reading.
+#: over RAMP; the literal reading is the ideal step), registered as ``@SUITE.add(main_run_options=...)``.
+#: REPORT.md's headline states them (verdict.main_run_options) and
+#: paper_repro/tests/test_sweep_literal_is_main_run.py runs the main run against that reading.
 MAIN_RUN_OPTIONS = {"press": {"event_shape": f"ramp_{RAMP:g}"}}
 PRESS_CENTRE = (0.50, 0.11, 0.20)  # the press point of the project arm (placed for a --robot run)
 VARIANTS_1D = {("inverse", "step"): "primary", ("inverse", "ramp"): "inverse/ramp",
@@ -275,7 +276,7 @@ def _robot_home(spec, model):
            # tag: the plant, or convention_shape on the 1-DOF plant
            outputs=Outputs(traces=("fig10{case}_{tag}", "fig10all_{tag}", "fig10_sserr_{tag}",
                                    Trace("fig10a_native_{backend}", on="engines")), figures=("fig10",)),
-           seeds=("network",))
+           seeds=("network",), main_run_options=MAIN_RUN_OPTIONS)
 def run(backend, part, ctx: RunContext) -> Result:
     r = Result()
     ctx = as_context(ctx)

@@ -153,6 +153,8 @@ class ScenarioSpec:
     events: Mapping[str, float] = field(default_factory=dict)
     outputs: Outputs = field(default_factory=Outputs)
     seeds: tuple[str, ...] = ()  # the paper_repro.seeds streams its jobs consume (() : deterministic)
+    #: {part: {axis: option}}: the declared non-literal options of space.toml the main run takes
+    main_run_options: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
 
     def cost_of(self, part: str) -> float:
         if isinstance(self.cost, Mapping):
@@ -179,7 +181,7 @@ class Suite:
         self._specs: dict[str, ScenarioSpec] = {}
 
     def add(self, *, figures, jobs, claims, cost, selected_by=None, sweep=None, reading=None, robot=None,
-            windows=None, events=None, outputs=None, seeds=()) -> Callable:
+            windows=None, events=None, outputs=None, seeds=(), main_run_options=None) -> Callable:
         builders = dict(figures) if isinstance(figures, Mapping) else {f: None for f in tuple(figures)}
         if not builders or not all(isinstance(f, str) and f for f in builders):
             raise InvalidParameter("figures", figures, "a non-empty tuple of figure ids or {figure id: builder}")
@@ -209,6 +211,12 @@ class Suite:
         if not isinstance(outputs, Outputs):
             raise InvalidParameter("outputs", outputs, "an Outputs")
         wins, evs = _windows("windows", windows), _events(events)
+        mro = dict(main_run_options or {})
+        if not all(isinstance(p, str) and isinstance(o, Mapping) and all(isinstance(k, str) and isinstance(v, str)
+                                                                         for k, v in o.items())
+                   for p, o in mro.items()):
+            raise InvalidParameter("main_run_options", main_run_options, "{part: {axis: option}} of strings")
+        mro = MappingProxyType({p: MappingProxyType(dict(o)) for p, o in mro.items()})
         claims = tuple(claims)
 
         def deco(run: Callable) -> Callable:
@@ -225,7 +233,7 @@ class Suite:
                 name, ids, jobs, run, frozenset(claims),
                 MappingProxyType(dict(cost)) if isinstance(cost, Mapping) else cost,
                 MappingProxyType({k: b for k, b in builders.items() if b is not None}), MappingProxyType(sweep),
-                reading, robot, wins, evs, outputs, seeds)
+                reading, robot, wins, evs, outputs, seeds, mro)
             return run
 
         return deco
@@ -260,6 +268,10 @@ class Suite:
     def sweep_jobs(self) -> dict[str, tuple[str, SweepJob]]:
         """{job id: (scenario, SweepJob)} of every declared sweep job."""
         return {job: (s.name, sj) for s in self.values() for job, sj in s.sweep.items()}
+
+    def job_parts(self) -> dict[str, tuple[str, str, str | None]]:
+        """{job: (scenario, plant, part of the full run)} of every declared sweep job."""
+        return {job: (name, sj.plant, sj.part) for job, (name, sj) in self.sweep_jobs().items()}
 
     def on_robot(self, name: str, backend: str, part, dof: int = 6) -> bool:
         """Does job (scenario ``name``, ``backend``, ``part``) run on another arm (``--robot``) of ``dof`` joints?"""

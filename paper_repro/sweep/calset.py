@@ -9,7 +9,7 @@ claims.csv, makes that test fail until the set is re-drawn (``python -m paper_re
 The rule (:func:`draw`):
 
 1. Universe: every validation row (claim, plant) the sweep measures: each sweep job (scenario,
-   plant) of :data:`paper_repro.sweep.engine.JOB_PARTS` on the sweep's plants, each simulable
+   plant) of :meth:`paper_repro.scenarios.Suite.job_parts` on the sweep's plants, each simulable
    claim of role ``validate`` that scenario declares.
 2. Strata: the claim family (the ``scenario`` column of claims.csv: fig3, fig7, fig8_9, fig10a,
    fig10b, fig10c, fig10d, fig10all, grinding).  A family gets ``fraction`` of its rows, rounded
@@ -32,6 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import InvalidParameter
+from paper_repro import scenarios
+from paper_repro.registry import load_claims
 
 __all__ = ["universe", "draw", "load", "family", "law_group", "render", "PLANTS"]
 
@@ -50,14 +52,10 @@ def law_group(claim_id: str) -> str:
 
 def universe(claims=None, plants=PLANTS) -> list[tuple[str, str]]:
     """Every validation row (claim_id, plant) of the sweep's jobs, sorted."""
-    from paper_repro import scenarios
-    from paper_repro.registry import load_claims
-    from paper_repro.sweep.engine import JOB_PARTS
-
     byid = {c.claim_id: c for c in (claims if claims is not None else load_claims())}
     reg = scenarios.registry()
     out = set()
-    for mod, be, _ in JOB_PARTS.values():
+    for mod, be, _ in reg.job_parts().values():
         if be not in plants:
             continue
         for cid in reg[mod].claims:
@@ -81,8 +79,6 @@ def _largest_remainder(sizes: dict, total: int) -> dict:
 
 def draw(seed: int, fraction: float, claims=None, rows=None) -> list[tuple[str, str]]:
     """The calibration rows the rule gives for ``seed`` and ``fraction`` (sorted)."""
-    from paper_repro.registry import load_claims
-
     if not 0.0 < float(fraction) < 1.0:
         raise InvalidParameter("fraction", fraction, "a fraction in (0, 1)")
     claims = claims if claims is not None else load_claims()

@@ -50,7 +50,7 @@ CAL_JOB = "fig10/force1d"  # where the calibration claims are measured (verdicts
 def job_parts() -> dict[str, tuple[str, str, str | None]]:
     """{job: (scenario, plant, part of the full run)} of every sweep job the scenarios declare
     (``@SUITE.add(sweep={job: SweepJob(plant, part, cost)})``)."""
-    return {job: (name, sj.plant, sj.part) for job, (name, sj) in scenarios.registry().sweep_jobs().items()}
+    return scenarios.registry().job_parts()
 
 
 def _cost(job: str) -> float:
@@ -96,8 +96,6 @@ class Task:
 def seed_tasks(per_reading: dict, n: int) -> dict:
     """{reading id: {job: [Task of seed 1..n-1]}} for every job whose scenario declares a seed stream
     (``sweep --seeds N``; seed 0 is the task of ``per_reading`` itself)."""
-    from paper_repro import scenarios
-
     if n <= 1:
         return {}
     reg = scenarios.registry()

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-import subprocess
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import InvalidParameter
+from paper_repro.gitstate import blob_hash, dirty
+from paper_repro.sweep.calset import load as load_calset
 
 __all__ = ["SPACE_FILE", "Axis", "Space", "Reading", "load_space", "oat", "factorial", "random_design",
            "blob_hash", "dirty", "CALSET_FILE", "AVIC_AXES", "JOBS", "Incompatible"]
@@ -197,8 +198,6 @@ def _axis(raw: dict) -> Axis:
 def load_space(path: Path | str = SPACE_FILE, calset: Path | str = CALSET_FILE) -> Space:
     with open(path, "rb") as f:
         raw = tomllib.load(f)
-    from paper_repro.sweep.calset import load as load_calset
-
     cal = load_calset(calset)
     axes = tuple(_axis(a) for a in raw["axis"])
     names = [a.name for a in axes]
@@ -256,25 +255,3 @@ def random_design(space: Space, n: int, seed: int, axes=None) -> list[Reading]:
             seen.add(r)
             out.append(r)
     return out[:n]
-
-
-# ------------------------------------------------------------------ pre-registration
-def blob_hash(path: Path) -> str:
-    """git blob hash of ``path`` as committed (HEAD), or '' outside a repository."""
-    path = Path(path).resolve()
-    try:
-        return subprocess.run(["git", "rev-parse", f"HEAD:./{path.name}"], cwd=path.parent, capture_output=True,
-                              text=True, check=True).stdout.strip()
-    except (subprocess.CalledProcessError, FileNotFoundError):
-        return ""
-
-
-def dirty(path: Path) -> bool:
-    """True if ``path`` differs from HEAD (or is not committed)."""
-    path = Path(path).resolve()
-    try:
-        r = subprocess.run(["git", "status", "--porcelain", "--", path.name], cwd=path.parent,
-                           capture_output=True, text=True, check=True)
-    except (subprocess.CalledProcessError, FileNotFoundError):
-        return True
-    return bool(r.stdout.strip()) or not blob_hash(path)

@@ -3,7 +3,7 @@
 Bitwise, through the same pipeline worker: each job of ``pipeline.plan`` on the reference plant runs
 once as the main run does it and once with the ctx that ``run --reading literal`` / the sweep build
 for it (``best_run.plan_reading`` -> ``engine.job_ctx``), and every common trace is compared column
-by column.  Where the main run takes a *declared* non-literal option (``MAIN_RUN_OPTIONS`` of the
+by column.  Where the main run takes a *declared* non-literal option (``@SUITE.add(main_run_options=...)`` of the
 scenario module: the press ramps its events over 0.2 s, option ``event_shape = ramp_0.2``), the reading
 is the literal one with that option; REPORT.md's headline says so (``report.main_run_line``).
 The 1-DOF ``direct`` part is the main run's gain-convention variant: the reading ``gain57 = direct``.
@@ -40,7 +40,7 @@ def _jobs():
 
 
 def _reading(space, job):
-    opts = dict(getattr(scenarios.module(job[0]), "MAIN_RUN_OPTIONS", {}).get(job[2], {}))
+    opts = dict(scenarios.registry()[job[0]].main_run_options.get(job[2], {}))
     opts.update(DEVIATION.get(job, {}))
     return space.literal().replace(**opts)
 
