@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 from paper_repro import seeds as sd
+from paper_repro.measure import TRACE_SUFFIX
 from paper_repro.registry import load_claims
 from paper_repro.verdict import judge
 
@@ -108,8 +109,6 @@ def _stochastic(row, first) -> bool:
 
 
 def _trace_name(path: str) -> str:
-    from paper_repro.measure import TRACE_SUFFIX
-
     name = path.rpartition("/")[2]
     return name[: -len(TRACE_SUFFIX)] if name.endswith(TRACE_SUFFIX) else name
 

@@ -16,7 +16,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from paper_repro.registry import parse_tolerance
+from paper_repro.registry import load_claims, parse_tolerance
+from paper_repro.sweep.calset import family
+from paper_repro.sweep.holdout import score
+from paper_repro.sweep.space import Reading, load_space
 
 __all__ = ["band", "write_curves"]
 
@@ -95,10 +98,6 @@ def write_curves(sweep_dir, claims=None) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from paper_repro.registry import load_claims
-    from paper_repro.sweep.calset import family
-    from paper_repro.sweep.holdout import score
-    from paper_repro.sweep.space import Reading, load_space
 
     d = Path(sweep_dir)
     space = load_space()

@@ -36,6 +36,7 @@ from paper_repro.manifest import stride_of
 from paper_repro.measure import evaluate
 from paper_repro.scenarios import fig8_9, fig10
 from paper_repro.scenarios.common import RunContext, force_controller
+from paper_repro.seeds import Draw
 from paper_repro.sweep.cache import read_entry
 from paper_repro.sweep.code_version import code_version
 from paper_repro.sweep.space import Reading, Space, digest
@@ -124,8 +125,6 @@ def run_task(job: str, items: tuple, cal: dict, robot=None, seed: int = 0) -> di
         if robot is not None:
             ctx = ctx.replace(robot=robot)
         if seed:
-            from paper_repro.seeds import Draw
-
             ctx = ctx.replace(seeds=Draw(seed).context_seeds())
         res = scenarios.registry()[mod].run(be, part, ctx)
         rows = []

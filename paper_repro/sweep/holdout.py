@@ -26,6 +26,7 @@ import math
 import pandas as pd
 
 from paper_repro.registry import parse_tolerance
+from paper_repro.sweep.calset import family
 
 __all__ = ["score", "distance", "objective", "choose", "cross_validate", "rates", "validation_rows", "family_of",
            "CANDIDATE_DESIGNS", "TIE_WEIGHT"]
@@ -107,8 +108,6 @@ def choose(space, readings, rows: pd.DataFrame, claims, cal_rows) -> tuple[str, 
 
 
 def family_of(claims) -> dict:
-    from paper_repro.sweep.calset import family
-
     return {c.claim_id: family(c) for c in claims}
 
 

@@ -21,6 +21,8 @@ from pathlib import Path
 import pandas as pd
 
 from paper_repro.registry import load_claims
+from paper_repro.sweep.calset import family
+from paper_repro.sweep.space import Reading, load_space
 from paper_repro.verdict import judge
 
 __all__ = ["KEY_CLAIMS", "table", "markdown", "write", "key_claims_table"]
@@ -56,8 +58,6 @@ def _holds(v) -> str:
 
 def _projector(d: Path):
     """(reading id, job) -> id of the reading's projection on the job (one computation)."""
-    from paper_repro.sweep.space import Reading, load_space
-
     space = load_space()
     rd = pd.read_csv(d / "readings.csv", keep_default_na=False, dtype=str) if (d / "readings.csv").is_file() else None
     rmap = {}
@@ -86,7 +86,6 @@ def table(sweep_dir, results_dir=None) -> pd.DataFrame:
     byid = {c.claim_id: c for c in load_claims()}
     proj = _projector(d)
     main = _main_run(Path(results_dir) if results_dir else None)
-    from paper_repro.sweep.calset import family
 
     out = []
     for label, ids in KEY_CLAIMS:

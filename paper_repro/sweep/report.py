@@ -14,6 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from paper_repro.registry import load_claims
+from paper_repro.sweep.coverage import NOT_IN_DESIGN
 
 __all__ = ["sweep_section", "headline", "rates"]
 
@@ -207,7 +208,6 @@ def sweep_section(out, folder=None) -> str:
              "### Validation reproduction rate per plant", "", _md(rates(rob)),
              "### Findings", ""]
     lines += [f"{i}. {f}" for i, f in enumerate(_findings(rob, sens, meta, nr), 1)]
-    from paper_repro.sweep.coverage import NOT_IN_DESIGN
 
     is_pair = nr.reading_id.astype(str) == ""  # two-way coverage rows (coverage.py), summarised below
     pairs, blocked_pairs = nr[is_pair & (nr.reason == NOT_IN_DESIGN)], nr[is_pair & (nr.reason != NOT_IN_DESIGN)]

@@ -35,14 +35,17 @@ import pandas as pd
 from core._io import WouldLose, staged, write_json
 from core._validate import check_int
 from core.errors import InvalidParameter
-from paper_repro import calibration
+from paper_repro import calibration, prereg
 from paper_repro.executor import _seconds, check_address
 from paper_repro.robot_plan import preflight, sweep_jobs
 from paper_repro.robot_task import label_frame, sweep_note  # --robot: name the robot, label "other-robot:"
-from paper_repro.sweep import engine, verdicts
+from paper_repro.seeds import SeedSet
+from paper_repro.sweep import curves, engine, keyclaims, search, verdicts
 from paper_repro.sweep import reach as reach_mod
 from paper_repro.sweep.cache import entry_problem
+from paper_repro.sweep.coverage import uncovered_pairs
 from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
+from paper_repro.sweep.holdout import objective as cal_objective
 from paper_repro.sweep.report import sweep_section
 from paper_repro.sweep.space import (
     AVIC_AXES,
@@ -65,8 +68,6 @@ DESIGNS = ("default", "oat", "factorial", "random")
 
 
 def preregistration() -> dict:
-    from paper_repro import prereg  # the tolerance columns of claims.csv (issue 19 item 4)
-
     return {"space_toml": {"path": "paper_repro/space.toml", "blob": blob_hash(SPACE_FILE), "dirty": dirty(SPACE_FILE)},
             "calibration_set": {"path": "paper_repro/sweep/calibration_set.toml", "blob": blob_hash(CALSET_FILE),
                                 "dirty": dirty(CALSET_FILE)},
@@ -157,8 +158,6 @@ def _prune(space, best: str, readings, objective: dict, cache, cal, claims, jobs
     calibration row is measured on; a job the reverted axis cannot move is a cache hit).  Calibration
     cannot choose an axis that does not move its rows, so such an axis must not ride along at a
     tie-broken value."""
-    from paper_repro.sweep.holdout import objective as cal_objective
-
     def j_of(r):
         per, nr = engine.plan_tasks(space, [r], list(jobs))
         if nr:
@@ -245,7 +244,6 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     if worker_timeout is not None:
         worker_timeout = _seconds("worker_timeout", worker_timeout)
     jobs = check_int("jobs", jobs, 1, 256)
-    from paper_repro.seeds import SeedSet
 
     SeedSet(seeds)  # --seeds: an integer >= 1 (InvalidParameter otherwise)
     pre = preregistration()
@@ -301,8 +299,6 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
             t_compute = time.perf_counter() - t0
             found = None
             if optuna_readings > 0 and optuna_seconds > 0:  # the interaction search, same executor and cache
-                from paper_repro.sweep import search
-
                 found = search.search(space, job_list, cache, ex, cal, verdicts.load_registry(), optuna_readings,
                                       optuna_seconds, seed, robot)
                 for r in found["readings"]:
@@ -354,7 +350,6 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         _csv(label_frame(cbr, robot), w / "claims_by_reading.csv")
         _csv(label_frame(rob, robot), w / "robust.csv")
         _csv(label_frame(sens, robot), w / "sensitivity.csv")
-        from paper_repro.sweep.coverage import uncovered_pairs
 
         pairs = uncovered_pairs(space, per_reading)  # two-way coverage: every option pair ran or is listed
         _csv(pd.DataFrame(not_run + pairs, columns=["reading_id", "job", "axis", "option", "reason"]),
@@ -390,7 +385,6 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
                                                            "workers", "seconds_total", "code_version")}]
         write_json(w / "meta.json", meta, default=str)
         t0 = time.perf_counter()
-        from paper_repro.sweep import curves, keyclaims
 
         curves.write_curves(w, claims)
         keyclaims.write(w, w / "keyclaims.md", out if (out / "claims.csv").is_file() else ROOT / "results")

@@ -19,6 +19,9 @@ from __future__ import annotations
 
 import time
 
+from paper_repro.sweep import engine, verdicts
+from paper_repro.sweep.holdout import TIE_WEIGHT, objective
+
 __all__ = ["search", "DEFAULT_READINGS", "DEFAULT_SECONDS"]
 
 DEFAULT_READINGS = 24
@@ -40,8 +43,6 @@ def search(space, job_list, cache, executor, cal, claims, readings=DEFAULT_READI
     n_trials, seconds, errors}."""
     import optuna
 
-    from paper_repro.sweep import engine, verdicts
-    from paper_repro.sweep.holdout import TIE_WEIGHT, objective
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=int(seed), multivariate=True, constant_liar=True,

@@ -31,6 +31,7 @@ from paper_repro import calibration
 from paper_repro.registry import load_claims
 from paper_repro.seeds import ensemble_verdict
 from paper_repro.sweep import reach as reach_mod
+from paper_repro.sweep.holdout import choose
 from paper_repro.sweep.space import Space
 from paper_repro.verdict import judge
 
@@ -94,8 +95,6 @@ def best_reading(space: Space, readings, cbr: pd.DataFrame, claims) -> tuple[str
     """(best reading id, {reading id: objective}) on the pre-registered calibration rows only
     (``space.calibration``, those this sweep measures: a sweep on fewer plants calibrates on their rows;
     objective and ties: :mod:`paper_repro.sweep.holdout`)."""
-    from paper_repro.sweep.holdout import choose
-
     here = set(zip(cbr.claim_id, cbr.backend))
     return choose(space, readings, cbr, claims, [k for k in space.calibration if k in here])
 
