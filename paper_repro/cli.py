@@ -15,12 +15,16 @@ from pathlib import Path
 
 from core.errors import HfpcError
 from paper_repro import _cli_checks as chk
-from paper_repro import robot_options  # --lock, --lock-outside-chain, --regularise-inertia, --tool-rpy, --robot-profile
+from paper_repro import (
+    robot_options,  # --lock, --lock-outside-chain, --regularise-inertia, --tool-rpy, --robot-profile
+    scenarios,
+)
 from paper_repro._cli_checks import positive_jobs
 from paper_repro.diff import main as _diff
 from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
 from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
 from paper_repro.registry import load_claims
+from paper_repro.seeds import SeedSet
 from paper_repro.sweep.cli import add_parser as _add_sweep  # issue 8: the reconstruction sweep
 
 __all__ = ["main"]
@@ -78,10 +82,8 @@ def _run(a) -> int:
     for conv, why in stale.items():
         print(f"WARNING: {calibration.CAL_FILE} is stale for the {conv!r} convention: {why}", file=sys.stderr)
     chk.sigterm_as_interrupt()
-    from paper_repro.seeds import SeedSet
 
     if a.seeds > 1:  # which jobs repeat (declared seed streams) and which run once
-        from paper_repro import scenarios
 
         sto = [j for j in todo if scenarios.registry()[j[0]].seeds]
         print(f"seeds: {len(sto)} stochastic job(s) x {a.seeds} seeds; {len(todo) - len(sto)} deterministic job(s) "

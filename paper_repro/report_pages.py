@@ -19,6 +19,7 @@ from paper_repro.report_common import _CAL_ROLES, FIGURE_FILES, NO_COUNTERPART, 
 from paper_repro.report_common import _num as n
 from paper_repro.robot_task import report_lines
 from paper_repro.scenarios.common import rnn_table
+from paper_repro.verdict import headline_lines
 
 __all__ = ["front_page", "claims_page", "details_page", "trace_link", "key_claims_lines", "KEY_CLAIMS_HOOK"]
 
@@ -89,9 +90,9 @@ def front_page(rows, run, changes, out) -> str:
         rb = [r for r in prim if r["backend"] == b]
         L.append(f"| {b} | " + " | ".join(str(sum(r["verdict"] == v for r in rb))
                                           for v in ("reproduced", "fragile", "deviates", "not-simulable")) + " |")
-    from paper_repro.verdict import headline_lines  # issue 19 (helper verdicts): seeds, main run vs literal,
 
-    L += ["", *headline_lines(rows)]  # windows, tolerance pre-registration
+    # issue 19 (helper verdicts): seeds, main run vs literal, windows, tolerance pre-registration
+    L += ["", *headline_lines(rows)]
     L += ["", "## Key claims of the paper", ""] + (key_claims_lines(rows, out) or ["(none in this run)"])
     L += ["", "## Changes since the committed run", ""]
     cw = run.get("compared_with")

@@ -78,6 +78,7 @@ class Draw:
 
     def context_seeds(self):
         """This draw as the RunContext's :class:`~paper_repro.scenarios.context.Seeds`."""
+        # why: paper_repro.scenarios' __init__ imports suite, which imports this module (a cycle at import time)
         from paper_repro.scenarios.context import Seeds
 
         return Seeds(rnn=self.seed("network"), sensor=self.seed("sensor"))

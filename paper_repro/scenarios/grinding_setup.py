@@ -45,7 +45,7 @@ from core.hybrid import HybridController
 from core.params import DOBParams, NFTSMCParams, PIDParams
 from core.plant_models import FrictionParams, SensorParams
 from core.process import ProcessDisturbance, Spindle
-from core.runner import Disturbance, run_closed_loop
+from core.runner import Disturbance, _disturbance_schedule, run_closed_loop
 from core.task import CubicPath, GrindingTask
 from paper_repro import removal, seeds, windows
 from paper_repro.robot_options import per_joint
@@ -216,7 +216,6 @@ def _logged_disturbance(dist, steps: int, dof: int) -> np.ndarray:
     logged disturbance whose edges paper_repro.windows reads."""
     if not dist:
         return np.zeros(steps)
-    from core.runner import _disturbance_schedule
 
     tau_d, w_ext, _ = _disturbance_schedule(dist, steps, DT, dof)
     return np.linalg.norm(tau_d, axis=1) + np.linalg.norm(w_ext, axis=1)

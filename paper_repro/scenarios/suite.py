@@ -42,6 +42,7 @@ from types import MappingProxyType
 
 from core.errors import InvalidParameter
 from paper_repro.registry import RegistryError, load_claims
+from paper_repro.seeds import STREAMS
 
 __all__ = ["SUITE", "Suite", "ScenarioSpec", "SweepJob", "RobotParts", "Outputs", "Trace", "UnknownClaim",
            "known_claim_ids", "check_claim_id"]
@@ -203,7 +204,6 @@ class Suite:
         if robot is not None and not isinstance(robot, RobotParts):
             raise InvalidParameter("robot", robot, "None or a RobotParts")
         outputs = Outputs() if outputs is None else outputs
-        from paper_repro.seeds import STREAMS
 
         seeds = tuple(seeds)
         if not all(x in STREAMS for x in seeds):
