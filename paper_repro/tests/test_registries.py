@@ -89,6 +89,18 @@ def test_unknown_claim_id_raises_at_registration():
         Suite().add(figures=("fig3",), jobs=lambda b6: [], claims=(), cost=0.0)
 
 
+def test_main_run_options_are_a_field_of_the_spec():
+    from core.errors import InvalidParameter
+    from paper_repro import scenarios, verdict
+    from paper_repro.scenarios.suite import Suite
+
+    with pytest.raises(InvalidParameter, match="main_run_options"):
+        Suite().add(figures=("fig3",), jobs=lambda b6: [], claims=(), cost=1.0, main_run_options={"press": "ramp"})
+    declared = {(n, p): dict(o) for n, s in scenarios.registry().items() for p, o in s.main_run_options.items()}
+    assert declared == {("fig10", "press"): {"event_shape": "ramp_0.2"}}
+    assert verdict.main_run_options() == [("fig10", "press", {"event_shape": "ramp_0.2"})]
+
+
 def test_result_measure_rejects_an_unknown_claim_id():
     from paper_repro.scenarios.common import Result
     from paper_repro.scenarios.suite import UnknownClaim
