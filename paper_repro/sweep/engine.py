@@ -36,6 +36,7 @@ from paper_repro.manifest import stride_of
 from paper_repro.measure import evaluate
 from paper_repro.scenarios import fig8_9, fig10
 from paper_repro.scenarios.common import RunContext, force_controller
+from paper_repro.seeds import Draw
 from paper_repro.sweep.cache import read_entry
 from paper_repro.sweep.code_version import code_version
 from paper_repro.sweep.space import Reading, Space, digest
@@ -50,7 +51,7 @@ CAL_JOB = "fig10/force1d"  # where the calibration claims are measured (verdicts
 def job_parts() -> dict[str, tuple[str, str, str | None]]:
     """{job: (scenario, plant, part of the full run)} of every sweep job the scenarios declare
     (``@SUITE.add(sweep={job: SweepJob(plant, part, cost)})``)."""
-    return {job: (name, sj.plant, sj.part) for job, (name, sj) in scenarios.registry().sweep_jobs().items()}
+    return scenarios.registry().job_parts()
 
 
 def _cost(job: str) -> float:
@@ -96,8 +97,6 @@ class Task:
 def seed_tasks(per_reading: dict, n: int) -> dict:
     """{reading id: {job: [Task of seed 1..n-1]}} for every job whose scenario declares a seed stream
     (``sweep --seeds N``; seed 0 is the task of ``per_reading`` itself)."""
-    from paper_repro import scenarios
-
     if n <= 1:
         return {}
     reg = scenarios.registry()
@@ -126,8 +125,6 @@ def run_task(job: str, items: tuple, cal: dict, robot=None, seed: int = 0) -> di
         if robot is not None:
             ctx = ctx.replace(robot=robot)
         if seed:
-            from paper_repro.seeds import Draw
-
             ctx = ctx.replace(seeds=Draw(seed).context_seeds())
         res = scenarios.registry()[mod].run(be, part, ctx)
         rows = []
