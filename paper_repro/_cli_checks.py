@@ -27,17 +27,24 @@ class CliError(HfpcError, ValueError):
     """A command-line argument cannot be used; the message says which and why."""
 
 
-def positive_jobs(text: str) -> int:
-    """argparse ``type=`` for ``--jobs``: an integer >= 1."""
+def positive_int(option: str):
+    """argparse ``type=`` for an option that takes an integer >= 1 (``--jobs``, ``--seeds``), naming it."""
     import argparse
 
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid --jobs={text!r}: allowed an integer >= 1") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"invalid --jobs={v}: allowed an integer >= 1")
-    return v
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid {option}={text!r}: allowed an integer >= 1") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"invalid {option}={v}: allowed an integer >= 1")
+        return v
+
+    parse.__name__ = option.lstrip("-")  # argparse names the type in its own messages
+    return parse
+
+
+positive_jobs = positive_int("--jobs")
 
 
 def check_backends(names) -> list[str] | None:

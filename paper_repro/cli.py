@@ -19,7 +19,7 @@ from paper_repro import (
     robot_options,  # --lock, --lock-outside-chain, --regularise-inertia, --tool-rpy, --robot-profile
     scenarios,
 )
-from paper_repro._cli_checks import positive_jobs
+from paper_repro._cli_checks import positive_int, positive_jobs
 from paper_repro.diff import main as _diff
 from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
 from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
@@ -294,7 +294,7 @@ def main(argv=None) -> int:
     r.add_argument("--force", action="store_true",
                    help="replace --out even if it holds results of plants/figures this run does not run")
     r.add_argument("--jobs", type=_jobs, default=1, help="worker processes, an integer >= 1 (default: 1)")
-    r.add_argument("--seeds", type=_jobs, default=1, metavar="N",
+    r.add_argument("--seeds", type=positive_int("--seeds"), default=1, metavar="N",
                    help="run every stochastic job under the first N seeds of the declared seed set "
                         "(paper_repro/seeds.py); verdicts over seeds: reproduced >= 90 %%, deviates <= 10 %%, "
                         "fragile otherwise; traces of the first seed only, every seed's values in seeds.csv "

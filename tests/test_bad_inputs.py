@@ -593,6 +593,24 @@ CASES: list[Case] = [
          lambda mp, tmp: raises(_registry_err(), r"bad tolerance", _tolerance("rel:ten"))(mp, tmp)),
     Case("plan-module-name", "`plan(['grinding'])` (a module, not a figure)", "InvalidParameter listing figure ids",
          raises(IP, r"figure='grinding'.*one of", _plan(["grinding"]))),
+    # ------------------------------------------------ this wave's new options: seeds, locked joints, inertia floor
+    Case("cli-seeds-0", "`run --seeds 0`", "argparse error naming --seeds: an integer >= 1, exit 2",
+         cli(["run", "--seeds", "0", *OUT], 2, r"invalid --seeds=0: allowed an integer >= 1", one_line=False)),
+    Case("sweep-seeds-0", "`sweep --seeds 0`", "argparse error naming --seeds: an integer >= 1, exit 2",
+         cli(["sweep", "--seeds", "0", "--out", "{tmp}/s"], 2, r"invalid --seeds=0: allowed an integer >= 1",
+             one_line=False)),
+    Case("cli-lock-syntax", "`run --robot URDF --tool-frame F --lock nonsense`",
+         "InvalidParameter: JOINT=VALUE with a number, before any run, exit 2",
+         cli(["run", "--robot", str(ROOT / "core/robots/ur5_grinder.urdf"), "--tool-frame", "tool_tip", "--lock",
+              "nonsense", *OUT], 2, r"invalid lock='nonsense': allowed JOINT=VALUE")),
+    Case("cli-lock-unknown-joint", "`run --robot URDF --tool-frame F --lock nosuchjoint=0`",
+         "InvalidParameter listing the moving joints with a hint, exit 2",
+         cli(["run", "--robot", str(ROOT / "core/robots/ur5_grinder.urdf"), "--tool-frame", "tool_tip", "--lock",
+              "nosuchjoint=0", *OUT], 2, r"invalid lock='nosuchjoint': allowed a moving joint of ur5_grinder")),
+    Case("cli-regularise-inertia-negative", "`run --robot URDF --tool-frame F --regularise-inertia -1`",
+         "InvalidParameter: 0 < EPS < 1, before any run, exit 2",
+         cli(["run", "--robot", str(ROOT / "core/robots/ur5_grinder.urdf"), "--tool-frame", "tool_tip",
+              "--regularise-inertia", "-1", *OUT], 2, r"invalid regularise_inertia=-1.0: allowed 0 < EPS < 1")),
 ]
 CASES += _surface_cases(Case, cli, raises)  # issue 26: sweep, cache, swap/lock, cluster, registration, ...
 

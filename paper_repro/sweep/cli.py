@@ -12,7 +12,7 @@ import sys
 
 from core.errors import HfpcError, InvalidParameter
 from paper_repro import robot_options
-from paper_repro._cli_checks import REPO_RESULTS, CliError, sigterm_as_interrupt
+from paper_repro._cli_checks import REPO_RESULTS, CliError, positive_int, sigterm_as_interrupt
 from paper_repro.diff import diff_sweeps, summary_line, table
 from paper_repro.executor import WORKER_TIMEOUT
 
@@ -32,7 +32,7 @@ def add_parser(sub) -> None:
     s.add_argument("--axes", help="comma-separated axes (oat: only these; factorial: these; random: sample these)")
     s.add_argument("--n", type=int, default=20, help="readings of the random design")
     s.add_argument("--seed", type=int, default=0, help="seed of the random design (an integer >= 0)")
-    s.add_argument("--seeds", type=int, default=1, metavar="N",
+    s.add_argument("--seeds", type=positive_int("--seeds"), default=1, metavar="N",
                    help="run every stochastic job of every reading under the first N seeds of the declared seed set "
                         "(paper_repro/seeds.py); a reading's verdict is the verdict over its seeds (default: 1)")
     s.add_argument("--backend", default="force1d,reference", help="plants, comma-separated: force1d, reference")
