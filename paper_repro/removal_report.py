@@ -52,8 +52,18 @@ def _read(out, name):
 
 
 def _runs(out):
+    """(plant, controller, trace) of every removal trace the run stored.  The plants are read from the trace
+    names, so an engine profile (``mujoco@native``, python -m paper_repro profiles) counts as its own plant; the
+    main run's plants are still in registry order."""
+    order = {b: i for i, b in enumerate(backends.available())}
+    plants = set()
+    for c in CONTROLLERS:
+        pre = f"removal_{c}_"
+        for p in (Path(out) / "traces").glob(pre + "*"):
+            if p.suffix in (".parquet", ".csv"):
+                plants.add(p.name[len(pre):].rsplit(".", 1)[0])
     found = []
-    for b in backends.available():
+    for b in sorted(plants, key=lambda b: (order.get(b.split("@")[0], len(order)), b)):
         for c in CONTROLLERS:
             df = _read(out, f"removal_{c}_{b}")
             if df is not None:

@@ -117,3 +117,19 @@ def test_roughness_hook_reaches_the_removal_table(tmp_path, monkeypatch):
     text = "\n".join(removal_report.report_lines(rows))
     assert "USER's model" in text and "experiment.roughness <= 0.4: no" in text
     assert rows[0]["over-grinding length [mm]"] == pytest.approx(0.0)  # +-1 % stays inside the 4 % band
+
+
+def test_removal_table_finds_engine_profile_plants(tmp_path):
+    """An engine-profile run names its plants ``engine@profile`` (python -m paper_repro profiles): the removal
+    table reads its plants from the stored trace names, so such a run has its removal outputs too (it found
+    none when it listed only the registered backends, and the manifest check failed the profiles run)."""
+    import pandas as pd
+
+    (tmp_path / "traces").mkdir()
+    s = np.arange(50) * 1e-4
+    tr = pd.DataFrame({"t": 3.0 + s, "s": s, "depth_um": np.full(s.size, 100.0), "nominal_um": np.full(s.size, 100.0),
+                       "ratio": np.ones(s.size)})
+    for name in ("removal_avic_mujoco@native", "removal_basic_reference", "removal_aic_nosuchplant"):
+        tr.to_csv(tmp_path / "traces" / f"{name}.csv", index=False)
+    found = [(b, c) for b, c, _ in removal_report._runs(tmp_path)]
+    assert found == [("reference", "basic"), ("mujoco@native", "avic"), ("nosuchplant", "aic")]
