@@ -262,7 +262,7 @@ def _sweep_section(out: Path) -> str:
     ``run``, then ``sweep --out results``, then ``report`` (which appends this section)."""
     if not (Path(out) / "sweep" / "robust.csv").is_file():
         return ""
-    return "\n" + sweep_section(out)
+    return "\n" + sweep_section(out, link_prefix="sweep/")  # REPORT.md sits beside sweep/
 
 
 def render(rows, run, cal) -> str:

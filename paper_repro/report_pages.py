@@ -105,8 +105,9 @@ def front_page(rows, run, changes, out) -> str:
     L += [""]
     L += removal_report.report_lines(run.get("removal", []))
     L += ["", "## Figures", ""]
-    for name, what in FIGURE_FILES:
-        L.append(f"- [{name}](figures/{name}.png): {what}")
+    for name, what in FIGURE_FILES:  # a subset run (profiles, --figure) links only the figures it drew
+        drawn = out is None or (Path(out) / "figures" / f"{name}.png").is_file()
+        L.append(f"- [{name}](figures/{name}.png): {what}" if drawn else f"- {name}: {what} (not in this run)")
     L += ["", "Paper figures without a simulated counterpart:", ""]
     L += [f"- {fig}: {why}" for fig, why in NO_COUNTERPART]
     L += ["", "## Versions", "", ", ".join(f"{k} {v}" for k, v in sorted(run["versions"].items())),

@@ -131,9 +131,10 @@ def _csv_or_none(p: Path):
         return None
 
 
-def heldout_lines(out: Path, meta: dict, folder=None) -> list[str]:
+def heldout_lines(out: Path, meta: dict, folder=None, link_prefix: str = "") -> list[str]:
     """The issue-20 sections: held-out rates, calibration choice and reach, the search, specification curves
-    (of ``out/sweep/``, or of ``folder``: the sweep's staged set before its swap)."""
+    (of ``out/sweep/``, or of ``folder``: the sweep's staged set before its swap).  ``link_prefix``: where the
+    sweep folder is, seen from the page the lines go into (``""`` for SWEEP.md, ``"sweep/"`` for REPORT.md)."""
     d = Path(folder) if folder is not None else out / "sweep"
     L = []
     ho, folds = _csv_or_none(d / "holdout.csv"), _csv_or_none(d / "holdout_folds.csv")
@@ -186,13 +187,13 @@ def heldout_lines(out: Path, meta: dict, folder=None) -> list[str]:
             L += ["### Specification curves", "",
                   "Per claim row: the measured value under every reading that ran (sorted), the paper value and band, "
                   "and below it the options each reading takes. One figure per claim family: "
-                  + ", ".join(f"[{p.stem}](curves/{p.name})" for p in figs) + ".", ""]
+                  + ", ".join(f"[{p.stem}]({link_prefix}curves/{p.name})" for p in figs) + ".", ""]
     if (d / "keyclaims.md").is_file():
         L += ["", (d / "keyclaims.md").read_text().replace("## Key claims", "### Key claims", 1)]
     return L
 
 
-def sweep_section(out, folder=None) -> str:
+def sweep_section(out, folder=None, link_prefix: str = "") -> str:
     """The section of the sweep in ``out/sweep/`` (or in ``folder``: the sweep's staged set before its swap)."""
     rob, sens, meta, nr = _load(Path(out), folder)
     pre = meta["preregistration"]
@@ -230,7 +231,7 @@ def sweep_section(out, folder=None) -> str:
                   "(an [[incompatible]] entry or a declared-not-run option, reason in the file). Every other option "
                   "pair ran together in some reading."]
     lines += ["", best_run_note(Path(out), meta)]
-    lines += heldout_lines(Path(out), meta, folder)
+    lines += heldout_lines(Path(out), meta, folder, link_prefix)
     lines += ["", "### Sensitivity (validation verdicts changed when only one axis moves)", "",
               _md(sens[["axis", "options_run", "options_not_run", "n_changed"]]),
               "Files: `sweep/readings.csv`, `sweep/claims_by_reading.csv`, `sweep/robust.csv`, "
