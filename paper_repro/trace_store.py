@@ -16,10 +16,14 @@ same frame through :func:`as_stored`), so every number in claims.csv is exactly 
   exact (integer arithmetic), and under the normalised profile most differences are 0.
 * **Provenance.** The parquet key-value metadata (keys ``hfpc.*``) holds the code version, the reading id,
   the seed, the plant and its engine profile, the job, the scenario options, the stride and the stored rate.
+* **Full-precision fingerprint.** ``hfpc.sha256`` holds the sha256 of every column's bytes as computed (at the
+  stride, before float32), :func:`column_hashes`: a rerun is checked bit for bit against it although the stored
+  signals are float32 (paper_repro/tests/test_trace_identity.py).
 """
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -29,7 +33,8 @@ import pandas as pd
 
 from paper_repro.sweep.code_version import code_version as cv
 
-__all__ = ["as_stored", "write", "read", "metadata", "delta_pass", "code_version", "provenance"]
+__all__ = ["as_stored", "write", "read", "metadata", "delta_pass", "code_version", "provenance", "column_hashes",
+           "strided"]
 
 PREFIX = "hfpc."
 
@@ -101,12 +106,21 @@ def _float64(df: pd.DataFrame, offs: dict) -> pd.DataFrame:
                              else df[c].to_numpy()) for c in df.columns})
 
 
+def strided(df: pd.DataFrame, every: int = 1) -> pd.DataFrame:
+    """Every ``every``-th row of ``df``, the first included (what a trace of stride ``every`` keeps)."""
+    return df.iloc[::every].reset_index(drop=True) if every > 1 else df.reset_index(drop=True)
+
+
+def column_hashes(df: pd.DataFrame) -> dict:
+    """{column: sha256 of its bytes} of ``df`` as computed (full precision)."""
+    return {c: hashlib.sha256(np.ascontiguousarray(df[c].to_numpy()).tobytes()).hexdigest() for c in df.columns}
+
+
 def as_stored(df: pd.DataFrame, every: int = 1) -> pd.DataFrame:
     """The frame :func:`read` returns for ``df`` written with stride ``every`` (what the claims are measured on)."""
     if df.columns[0] != "t":
         raise ValueError("trace: first column must be 't'")
-    d = df.iloc[::every].reset_index(drop=True) if every > 1 else df.reset_index(drop=True)
-    return _float64(*_float32(d))
+    return _float64(*_float32(strided(df, every)))
 
 
 def write(df: pd.DataFrame, path, meta: dict | None = None, every: int = 1) -> pd.DataFrame:
@@ -117,13 +131,14 @@ def write(df: pd.DataFrame, path, meta: dict | None = None, every: int = 1) -> p
 
     if df.columns[0] != "t":
         raise ValueError(f"trace {path}: first column must be 't'")
-    d = df.iloc[::every].reset_index(drop=True) if every > 1 else df.reset_index(drop=True)
+    d = strided(df, every)
     t = d["t"].to_numpy(dtype=np.float64)
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     md = {**(meta or {}), "every": every, "stored_dt_s": repr(dt),
           "stored_rate_hz": repr(1.0 / dt) if dt > 0 else "", "signals_dtype": "float32", "t_dtype": "float64"}
     f32, offs = _float32(d)
     md["offsets"] = json.dumps({c: repr(v) for c, v in offs.items()})
+    md["sha256"] = json.dumps(column_hashes(d))
     table = pa.Table.from_pandas(f32, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                            **{f"{PREFIX}{k}".encode(): str(v).encode() for k, v in md.items()}})

@@ -3,19 +3,23 @@
 A small fast subset of the literal run, recomputed now and written as the pipeline writes traces,
 against the committed ``results/traces/*.parquet`` themselves (not against hashes recorded after a
 change): the Fig. 10 cases on the 1-DOF plant (inverse convention, ideal steps: the primary reading)
-and the Fig. 10 press on the reference plant.  Every column must have the same dtype and the same
-sha256 of its bytes.  ``results/`` is regenerated only by the lead; when a change is MEANT to move
+and the Fig. 10 press on the reference plant.  Every column, at the trace's declared stride and in full
+precision, must have the sha256 the committed trace records (``hfpc.sha256``: the signals are stored as
+float32, so the stored values alone could not show a one-ulp change); the stored values must also equal
+what the trace store makes of the recomputed frame, bit for bit.
+``results/`` is regenerated only by the lead; when a change is MEANT to move
 numbers, this test fails until it is."""
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 
-from paper_repro.measure import trace_file, write_trace
+from paper_repro import trace_store
+from paper_repro.measure import read_trace, trace_file
 from paper_repro.scenarios import fig10
 from paper_repro.scenarios.context import RunContext
 
@@ -31,15 +35,20 @@ def _check(res, names, tmp_path):
         ref_p = RESULTS / trace_file(name)
         if not ref_p.is_file():
             pytest.skip(f"the committed results/ hold no trace {ref_p.name}")
-        got = write_trace(res.traces[name], tmp_path / trace_file(name))  # as the pipeline writes it, read back
-        ref = pd.read_parquet(ref_p)
-        assert list(got.columns) == list(ref.columns), name
-        assert len(got) == len(ref), name
+        md = trace_store.metadata(ref_p)
+        assert "sha256" in md, f"{ref_p.name} was stored without full-precision hashes: regenerate results/"
+        every = int(md.get("every", 1))
+        full = trace_store.strided(res.traces[name], every)
+        want = json.loads(md["sha256"])
+        assert list(full.columns) == list(want), name
+        got = trace_store.column_hashes(full)
+        for c in want:
+            assert got[c] == want[c], f"{name}: column {c} differs from results/ in full precision"
+        stored, ref = trace_store.as_stored(res.traces[name], every), read_trace(ref_p)
+        assert list(stored.columns) == list(ref.columns) and len(stored) == len(ref), name
         for c in ref.columns:
-            a, b = got[c].to_numpy(), ref[c].to_numpy()
-            assert a.dtype == b.dtype, (name, c)
-            assert _sha(a) == _sha(b), f"{name}: column {c} differs from results/ (max |d| " \
-                f"{np.nanmax(np.abs(a.astype(float) - b.astype(float))):.3g})"
+            a, b = stored[c].to_numpy(), ref[c].to_numpy()
+            assert a.dtype == b.dtype and _sha(a) == _sha(b), f"{name}: stored column {c} differs from results/"
 
 
 def test_fig10_1dof_traces_equal_the_committed_ones(tmp_path):
