@@ -221,9 +221,14 @@ def _truncated_meta(mp, tmp):
 
 
 def _profiles_foreign(mp, tmp, cli):
+    import backends
+
+    engine = next((b for b in ("mujoco", "pybullet", "dart") if b in backends.available()), None)
+    if engine is None:  # the core env has no engine; the engine envs run this case (tox.ini: -k profiles)
+        pytest.skip("needs an installed engine with profiles (mujoco, pybullet or dart)")
     (tmp / "p" / "profiles").mkdir(parents=True)
     (tmp / "p" / "profiles" / "notes.txt").write_text("mine")
-    cli(["profiles", "--out", "{tmp}/p", "--quiet", "--backend", "mujoco", "--profile", "native"], 2,
+    cli(["profiles", "--out", "{tmp}/p", "--quiet", "--backend", engine, "--profile", "native"], 2,
         r"is a non-empty directory that is not a results folder")(mp, tmp)
     assert (tmp / "p" / "profiles" / "notes.txt").read_text() == "mine"
 
