@@ -36,6 +36,7 @@ import numpy as np
 import backends
 from backends.base import Contact, PlantDivergence
 from core.errors import InvalidParameter
+from core.png import save_png
 
 Q0 = np.array([0.0, -1.2, 1.4, -1.8, -1.5708, 0.0])
 SAMPLE = 2e-3  # s: every dt of the study divides it
@@ -180,7 +181,7 @@ def write(rows: list[dict], out: str) -> tuple[str, str]:
     axes[0, 1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False,
                       title="colour: engine; marker, line: profile", title_fontsize=7)
     png = os.path.join(out, "accuracy.png")
-    write_with(png, lambda tmp: fig.savefig(tmp, dpi=120))
+    save_png(fig, png, dpi=120)
     plt.close(fig)
     return csv, png
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from paper_repro.registry import load_claims
+from paper_repro.sweep import tables
 from paper_repro.trace_store import metadata
 
 __all__ = ["REGRESSION_TOL", "Change", "diff_rows", "diff_folders", "diff_sweeps", "provenance_of", "table",
@@ -148,12 +149,11 @@ def diff_sweeps(a, b) -> list[Change]:
     for name, keys, value, verdict in (("claims_by_reading.csv", ("reading_id", "claim_id", "backend", "variant"),
                                         "measured", "verdict"),
                                        ("robust.csv", ("claim_id", "backend"), "", "robust_verdict")):
-        fa, fb = a / name, b / name
-        if not fa.is_file() or not fb.is_file():
-            out.append(Change("only-in-a" if fa.is_file() else "only-in-b", name, detail="file missing"))
+        if not tables.exists(a, name) or not tables.exists(b, name):  # .csv or .parquet (paper_repro/sweep/tables)
+            out.append(Change("only-in-a" if tables.exists(a, name) else "only-in-b", name, detail="file missing"))
             continue
         out += [Change(c.what, f"{name}:{c.key}", c.a, c.b, c.detail)
-                for c in diff_rows(_read(fa), _read(fb), keys, value, verdict)]
+                for c in diff_rows(tables.read_records(a, name), tables.read_records(b, name), keys, value, verdict)]
     return out
 
 

@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 import backends  # noqa: E402
+from core.png import save_png  # noqa: E402
 from paper_repro import _figkit as fk  # noqa: E402
 from paper_repro import scenarios  # noqa: E402
 from paper_repro.figures_paper import CONTROLLER_LABELS, _wrap  # noqa: E402
@@ -89,5 +90,5 @@ def make_all(out, rows) -> None:
     for name, f, spec in builders():
         fig = f(FigureContext(out, rows, spec))
         if fig is not None:  # into the pipeline's temporary folder, swapped in whole
-            fig.savefig(fd / f"{name}.png", dpi=90)
+            save_png(fig, fd / f"{name}.png", dpi=90)
             plt.close(fig)

@@ -13,7 +13,7 @@ import numpy as np
 import backends as _b
 from backends.accuracy import report_section
 from core._io import write_text
-from paper_repro import calibration, removal_report
+from paper_repro import calibration, removal_report, trace_store
 from paper_repro._cli_checks import _module
 from paper_repro.diff import Change, diff_rows, summary_line, to_csv
 from paper_repro.measure import trace_file
@@ -65,7 +65,7 @@ def _trace_dt(out, trace, cache) -> str:
     p = Path(out) / "traces" / trace_file(trace)
     dt = ""
     try:
-        t = (pd.read_parquet(p, columns=["t"]) if p.suffix == ".parquet" else pd.read_csv(p, usecols=["t"]))["t"]
+        t = (trace_store.stored(p, ["t"]) if p.suffix == ".parquet" else pd.read_csv(p, usecols=["t"]))["t"]
         if len(t) > 1:
             dt = f"{float(np.median(np.diff(t.to_numpy()))):.6g}"
     except (OSError, ValueError, KeyError):

@@ -12,14 +12,15 @@ import importlib
 import json
 from pathlib import Path
 
-from paper_repro import removal_report
+from paper_repro import prereg, removal_report
 from paper_repro.audit import audit
 from paper_repro.diff import table
 from paper_repro.report_common import _CAL_ROLES, FIGURE_FILES, NO_COUNTERPART, _flag, distinct_rows, headline_counts
 from paper_repro.report_common import _num as n
+from paper_repro.report_headline import condense_notes, headline_table
 from paper_repro.robot_task import report_lines
 from paper_repro.scenarios.common import rnn_table
-from paper_repro.verdict import headline_lines
+from paper_repro.verdict import headline_lines, window_lines
 
 __all__ = ["front_page", "claims_page", "details_page", "trace_link", "key_claims_lines", "KEY_CLAIMS_HOOK"]
 
@@ -79,20 +80,13 @@ def front_page(rows, run, changes, out) -> str:
     if run.get("robot"):  # a --robot run: which robot, how to read its verdicts (paper_repro/robot_task.py)
         L += report_lines(run)
     hc = headline_counts(rows)
-    prim = [r for r in rows if r["variant"] in ("primary", "") and r["role"] not in _CAL_ROLES
-            and not r.get("source", "").lower().startswith("ours")]
     L += ["## Headline", "",
-          f"Distinct validation results: **{hc['reproduced']} reproduced**, {hc['deviates']} deviate, "
-          f"{hc['not-simulable']} not simulable (calibration rows not counted; a claim identical on every 6-DOF "
-          "plant counts once).", "", "| plant | reproduced | fragile | deviates | not-simulable |",
-          "|---|---|---|---|---|"]
-    for b in sorted({r["backend"] for r in prim}):
-        rb = [r for r in prim if r["backend"] == b]
-        L.append(f"| {b} | " + " | ".join(str(sum(r["verdict"] == v for r in rb))
-                                          for v in ("reproduced", "fragile", "deviates", "not-simulable")) + " |")
-
-    # issue 19 (helper verdicts): seeds, main run vs literal, windows, tolerance pre-registration
-    L += ["", *headline_lines(rows)]
+          f"Distinct validation results of the main run: **{hc['reproduced']} reproduced**, {hc['deviates']} "
+          f"deviate, {hc['not-simulable']} not simulable (a claim identical on every 6-DOF plant counts once).", "",
+          *headline_table(rows, out)]
+    # issue 19 (helper verdicts): seeds, main run vs literal, windows, tolerance pre-registration; one line each
+    front, _ = condense_notes(headline_lines(rows), window_lines(rows), prereg.report_lines())
+    L += ["", *front]
     L += ["", "## Key claims of the paper", ""] + (key_claims_lines(rows, out) or ["(none in this run)"])
     L += ["", "## Changes since the committed run", ""]
     cw = run.get("compared_with")
@@ -152,6 +146,12 @@ def details_page(rows, run, cal) -> str:
               "ideal steps in Fig. 10, literal K1/K2 multipliers in (13)).", ""]
     L += ["Plants: `model` = closed forms / double integrator; `force1d` = the 1-DOF normal-direction force "
           "plant (backends/reference/force1d.py); the others are the 6-DOF plants (same controller code).", ""]
+    _, notes = condense_notes(headline_lines(rows), window_lines(rows), prereg.report_lines())
+    if notes:
+        L += ["## Recovery windows and tolerances", "",
+              "The recovery-window verdicts (paper_repro/windows.py) and the tolerance pre-registration "
+              "(paper_repro/prereg.py) in full; REPORT.md's headline has one line each.", "",
+              *[x if x.startswith("- ") else f"- {x}" for x in notes], ""]
     L += ["## Calibration split", "", "Calibrated on (and only on): " + ", ".join(f"`{k}` = {v}" for k, v in
                                                                                cal["subset"].items()) + ".",
           f"Objective: {cal['objective_definition']}; exhaustive grid {cal['grid']}; fixed {cal['fixed']}. "

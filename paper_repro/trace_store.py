@@ -11,6 +11,12 @@ same frame through :func:`as_stored`), so every number in claims.csv is exactly 
 * **Precision.** ``t`` stays float64; every other float column is stored as float32 of its deviation from
   its median (the offset, float64 in the metadata), so about 7 significant digits of the deviation: a signal
   settling on a target keeps its small errors.  :func:`read` returns float64 columns (offset added back).
+* **Encoding (lossless).**  Each float column is stored as the first difference of its bit patterns (float32
+  signals as int32, ``t`` as int64; wrapping integer arithmetic, so decoding by a cumulative sum is exact),
+  byte-stream-split and zstd level 19 (:data:`PARQUET_OPTIONS`); the metadata key ``hfpc.bitdiff`` names the
+  columns so encoded and their float type.  A smooth signal's neighbouring samples share their high bytes, so
+  the differences compress to about half of the plain float32 columns.  Files without the key (older results)
+  hold the floats themselves; :func:`read` reads both.
 * **Derivable traces.** After the run, a 6-DOF engine's trace whose reference-plant twin has the same columns
   and length is stored as the int32 difference of the float32 bit patterns (:func:`delta_pass`): decoding is
   exact (integer arithmetic), and under the normalised profile most differences are 0.
@@ -33,10 +39,15 @@ import pandas as pd
 
 from paper_repro.sweep.code_version import code_version as cv
 
-__all__ = ["as_stored", "write", "read", "metadata", "delta_pass", "code_version", "provenance", "column_hashes",
-           "strided"]
+__all__ = ["as_stored", "write", "read", "stored", "recode", "metadata", "delta_pass", "code_version", "provenance",
+           "column_hashes", "strided", "PARQUET_OPTIONS"]
 
 PREFIX = "hfpc."
+#: pyarrow.parquet.write_table options of every stored trace (int bit-pattern differences compress best
+#: byte-stream-split; measured on the committed traces: 10.1 MB plain float32 at level 9 -> 5.1 MB).
+PARQUET_OPTIONS = {"compression": "zstd", "compression_level": 19, "use_dictionary": False,
+                   "use_byte_stream_split": True}
+_BITS = {np.dtype(np.float32): np.int32, np.dtype(np.float64): np.int64}
 
 
 @functools.lru_cache(maxsize=1)
@@ -126,9 +137,6 @@ def as_stored(df: pd.DataFrame, every: int = 1) -> pd.DataFrame:
 def write(df: pd.DataFrame, path, meta: dict | None = None, every: int = 1) -> pd.DataFrame:
     """Write ``df`` at stride ``every`` (float32 signals) with ``meta`` as ``hfpc.*`` metadata; returns the
     frame as read back (= :func:`as_stored`)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     if df.columns[0] != "t":
         raise ValueError(f"trace {path}: first column must be 't'")
     d = strided(df, every)
@@ -139,12 +147,57 @@ def write(df: pd.DataFrame, path, meta: dict | None = None, every: int = 1) -> p
     f32, offs = _float32(d)
     md["offsets"] = json.dumps({c: repr(v) for c, v in offs.items()})
     md["sha256"] = json.dumps(column_hashes(d))
-    table = pa.Table.from_pandas(f32, preserve_index=False)
+    _write_table(f32, path, md)
+    return read(path)
+
+
+def _encode(df: pd.DataFrame) -> tuple[pd.DataFrame, dict]:
+    """(frame with every float column as the wrapping first difference of its bit patterns, {column: dtype})."""
+    cols, kinds = {}, {}
+    for c in df.columns:
+        x = df[c].to_numpy()
+        if x.dtype in _BITS:
+            v = np.ascontiguousarray(x).view(_BITS[x.dtype])
+            d = v.copy()
+            d[1:] = v[1:] - v[:-1]  # wraps modulo 2**32 / 2**64: undone exactly by the wrapping cumsum of _decode
+            cols[c], kinds[c] = d, x.dtype.name
+        else:
+            cols[c] = x
+    return pd.DataFrame(cols), kinds
+
+
+def _decode(df: pd.DataFrame, md: dict) -> pd.DataFrame:
+    """The stored columns (float32 signals, float64 ``t``, int32 engine deltas) of a raw parquet frame."""
+    kinds = json.loads(md.get("bitdiff", "{}"))
+    if not kinds:
+        return df
+    cols = {}
+    for c in df.columns:
+        if c in kinds:
+            ft = np.dtype(kinds[c])
+            cols[c] = np.cumsum(df[c].to_numpy(), dtype=_BITS[ft]).view(ft)
+        else:
+            cols[c] = df[c].to_numpy()
+    return pd.DataFrame(cols)
+
+
+def _write_table(frame: pd.DataFrame, path, md: dict) -> None:
+    """``frame`` (stored columns) to parquet at ``path``, float columns bit-difference encoded, ``md`` as metadata."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    enc, kinds = _encode(frame)
+    md = {**{k: v for k, v in md.items() if k != "bitdiff"}, **({"bitdiff": json.dumps(kinds)} if kinds else {})}
+    table = pa.Table.from_pandas(enc, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                            **{f"{PREFIX}{k}".encode(): str(v).encode() for k, v in md.items()}})
-    pq.write_table(table, os.fspath(path), compression="zstd", compression_level=9, use_dictionary=False,
-                   use_byte_stream_split=True)
-    return read(path)
+    pq.write_table(table, os.fspath(path), **PARQUET_OPTIONS)
+
+
+def stored(path, columns=None) -> pd.DataFrame:
+    """A parquet trace's stored columns (all, or ``columns``) as written by :func:`write` (float32 offsets,
+    int32 engine deltas), before the offsets and the engine delta are undone."""
+    return _decode(pd.read_parquet(path, columns=columns), metadata(path))
 
 
 def metadata(path) -> dict:
@@ -176,11 +229,11 @@ def read(path) -> pd.DataFrame:
     path = Path(path)
     if path.suffix != ".parquet":
         return pd.read_csv(path)
-    df = pd.read_parquet(path)
+    df = stored(path)
     md = metadata(path)
     base = md.get("delta_of")
     if base:
-        ref = pd.read_parquet(_base_path(path, base))
+        ref = stored(_base_path(path, base))
         cols = {}
         for c in df.columns:
             if df[c].dtype == np.int32:
@@ -198,16 +251,13 @@ ENGINES_OF_REFERENCE = "_reference"
 def delta_pass(traces: Path, engines) -> list[str]:
     """Rewrite every ``<stem>_<engine>.parquet`` whose ``<stem>_reference.parquet`` has the same columns and length
     as int32 deltas of the float32 bit patterns (exact).  Returns the names rewritten."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     done = []
     for eng in engines:
         for p in sorted(Path(traces).glob(f"*_{eng}.parquet")):
             ref = p.with_name(p.name[: -len(f"_{eng}.parquet")] + f"{ENGINES_OF_REFERENCE}.parquet")
             if not ref.is_file():
                 continue
-            a, b = pd.read_parquet(p), pd.read_parquet(ref)
+            a, b = stored(p), stored(ref)
             if list(a.columns) != list(b.columns) or len(a) != len(b) or metadata(ref).get("delta_of"):
                 continue
             cols = {}
@@ -217,16 +267,37 @@ def delta_pass(traces: Path, engines) -> list[str]:
                 else:
                     cols[c] = a[c].to_numpy()
             md = {**metadata(p), "delta_of": ref.name}
-            table = pa.Table.from_pandas(pd.DataFrame(cols), preserve_index=False)
-            table = table.replace_schema_metadata({**(table.schema.metadata or {}),
-                                                   **{f"{PREFIX}{k}".encode(): str(v).encode() for k, v in md.items()}})
             before = read(p)
             tmp = p.with_name(p.name + ".delta")
-            pq.write_table(table, os.fspath(tmp), compression="zstd", compression_level=9, use_dictionary=False,
-                           use_byte_stream_split=True)
+            _write_table(pd.DataFrame(cols), tmp, md)
             os.replace(tmp, p)
             after = read(p)
             if not all(np.array_equal(before[c].to_numpy(), after[c].to_numpy(), equal_nan=True) for c in before):
                 raise RuntimeError(f"delta encoding of {p} does not decode to the stored trace")
             done.append(p.name)
     return done
+
+
+def recode(path) -> bool:
+    """Rewrite one stored trace with the current encoding (:data:`PARQUET_OPTIONS`, bit differences), keeping its
+    stored columns and metadata; checks that it decodes to the same frame.  True when the file changed format
+    (older results; ``python -m paper_repro.trace_store FILE...``)."""
+    path = Path(path)
+    md = metadata(path)
+    if md.get("bitdiff"):
+        return False
+    before, raw = read(path), stored(path)
+    tmp = path.with_name(path.name + ".recode")
+    _write_table(raw, tmp, md)
+    os.replace(tmp, path)
+    after = read(path)
+    if not all(np.array_equal(before[c].to_numpy(), after[c].to_numpy(), equal_nan=True) for c in before):
+        raise RuntimeError(f"re-encoding {path} does not decode to the stored trace")
+    return True
+
+
+if __name__ == "__main__":
+    import sys
+
+    for a in sys.argv[1:]:
+        print(a, "re-encoded" if recode(a) else "already current")

@@ -74,12 +74,15 @@ def _baseline_copy(a):
 
     src = Path(a.baseline) if a.baseline else REPO_RESULTS
     src = src / "sweep" if (src / "sweep").is_dir() else src
-    if not (src / "robust.csv").is_file() or not (src / "claims_by_reading.csv").is_file():
+    from paper_repro.sweep import tables  # why: pandas loads only for --check, not for `--help`
+
+    if not tables.exists(src, "robust") or not tables.exists(src, "claims_by_reading"):
         raise CliError(f"--check needs a baseline sweep: {str(src)!r} holds no robust.csv / claims_by_reading.csv")
     dst = Path(tempfile.mkdtemp(prefix="hfpc-sweep-baseline-")) / "sweep"
     dst.mkdir()
-    for name in ("claims_by_reading.csv", "robust.csv"):
-        shutil.copy2(src / name, dst / name)
+    for name in ("claims_by_reading", "robust"):
+        p = tables.path_of(src, name)
+        shutil.copy2(p, dst / p.name)
     return dst.parent, str(src)
 
 

@@ -16,7 +16,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from core.png import save_png
 from paper_repro.registry import load_claims, parse_tolerance
+from paper_repro.sweep import tables
 from paper_repro.sweep.calset import family
 from paper_repro.sweep.holdout import score
 from paper_repro.sweep.space import Reading, load_space
@@ -102,7 +104,7 @@ def write_curves(sweep_dir, claims=None) -> list[Path]:
     d = Path(sweep_dir)
     space = load_space()
     byid = {c.claim_id: c for c in (claims if claims is not None else load_claims())}
-    cbr = pd.read_csv(d / "claims_by_reading.csv", keep_default_na=False, dtype={"measured": str})
+    cbr = tables.read(d, "claims_by_reading", keep_default_na=False, dtype={"measured": str})
     rd = pd.read_csv(d / "readings.csv", keep_default_na=False, dtype=str)
     rmap = {row["reading_id"]: Reading.of({a: row.get(a) or space.axis(a).literal for a in space.names})
             for row in rd.to_dict("records")}
@@ -150,7 +152,7 @@ def write_curves(sweep_dir, claims=None) -> list[Path]:
         fig.suptitle(f"Specification curves, family {fam}: measured value under every reading run (sorted), "
                      "paper value and band; below: the options each run takes", fontsize=8)
         p = out_dir / f"{fam}.png"
-        fig.savefig(p, dpi=60)
+        save_png(fig, p, dpi=60)
         plt.close(fig)
         paths.append(p)
     return paths

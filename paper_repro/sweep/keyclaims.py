@@ -21,11 +21,12 @@ from pathlib import Path
 import pandas as pd
 
 from paper_repro.registry import load_claims
+from paper_repro.sweep import tables
 from paper_repro.sweep.calset import family
 from paper_repro.sweep.space import Reading, load_space
 from paper_repro.verdict import judge
 
-__all__ = ["KEY_CLAIMS", "table", "markdown", "write", "key_claims_table"]
+__all__ = ["KEY_CLAIMS", "table", "markdown", "write", "key_claims_table", "compact", "SHOWN"]
 
 KEY_CLAIMS = (
     ("AVIC: smaller overshoot than AIC", ("fig10.avic.smaller_overshoot", "fig10a.reduction.overshoot")),
@@ -40,8 +41,13 @@ KEY_CLAIMS = (
 )
 
 
-def _read(p: Path) -> pd.DataFrame | None:
-    return pd.read_csv(p, keep_default_na=False, dtype={"measured": str}) if p.is_file() else None
+#: the columns of the per-row table (keyclaims.md) and the numbers :func:`compact` sums over a claim's rows
+SHOWN = ("claim", "row", "plant", "literal", "held-out", "holds under", "hinges on")
+NUMERIC = ("n_hold", "n_runs", "hinge")
+
+
+def _read(d: Path, name: str) -> pd.DataFrame | None:
+    return tables.read(d, name, keep_default_na=False, dtype={"measured": str}) if tables.exists(d, name) else None
 
 
 def _main_run(results: Path | None) -> dict:
@@ -77,7 +83,7 @@ def _projector(d: Path):
 
 def table(sweep_dir, results_dir=None) -> pd.DataFrame:
     d = Path(sweep_dir)
-    cbr, folds, reach = _read(d / "claims_by_reading.csv"), _read(d / "holdout_folds.csv"), _read(d / "reach.csv")
+    cbr, folds, reach = _read(d, "claims_by_reading"), _read(d, "holdout_folds"), _read(d, "reach")
     meta_lit = None
     if (d / "meta.json").is_file():
         import json
@@ -97,7 +103,7 @@ def table(sweep_dir, results_dir=None) -> pd.DataFrame:
             plants = sorted(set(g.backend)) if len(g) else sorted({b for (k, b) in main if k == cid})
             if not plants:
                 out.append({"claim": label, "row": cid, "plant": "-", "literal": "not measured", "held-out": "-",
-                            "holds under": "-", "hinges on": "-"})
+                            "holds under": "-", "hinges on": "-", "n_hold": 0.0, "n_runs": 0, "hinge": ""})
                 continue
             for be in plants:
                 h = g[g.backend == be] if len(g) else g
@@ -105,10 +111,13 @@ def table(sweep_dir, results_dir=None) -> pd.DataFrame:
                     out.append({"claim": label, "row": cid, "plant": be,
                                 "literal": f"{main[(cid, be)]} (main run; no axis reaches it)",
                                 "held-out": main[(cid, be)] + " (no reading to choose)", "holds under": "1 reading",
-                                "hinges on": "none"})
+                                "hinges on": "none", "n_hold": float(main[(cid, be)] == "reproduced"), "n_runs": 1,
+                                "hinge": ""})
                     continue
-                frac = "fraction" in h.columns
-                sc = pd.to_numeric(h.fraction, errors="coerce").fillna(0.0) if frac else (h.verdict == "reproduced")
+                fcol = next((c for c in ("seed_fraction", "fraction") if c in h.columns), None)  # seed ensembles
+                frac = fcol is not None and (pd.to_numeric(h.get("n_seeds", 1), errors="coerce").fillna(1) > 1).any()
+                sc = (pd.to_numeric(h[fcol], errors="coerce").fillna(0.0) if frac
+                      else (h.verdict == "reproduced"))
                 h = h.assign(s=sc.astype(float))
                 runs = h.assign(p=[proj(rid, j) for rid, j in zip(h.reading_id, h.job)]).drop_duplicates("p")
                 lit = h[h.reading_id == meta_lit].s if meta_lit else pd.Series(dtype=float)
@@ -131,12 +140,13 @@ def table(sweep_dir, results_dir=None) -> pd.DataFrame:
                             "held-out": ho,
                             "holds under": f"{runs.s.sum():g}/{len(runs)} readings" + (" (seed-weighted)" if frac
                                                                                        else ""),
-                            "hinges on": ", ".join(hinge) or "none one at a time"})
-    return pd.DataFrame(out, columns=["claim", "row", "plant", "literal", "held-out", "holds under", "hinges on"])
+                            "hinges on": ", ".join(hinge) or "none one at a time",
+                            "n_hold": float(runs.s.sum()), "n_runs": len(runs), "hinge": ";".join(hinge)})
+    return pd.DataFrame(out, columns=[*SHOWN, *NUMERIC])
 
 
 def markdown(sweep_dir, results_dir=None) -> str:
-    t = table(sweep_dir, results_dir)
+    t = table(sweep_dir, results_dir)[list(SHOWN)]
     lines = ["## Key claims of the paper", "",
              "Literal: the sweep's literal reading (= the main run). Held-out: the reading chosen on the calibration "
              "rows of every *other* claim family (sweep/holdout_folds.csv). Holds under: distinct computations of the "
@@ -152,17 +162,74 @@ def write(sweep_dir, path, results_dir=None) -> str:
     return text
 
 
+def _word(v: str) -> str:
+    """The verdict word of a cell (``deviates under `x` `` -> ``deviates``, ``fragile (40%)`` -> ``fragile``)."""
+    w = str(v).split(" ", 1)[0]
+    return w if w in ("reproduced", "deviates", "fragile", "not-simulable") else "n/a"
+
+
+def _tally(cells) -> str:
+    """``deviates (4 rows)``, or ``2 reproduced, 3 deviates (of 5)`` when the rows differ."""
+    words = [_word(v) for v in cells]
+    order = ("reproduced", "fragile", "deviates", "not-simulable", "n/a")
+    n = {w: words.count(w) for w in order if words.count(w)}
+    if len(n) == 1:
+        (w, k), = n.items()
+        return f"{w} ({k} row{'s' if k > 1 else ''})" if w != "n/a" else "n/a"
+    return ", ".join(f"{k} {w}" for w, k in n.items()) + f" (of {len(words)})"
+
+
+def compact(t: pd.DataFrame) -> pd.DataFrame:
+    """One row per key claim (:data:`KEY_CLAIMS`) from :func:`table`'s per-(row, plant) rows: the literal and
+    held-out verdicts tallied over its rows and plants, the fraction of (row, reading) computations under which
+    it holds (seed-weighted with a seed ensemble), and the axes that flip one of its rows one at a time."""
+    out = []
+    for label, _ in KEY_CLAIMS:
+        g = t[t.claim == label]
+        if not len(g):
+            continue
+        hold, runs = float(g.n_hold.sum()), int(g.n_runs.sum())
+        axes: dict = {}
+        for h in g.hinge:
+            for x in filter(None, str(h).split(";")):
+                a = x.split("=", 1)[0]
+                axes[a] = axes.get(a, 0) + 1
+        top = sorted(axes, key=lambda a: (-axes[a], a))
+        plants = sorted(set(g.plant) - {"-"})
+        out.append({"key claim": label, "plants": ", ".join(plants) or "-", "literal": _tally(g.literal),
+                    "held-out": _tally(g["held-out"]),
+                    "holds under": f"{hold:g}/{runs} ({100 * hold / runs:.0f} %)" if runs else "-",
+                    "hinges on": (", ".join(top[:3]) + (f" +{len(top) - 3} more" if len(top) > 3 else ""))
+                    if top else "none one at a time"})
+    return pd.DataFrame(out, columns=["key claim", "plants", "literal", "held-out", "holds under", "hinges on"])
+
+
 def key_claims_table(rows, out=None) -> list[str]:
-    """REPORT.md's key-claims slot (``paper_repro.report_pages.KEY_CLAIMS_HOOK``): the table from the sweep in
-    ``out/sweep`` when there is one, else the literal verdicts of the run's own rows (``rows``, primary variant)."""
+    """REPORT.md's key-claims slot (``paper_repro.report_pages.KEY_CLAIMS_HOOK``): one row per key claim
+    (:func:`compact`) from the sweep in ``out/sweep`` when there is one, with a link to the per-row table
+    (``sweep/keyclaims.md``); else the literal verdicts of the run's own rows (``rows``, primary variant)."""
     d = Path(out) / "sweep" if out is not None else None
-    if d is not None and (d / "claims_by_reading.csv").is_file():
-        return markdown(d, out).splitlines()[2:]
+    if d is not None and tables.exists(d, "claims_by_reading"):
+        c = compact(table(d, out))
+        per_row = ("per row and plant: [sweep/keyclaims.md](sweep/keyclaims.md)" if (d / "keyclaims.md").is_file()
+                   else "per row and plant: `python -m paper_repro sweep` writes sweep/keyclaims.md")
+        L = ["Literal: the sweep's literal reading; held-out: the reading chosen on the calibration rows of every "
+             "other claim family; holds under: reproduced (row, distinct computation) pairs over all that ran, "
+             "seed-weighted with a seed ensemble; hinges on: axes that flip a row one at a time; " + per_row + ".",
+             "", "| " + " | ".join(c.columns) + " |", "|" + "---|" * len(c.columns)]
+        return L + ["| " + " | ".join(str(x).replace("|", "/") for x in r) + " |" for r in c.itertuples(index=False)]
     ids = {cid: label for label, cids in KEY_CLAIMS for cid in cids}
-    L = ["No sweep in this folder: literal verdicts of this run only (held-out verdicts and fractions of readings "
-         "come with `python -m paper_repro sweep --out` this folder).", "",
-         "| claim | row | plant | literal |", "|---|---|---|---|"]
+    by: dict = {}
     for r in rows:
         if r["claim_id"] in ids and r.get("variant", "primary") in ("primary", ""):
-            L.append(f"| {ids[r['claim_id']]} | {r['claim_id']} | {r['backend']} | {r['verdict']} |")
+            by.setdefault(ids[r["claim_id"]], []).append(r)
+    L = ["No sweep in this folder: literal verdicts of this run only (held-out verdicts and fractions of readings "
+         "come with `python -m paper_repro sweep --out` this folder).", "",
+         "| key claim | literal | rows |", "|---|---|---|"]
+    for label, _ in KEY_CLAIMS:
+        rs = by.get(label, [])
+        if rs:
+            L.append(f"| {label} | {_tally(r['verdict'] for r in rs)} | "
+                     + ", ".join(f"`{r['claim_id']}`@{r['backend']} {r['verdict']}" for r in rs[:4])
+                     + (f" +{len(rs) - 4} more" if len(rs) > 4 else "") + " |")
     return L

@@ -14,6 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from paper_repro.registry import load_claims
+from paper_repro.sweep import tables
 from paper_repro.sweep.coverage import NOT_IN_DESIGN
 
 __all__ = ["sweep_section", "headline", "rates"]
@@ -24,7 +25,7 @@ def _load(out: Path, folder=None):
     rob = pd.read_csv(d / "robust.csv", keep_default_na=False)
     sens = pd.read_csv(d / "sensitivity.csv", keep_default_na=False)
     meta = json.loads((d / "meta.json").read_text())
-    nr = pd.read_csv(d / "not_run.csv", keep_default_na=False)
+    nr = tables.read(d, "not_run", keep_default_na=False)
     return rob, sens, meta, nr
 
 
@@ -188,8 +189,10 @@ def heldout_lines(out: Path, meta: dict, folder=None, link_prefix: str = "") -> 
                   "Per claim row: the measured value under every reading that ran (sorted), the paper value and band, "
                   "and below it the options each reading takes. One figure per claim family: "
                   + ", ".join(f"[{p.stem}]({link_prefix}curves/{p.name})" for p in figs) + ".", ""]
-    if (d / "keyclaims.md").is_file():
-        L += ["", (d / "keyclaims.md").read_text().replace("## Key claims", "### Key claims", 1)]
+    if (d / "keyclaims.md").is_file():  # REPORT.md has the one-row-per-claim table on its first screen
+        L += ["", "### Key claims of the paper", "",
+              f"Per row and plant: [{link_prefix}keyclaims.md]({link_prefix}keyclaims.md)." if link_prefix else
+              (d / "keyclaims.md").read_text().split("\n", 2)[2]]
     return L
 
 
@@ -234,6 +237,8 @@ def sweep_section(out, folder=None, link_prefix: str = "") -> str:
     lines += heldout_lines(Path(out), meta, folder, link_prefix)
     lines += ["", "### Sensitivity (validation verdicts changed when only one axis moves)", "",
               _md(sens[["axis", "options_run", "options_not_run", "n_changed"]]),
-              "Files: `sweep/readings.csv`, `sweep/claims_by_reading.csv`, `sweep/robust.csv`, "
-              "`sweep/sensitivity.csv`, `sweep/not_run.csv`, `sweep/heatmap.png`, `sweep/meta.json`.", ""]
+              "Files: `sweep/readings.csv`, `sweep/claims_by_reading.parquet`, `sweep/robust.csv`, "
+              "`sweep/sensitivity.csv`, `sweep/not_run.parquet`, `sweep/reach.parquet`, `sweep/heatmap.png`, "
+              "`sweep/meta.json` (the .parquet tables hold the CSV text exactly: "
+              "`paper_repro.sweep.tables.read`).", ""]
     return "\n".join(lines)

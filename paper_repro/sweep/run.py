@@ -40,7 +40,7 @@ from paper_repro.executor import _seconds, check_address
 from paper_repro.robot_plan import preflight, sweep_jobs
 from paper_repro.robot_task import label_frame, sweep_note  # --robot: name the robot, label "other-robot:"
 from paper_repro.seeds import SeedSet
-from paper_repro.sweep import curves, engine, keyclaims, search, verdicts
+from paper_repro.sweep import curves, engine, keyclaims, search, tables, verdicts
 from paper_repro.sweep import reach as reach_mod
 from paper_repro.sweep.cache import entry_problem
 from paper_repro.sweep.coverage import uncovered_pairs
@@ -267,6 +267,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     cal = calibration.load()
     version = engine.code_version()
     with staged(d, force=force, what="paper_repro sweep", carry=("cache",)) as st:
+        if d.is_dir():  # a folder of the CSV format: its big tables to parquet, exactly (the swap then loses none)
+            tables.convert(d)
         cache = d / "cache" / (version if robot is None else f"{version}-{robot.key()}")
         seeded = engine.seed_tasks(per_reading, int(seeds))  # sweep --seeds N: seeds 1..N-1 of the stochastic jobs
         tasks = [t for r in per_reading.values() for t in r.values()]
@@ -347,15 +349,15 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         _csv(pd.DataFrame(rows, columns=["reading_id", *space.names, "design", "n_axes_changed", "not_run_on"]),
              w / "readings.csv")
 
-        _csv(label_frame(cbr, robot), w / "claims_by_reading.csv")
+        tables.write(label_frame(cbr, robot), w, "claims_by_reading")  # parquet (paper_repro/sweep/tables.py)
         _csv(label_frame(rob, robot), w / "robust.csv")
         _csv(label_frame(sens, robot), w / "sensitivity.csv")
 
         pairs = uncovered_pairs(space, per_reading)  # two-way coverage: every option pair ran or is listed
-        _csv(pd.DataFrame(not_run + pairs, columns=["reading_id", "job", "axis", "option", "reason"]),
-             w / "not_run.csv")
+        tables.write(pd.DataFrame(not_run + pairs, columns=["reading_id", "job", "axis", "option", "reason"]), w,
+                     "not_run")
         verdicts.heatmap(cbr, rob, readings, w / "heatmap.png")
-        _csv(reach, w / "reach.csv")
+        tables.write(reach, w, "reach")
         _csv(reach_mod.hand_list_check(space, reach), w / "reach_vs_space_toml.csv")
         design_of = {r.rid: tag for tag, r in tagged}
         t0 = time.perf_counter()

@@ -27,6 +27,7 @@ import math
 
 import pandas as pd
 
+from core.png import save_png
 from paper_repro import calibration
 from paper_repro.registry import load_claims
 from paper_repro.seeds import ensemble_verdict
@@ -240,7 +241,7 @@ def heatmap(cbr: pd.DataFrame, rob: pd.DataFrame, readings, path) -> None:
     ax.set_title("verdict per claim and reading: green reproduced, red deviates, grey not run, blue calibration",
                  fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_png(fig, path, dpi=130)
     plt.close(fig)
 
 

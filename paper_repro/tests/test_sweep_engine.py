@@ -14,7 +14,7 @@ import pytest
 
 from paper_repro import calibration
 from paper_repro.registry import load_claims
-from paper_repro.sweep import engine
+from paper_repro.sweep import engine, tables
 from paper_repro.sweep.executor import ROOT, DaskExecutor, SerialExecutor
 from paper_repro.sweep.run import run_sweep
 from paper_repro.sweep.space import load_space
@@ -112,10 +112,11 @@ def test_sweep_files_and_cache_resume(tmp_path):
     m1 = run_sweep(tmp_path, executor="serial", **TINY)
     assert m1["computed"] == 2 and m1["cached"] == 0 and m1["exploratory"]
     d = tmp_path / "sweep"
-    cbr1 = pd.read_csv(d / "claims_by_reading.csv")
+    cbr1 = tables.read(d, "claims_by_reading")
+    assert not (d / "claims_by_reading.csv").exists()  # stored as parquet only (paper_repro/sweep/tables.py)
     m2 = run_sweep(tmp_path, executor="serial", **TINY)  # resumes: nothing recomputed
     assert m2["computed"] == 0 and m2["cached"] == 2
-    pd.testing.assert_frame_equal(cbr1, pd.read_csv(d / "claims_by_reading.csv"))
+    pd.testing.assert_frame_equal(cbr1, tables.read(d, "claims_by_reading"))
     readings = pd.read_csv(d / "readings.csv")
     space = load_space()
     assert list(readings.columns[:1 + len(space.axes)]) == ["reading_id", *space.names]
@@ -124,7 +125,8 @@ def test_sweep_files_and_cache_resume(tmp_path):
                                      "best_verdict", "robust_verdict", "readings"]
     role = {c.claim_id: c.role for c in load_claims()}
     assert set(rob[rob.claim_id.map(role).isin(["calibrate", "calibrate-derived"])].robust_verdict) <= {"calibration"}
-    for f in ("reach.csv", "calibration_reach.csv", "calibration_chosen.csv", "holdout_folds.csv", "holdout.csv",
+    for f in ("reach.parquet", "not_run.parquet", "calibration_reach.csv", "calibration_chosen.csv",
+              "holdout_folds.csv", "holdout.csv",
               "keyclaims.md", "curves/fig10a.png"):
         assert (d / f).is_file(), f
     assert "Specification curves" in (d / "SWEEP.md").read_text()
