@@ -89,3 +89,10 @@ def test_front_page_of_the_committed_results_rebuilt(tmp_path):
     assert "[sweep/keyclaims.md](sweep/keyclaims.md)" in "\n".join(lines[:FRONT_LINES])
     line = next(x for x in lines[:FRONT_LINES] if x.startswith("| reference |"))
     assert [int(c) for c in line.strip("|").split("|")[5:9]] == want
+
+
+@pytest.mark.skipif(not (RESULTS / "REPORT.md").is_file(), reason="no results folder")
+def test_report_of_the_results_folder_opens_with_one_screen():
+    """The folder's REPORT.md as written (committed, or the fresh run of ``--results``), not rebuilt."""
+    h = _sections((RESULTS / "REPORT.md").read_text().splitlines()[:FRONT_LINES])
+    assert {"## Headline", "## Key claims of the paper", "## Changes since the committed run"} <= set(h), sorted(h)

@@ -32,3 +32,22 @@ def test_csv_tables_stay_csv_and_old_folders_read(tmp_path):
     assert tables.convert(tmp_path) == ["reach"]
     assert not (tmp_path / "reach.csv").exists()
     pd.testing.assert_frame_equal(tables.read(tmp_path, "reach"), before)
+
+
+def test_sweep_diff_reads_a_csv_baseline_against_a_parquet_sweep(tmp_path):
+    from paper_repro import diff
+
+    cbr = pd.DataFrame({"reading_id": ["r1"], "claim_id": ["abstract.force_error"], "backend": ["reference"],
+                        "variant": ["primary"], "measured": [0.8], "verdict": ["reproduced"], "job": ["g"]})
+    rob = pd.DataFrame({"claim_id": ["abstract.force_error"], "backend": ["reference"],
+                        "robust_verdict": ["reproduced-literal"]})
+    (tmp_path / "a" / "sweep").mkdir(parents=True)
+    cbr.to_csv(tmp_path / "a" / "sweep" / "claims_by_reading.csv", index=False)  # the old format
+    rob.to_csv(tmp_path / "a" / "sweep" / "robust.csv", index=False)
+    (tmp_path / "b" / "sweep").mkdir(parents=True)
+    tables.write(cbr, tmp_path / "b" / "sweep", "claims_by_reading")
+    tables.write(rob, tmp_path / "b" / "sweep", "robust")
+    assert diff.diff_sweeps(tmp_path / "a", tmp_path / "b") == []
+    tables.write(cbr.assign(measured=0.9), tmp_path / "b" / "sweep", "claims_by_reading")
+    ch = diff.diff_sweeps(tmp_path / "a", tmp_path / "b")
+    assert [c.what for c in ch] == ["value"] and ch[0].key.startswith("claims_by_reading.csv:r1/")
