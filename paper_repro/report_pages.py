@@ -1,9 +1,12 @@
 """The pages of a results folder's report: REPORT.md (one screen first), CLAIMS.md and DETAILS.md.
 
-REPORT.md opens with one screen (about 60 lines): the headline per plant, the paper's key claims
-(:data:`KEY_CLAIMS_HOOK`) and what changed since the committed run (``paper_repro.diff``); then the removal
-section, the sweep's section and the figures.  The full claim ledger is CLAIMS.md; calibration, Table 1, the
-audit, the scenario choices and the engine sections are DETAILS.md.  Every link is relative to the folder
+REPORT.md opens with one screen (:data:`FRONT_LINES` lines, checked by paper_repro/tests/test_report_front.py):
+the headline per plant under the literal reading and across readings (:mod:`paper_repro.report_headline`) with
+one line each for seeds, the main run's non-literal options, recovery windows and tolerances, the paper's key
+claims one row each (:data:`KEY_CLAIMS_HOOK`) and what changed since the committed run (``paper_repro.diff``);
+then the removal section, the sweep's section and the figures.  The full claim ledger is CLAIMS.md;
+calibration, Table 1, the audit, the recovery-window and tolerance lines in full, the scenario choices and the
+engine sections are DETAILS.md.  Every link is relative to the folder
 and points at a file the folder holds (:func:`trace_link`), so no link of a report resolves to nothing.
 """
 from __future__ import annotations
