@@ -13,7 +13,7 @@ same frame through :func:`as_stored`), so every number in claims.csv is exactly 
   settling on a target keeps its small errors.  :func:`read` returns float64 columns (offset added back).
 * **Encoding (lossless).**  Each float column is stored as the first difference of its bit patterns (float32
   signals as int32, ``t`` as int64; wrapping integer arithmetic, so decoding by a cumulative sum is exact),
-  byte-stream-split and zstd level 19 (:data:`PARQUET_OPTIONS`); the metadata key ``hfpc.bitdiff`` names the
+  byte-stream-split and zstd level 12 (:data:`PARQUET_OPTIONS`); the metadata key ``hfpc.bitdiff`` names the
   columns so encoded and their float type.  A smooth signal's neighbouring samples share their high bytes, so
   the differences compress to about half of the plain float32 columns.  Files without the key (older results)
   hold the floats themselves; :func:`read` reads both.
@@ -43,9 +43,10 @@ __all__ = ["as_stored", "write", "read", "stored", "recode", "metadata", "delta_
            "column_hashes", "strided", "PARQUET_OPTIONS"]
 
 PREFIX = "hfpc."
-#: pyarrow.parquet.write_table options of every stored trace (int bit-pattern differences compress best
-#: byte-stream-split; measured on the committed traces: 10.1 MB plain float32 at level 9 -> 5.1 MB).
-PARQUET_OPTIONS = {"compression": "zstd", "compression_level": 19, "use_dictionary": False,
+#: pyarrow.parquet.write_table options of every stored trace.  Measured on the 108 committed traces (10.1 MB as
+#: plain float32, zstd 9): bit differences byte-stream-split 6.48 MB at zstd 9, 6.34 MB at 12, 6.16 MB at 19, and
+#: writing all of them took 1.0 s, 1.3 s, 11.4 s (2 cores, load 10): 12 is the knee.
+PARQUET_OPTIONS = {"compression": "zstd", "compression_level": 12, "use_dictionary": False,
                    "use_byte_stream_split": True}
 _BITS = {np.dtype(np.float32): np.int32, np.dtype(np.float64): np.int64}
 
