@@ -117,6 +117,12 @@ def test_sweep_files_and_cache_resume(tmp_path):
     m2 = run_sweep(tmp_path, executor="serial", **TINY)  # resumes: nothing recomputed
     assert m2["computed"] == 0 and m2["cached"] == 2
     pd.testing.assert_frame_equal(cbr1, tables.read(d, "claims_by_reading"))
+    for name in tables.PARQUET:  # a folder of the CSV format (before sweep/tables.py): converted, not refused
+        tables.read(d, name, dtype=str, keep_default_na=False).to_csv(d / f"{name}.csv", index=False)
+        (d / f"{name}.parquet").unlink()
+    run_sweep(tmp_path, executor="serial", **TINY)
+    assert not any((d / f"{name}.csv").exists() for name in tables.PARQUET)
+    pd.testing.assert_frame_equal(cbr1, tables.read(d, "claims_by_reading"))
     readings = pd.read_csv(d / "readings.csv")
     space = load_space()
     assert list(readings.columns[:1 + len(space.axes)]) == ["reading_id", *space.names]
