@@ -130,7 +130,7 @@ def _robot(a):
     from paper_repro.pipeline import robot_skipped
 
     spec = robot_options.load_from_args(a)
-    print(f"robot: {spec.label()}; task scale {spec.scale:.4g} ({spec.scale_source})")
+    print(f"robot: {spec.label()}; {spec.placement_text()}")
     for job, why in robot_skipped(a.figure, chk.check_backends(a.backend), spec):
         print(f"skipped on this robot: {job}: {why}")
     return spec

@@ -22,7 +22,7 @@ from paper_repro.executor import Executor, make_executor
 from paper_repro.manifest import stride_of
 from paper_repro.measure import evaluate, trace_file
 from paper_repro.registry import load_claims
-from paper_repro.robot_plan import on_robot, preflight, skipped, write_robot_outputs
+from paper_repro.robot_plan import for_scenario, on_robot, preflight, skipped, write_robot_outputs
 from paper_repro.scenarios.context import RunContext
 from paper_repro.verdict import judge, tolerance_text
 
@@ -85,7 +85,7 @@ def _worker(args):
     c0 = compile_time.seconds()
     t0 = time.perf_counter()
     try:
-        ctx = extra[0] if extra else RunContext(cal=cal, robot=robot)
+        ctx = extra[0] if extra else RunContext(cal=cal, robot=for_scenario(robot, mod))  # its placement group
         if draw.index:
             ctx = ctx.replace(seeds=draw.context_seeds())
         seeds.reset_consumed()

@@ -11,7 +11,13 @@
 * ``--robot-profile FILE``: a TOML file that may give ``roles`` (the paper joint 0..5 of each of the
   robot's joints, base to wrist; overrides the joint-role rule of :mod:`core.position.joint_roles`),
   a ``[lock]`` table (``JOINT = VALUE``, merged under the command line's ``--lock``),
-  ``lock_outside_chain`` (bool), ``regularise_inertia`` (EPS) and ``task_scale``; the command line wins.
+  ``lock_outside_chain`` (bool), ``regularise_inertia`` (EPS), ``tool_rpy``, ``task_scale`` and a
+  ``[placement.GROUP]`` table per placement group (``task_scale = S``: the scenarios declaring
+  ``RobotParts(placement=GROUP)`` -- ``tracking``: Figs. 8-9; ``contact``: the press and grinding -- are
+  placed at S, so one run covers a robot whose joint limits admit each group at its own scale); the
+  command line wins (``--task-scale`` sets every scenario's scale, the groups' included).
+
+Committed profiles of public robots: ``paper_repro/data/robots/*.toml`` (docs/ROBOT.md).
 
 How the derived description is built: :mod:`core.robot_reduce`.  :func:`per_joint` is what the scenarios
 call on every per-joint 6-vector and parameter set of the paper (identity on a 6-joint arm).
@@ -25,7 +31,8 @@ from core.errors import InvalidParameter
 
 __all__ = ["add_arguments", "given", "parse_locks", "load_profile", "load_from_args", "per_joint", "dof"]
 
-_PROFILE_KEYS = ("roles", "lock", "lock_outside_chain", "regularise_inertia", "task_scale", "tool_rpy")
+_PROFILE_KEYS = ("roles", "lock", "lock_outside_chain", "regularise_inertia", "task_scale", "tool_rpy", "placement")
+_PLACEMENT_KEYS = ("task_scale",)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -43,7 +50,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "tool frame whose z axis is not along the tool (e.g. the Z1's gripperMover: x)")
     p.add_argument("--robot-profile", metavar="FILE", default=None,
                    help="TOML robot profile: roles = [...] (paper joint of each joint), [lock], "
-                        "lock_outside_chain, regularise_inertia, task_scale (docs/ROBOT.md)")
+                        "lock_outside_chain, regularise_inertia, tool_rpy, task_scale, [placement.GROUP] "
+                        "task_scale per scenario group (docs/ROBOT.md)")
 
 
 def given(a) -> bool:
@@ -89,6 +97,22 @@ def load_profile(path) -> dict:
         raise InvalidParameter("robot_profile", str(path), "a [lock] table of JOINT = VALUE")
     if "lock_outside_chain" in data and not isinstance(data["lock_outside_chain"], bool):
         raise InvalidParameter("robot_profile", str(path), "lock_outside_chain = true or false")
+    if "placement" in data:
+        # why: the scenario registry (placement groups) loads the scenarios; the CLI parsers import this module
+        from paper_repro.robot_plan import placement_groups
+
+        groups, pl = placement_groups(), data["placement"]
+        if not isinstance(pl, dict) or not all(isinstance(v, dict) for v in pl.values()):
+            raise InvalidParameter("robot_profile", str(path), "[placement.GROUP] tables (task_scale = S)")
+        bad = sorted(set(pl) - set(groups))
+        if bad:
+            raise InvalidParameter("robot_profile", str(path), f"placement groups among {list(groups)} (the "
+                                   "scenarios' RobotParts.placement)", f"unknown: {bad}")
+        for g, v in pl.items():
+            extra = sorted(set(v) - set(_PLACEMENT_KEYS))
+            if extra or "task_scale" not in v:
+                raise InvalidParameter("robot_profile", str(path), f"[placement.{g}] with task_scale = S (keys "
+                                       f"{list(_PLACEMENT_KEYS)})", f"got {sorted(v)}")
     return data
 
 
@@ -105,10 +129,12 @@ def load_from_args(a):
     eps = getattr(a, "regularise_inertia", None)
     eps = prof.get("regularise_inertia") if eps is None else eps
     scale = a.task_scale if a.task_scale is not None else prof.get("task_scale")
+    groups = None if a.task_scale is not None else {g: v["task_scale"] for g, v in prof.get("placement", {}).items()}
     rpy = getattr(a, "tool_rpy", None)
     rpy = prof.get("tool_rpy") if rpy is None else rpy
     return load_robot(a.robot, a.tool_frame, scale, lock=lock, lock_outside_chain=loc, regularise_inertia=eps,
-                      roles=prof.get("roles"), roles_source=f"robot profile {a.robot_profile}", tool_rpy=rpy)
+                      roles=prof.get("roles"), roles_source=f"robot profile {a.robot_profile}", tool_rpy=rpy,
+                      placements=groups)
 
 
 def _spec(robot):

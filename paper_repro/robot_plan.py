@@ -10,7 +10,7 @@ from pathlib import Path
 from paper_repro import report, scenarios
 from paper_repro.robot_task import ROBOT_COLUMNS, RobotSpec
 
-__all__ = ["preflight", "skipped", "sweep_jobs", "write_robot_outputs", "on_robot"]
+__all__ = ["preflight", "skipped", "sweep_jobs", "write_robot_outputs", "on_robot", "for_scenario", "placement_groups"]
 
 
 def _dof(robot) -> int:
@@ -22,6 +22,23 @@ def on_robot(mod, be, part, robot=None) -> bool:
     return scenarios.registry().on_robot(mod, be, part, _dof(robot))
 
 
+def placement_groups() -> tuple[str, ...]:
+    """The placement groups the registered scenarios declare (``RobotParts.placement``): the keys a robot
+    profile's ``[placement.GROUP]`` may use."""
+    reg = scenarios.registry()
+    return tuple(sorted({s.robot.placement for _, s in reg.items() if s.robot is not None and s.robot.placement}))
+
+
+def for_scenario(robot, mod):
+    """``robot`` (a RobotSpec or None) placed for scenario ``mod``: its ``RobotParts.placement`` group's task
+    placement (a robot profile's ``[placement.GROUP]``, :meth:`RobotSpec.placed`); the robot itself otherwise."""
+    if robot is None or not getattr(robot, "placements", ()):
+        return robot
+    reg = scenarios.registry()
+    parts = reg[mod].robot if mod in reg else None
+    return robot if parts is None else robot.placed(parts.placement)
+
+
 def preflight(spec: RobotSpec, modules) -> RobotSpec:
     """Every home pose the planned scenarios ``modules`` need, solved now (before any simulation): each
     scenario's ``RobotParts.home``, the same call the scenario makes.
@@ -31,8 +48,8 @@ def preflight(spec: RobotSpec, modules) -> RobotSpec:
     model = spec.model()
     homes = {}
     for name in sorted(set(modules)):
-        if name in reg and reg[name].robot is not None:
-            homes[name] = tuple(map(float, reg[name].robot.home(spec, model)))
+        if name in reg and reg[name].robot is not None:  # each at its placement group's task placement
+            homes[name] = tuple(map(float, reg[name].robot.home(for_scenario(spec, name), model)))
     return RobotSpec(**{**{f: getattr(spec, f) for f in spec.__dataclass_fields__}, "homes": homes})
 
 

@@ -8,12 +8,10 @@ the Fig. 10 press and grinding with their seconds from ``run.json``, the ``other
 ``claims.csv``, and the run's wall time) to ``OUT/robot_table.md`` and, with ``--write-docs``, between the
 markers of docs/ROBOT.md.  Wall times are this machine's, under whatever load it had: indicative only.
 
-The Kinova runs twice: its joint limits admit the Fig. 8 home only at ``--task-scale 0.6`` and the grinding
-start (of every grinding path, the curved face included) only from 0.95 (docs/ROBOT.md), so Figs. 8-9
-run at 0.6 and the press and grinding at 0.95.  So does the
-Z1: its ``gripperMover`` frame has the tool along x, so ``--tool-rpy`` adds a tool frame with z along it;
-its joint-6 range (+-2.79 rad) admits the Fig. 8 home with one roll about the tool axis (pitch pi/2) and
-the press and grinding starts only with the other (the same tool axis, rolled by pi).
+The Z1 and the Kinova take their committed robot profiles (``--robot-profile paper_repro/data/robots/*.toml``,
+:mod:`paper_repro.robot_options`): the Z1's locks its gripper and turns its tool frame (z along the tool, rolled
+so that the joint-6 range admits every home); the Kinova's places Figs. 8-9 and the press/grinding at their own
+task scales (its joint limits admit no one scale for both).  So every robot is one run, one command.
 
 ``--only LABEL ...`` runs those entries and keeps the other rows of ``OUT/robot_table.json``.
 """
@@ -37,15 +35,13 @@ ROBOTS = (
     ("UR5", "ur_description/urdf/ur5_robot.urdf", "tool0", (), FIGURES),
     ("UR10", "ur_description/urdf/ur10_robot.urdf", "tool0", (), FIGURES),
     ("Panda (fingers locked: the default)", "panda_description/urdf/panda.urdf", "panda_hand_tcp", (), FIGURES),
-    ("Z1 (gripper locked; Figs. 8-9)", "z1_description/urdf/z1.urdf", "gripperMover",
-     ("--lock", "jointGripper=0", "--tool-rpy", "0", "1.5707963267948966", "0"), ("fig8",)),
-    ("Z1 (gripper locked; press, grinding)", "z1_description/urdf/z1.urdf", "gripperMover",
-     ("--lock", "jointGripper=0", "--tool-rpy", "0", "-1.5707963267948966", "3.141592653589793"), ("fig10", "fig15")),
-    ("Kinova Gen2 j2s6s200 (Figs. 8-9)", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
-     ("--task-scale", "0.6"), ("fig8",)),
-    ("Kinova Gen2 j2s6s200 (press, grinding)", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
-     ("--task-scale", "0.95"), ("fig10", "fig15")),
+    ("Z1 (gripper locked)", "z1_description/urdf/z1.urdf", "gripperMover",
+     ("--robot-profile", "paper_repro/data/robots/z1.toml"), FIGURES),
+    ("Kinova Gen2 j2s6s200", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
+     ("--robot-profile", "paper_repro/data/robots/kinova_j2s6s200.toml"), FIGURES),
 )
+#: the repository root: the runs start there, so a profile path in ROBOTS is the README's
+ROOT = Path(__file__).resolve().parents[1]
 SCEN = (("fig8_9", "Figs. 8-9"), ("fig10", "press"), ("grinding", "grinding"))
 
 
@@ -65,9 +61,10 @@ def _robots_dir() -> Path:
 def _one(label, rel, tool, extra, figs, plants, out: Path) -> dict:
     folder = out / "".join(c if c.isalnum() else "_" for c in label).strip("_").lower()
     cmd = [sys.executable, "-m", "paper_repro", "run", "--robot", str(_robots_dir() / rel), "--tool-frame", tool,
-           *extra, "--figure", *figs, "--backend", *plants, "--jobs", "1", "--out", str(folder), "--quiet", "--force"]
+           *extra, "--figure", *figs, "--backend", *plants, "--jobs", "1", "--out", str(folder.resolve()), "--quiet",
+           "--force"]
     t0 = time.perf_counter()
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - t0
     rec = {"label": label, "rc": r.returncode, "wall_s": wall, "plants": list(plants), "figures": list(figs),
            "command": "python -m paper_repro run --robot .../" + rel + f" --tool-frame {tool} "
@@ -133,7 +130,7 @@ def main(argv=None) -> int:
     (out / "robot_table.json").write_text(json.dumps(every, indent=2, default=dict) + "\n")
     print(text)
     if a.write_docs:
-        doc = Path(__file__).resolve().parents[1] / "docs" / "ROBOT.md"
+        doc = ROOT / "docs" / "ROBOT.md"
         s = doc.read_text()
         if BEGIN not in s or END not in s:
             sys.exit(f"error: {doc} has no robot-table markers")

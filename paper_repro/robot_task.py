@@ -33,6 +33,7 @@ inertias; every plant then loads that one URDF (``RobotSpec.plant_urdf``).  The 
 """
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import os
 from dataclasses import dataclass, field
@@ -95,6 +96,9 @@ class RobotSpec:
     roles_source: str = "joint-role rule"
     model_urdf: str = ""  # the derived description every plant loads ("" = urdf itself)
     derivation: dict = field(default_factory=dict, compare=False)  # core.robot_reduce.Derivation.as_dict()
+    #: ((group, task scale), ...): a robot profile's [placement.GROUP] (the scenarios' RobotParts.placement)
+    placements: tuple = ()
+    group: str | None = None  # the placement group this spec is placed for (None: the robot's one placement)
 
     @property
     def name(self) -> str:
@@ -104,6 +108,11 @@ class RobotSpec:
     def plant_urdf(self) -> str:
         """The URDF the model and every plant load (the derived one when joints are locked or inertias floored)."""
         return self.model_urdf or self.urdf
+
+    def placement_text(self) -> str:
+        """``task scale S (source)`` and each placement group's scale, for the CLI's opening line."""
+        return f"task scale {self.scale:.4g} ({self.scale_source})" + "".join(
+            f", {g}: {sc:.4g} (robot profile [placement.{g}])" for g, sc in self.placements)
 
     def label(self) -> str:
         locks = self.derivation.get("locked", [])
@@ -115,6 +124,15 @@ class RobotSpec:
         p = np.asarray(point, dtype=float)
         return np.asarray(self.shoulder) + self.scale * (p - np.asarray(self.project_shoulder))
 
+    def placed(self, group: str | None) -> RobotSpec:
+        """This robot placed for a scenario of placement group ``group`` (``RobotParts.placement``): the
+        profile's task scale for that group, else this spec itself (the robot's one placement)."""
+        scale = dict(self.placements).get(group)
+        if scale is None or group == self.group:
+            return self
+        return dataclasses.replace(self, scale=float(scale), scale_source=f"robot profile [placement.{group}]",
+                                   group=group)
+
     def model(self):
         sensor = SENSOR_FRAME if SENSOR_FRAME in frame_names(self.plant_urdf) else None
         return RobotModel(self.plant_urdf, tool_frame=self.tool_frame, sensor_frame=sensor)
@@ -124,7 +142,8 @@ class RobotSpec:
         import hashlib
 
         h = hashlib.sha256(Path(self.plant_urdf).read_bytes() + f"|{self.tool_frame}|{self.scale!r}".encode()
-                           + (f"|{self.roles!r}".encode() if self.dof != DOF else b""))
+                           + (f"|{self.roles!r}".encode() if self.dof != DOF else b"")
+                           + (f"|{self.placements!r}".encode() if self.placements else b""))
         return f"{self.name}-{h.hexdigest()[:10]}"
 
     def as_dict(self) -> dict:
@@ -133,16 +152,20 @@ class RobotSpec:
                 "project_reach_m": self.project_reach, "project_shoulder": list(self.project_shoulder),
                 "homes": {k: list(map(float, v)) for k, v in self.homes.items()},
                 "joint_roles": list(self.roles), "joint_roles_source": self.roles_source,
+                "placements": {g: {"task_scale": float(sc), "task_scale_source": f"robot profile [placement.{g}]"}
+                               for g, sc in self.placements},
                 "description": self.derivation or {"source_urdf": self.urdf, "model_urdf": self.urdf, "locked": [],
                                                    "regularise_inertia": None, "inertia_changes": []}}
 
 
 def load_robot(path, tool_frame, task_scale: float | None = None, *, lock=None, lock_outside_chain: bool = True,
                regularise_inertia: float | None = None, roles=None, roles_source: str = "robot profile",
-               tool_rpy=None) -> RobotSpec:
+               tool_rpy=None, placements=None) -> RobotSpec:
     """Validate ``--robot PATH --tool-frame NAME [--task-scale S] [--lock J=V ...] [--regularise-inertia EPS]``,
     derive the description every plant loads (:func:`core.robot_reduce.derive`) and measure the robot (no
-    simulation).  ``roles``: the paper joint of each joint (default: the joint-role rule).
+    simulation).  ``roles``: the paper joint of each joint (default: the joint-role rule).  ``placements``:
+    ``{group: task scale}`` of a robot profile's ``[placement.GROUP]`` (the scenarios of that placement group are
+    placed at that scale, the others at ``task_scale`` or the reach ratio; :meth:`RobotSpec.placed`).
 
     Raises :class:`InvalidParameter`: a missing file, a frame the URDF does not have (listing its
     frames, with a "did you mean" hint), a bad lock, scale, EPS or roles; the checks of
@@ -164,6 +187,13 @@ def load_robot(path, tool_frame, task_scale: float | None = None, *, lock=None, 
         s = float(task_scale)
         if not (np.isfinite(s) and s > 0):
             raise InvalidParameter("task_scale", task_scale, "a finite number > 0")
+    groups = ()
+    if placements:
+        for g, sc in dict(placements).items():
+            v = float(sc) if isinstance(sc, (int, float)) and not isinstance(sc, bool) else float("nan")
+            if not (np.isfinite(v) and v > 0):
+                raise InvalidParameter(f"placement.{g}.task_scale", sc, "a finite number > 0")
+            groups += ((str(g), v),)
     der = derive(p, tool_frame=tool_frame, lock=lock, lock_outside_chain=lock_outside_chain,
                  regularise_inertia=regularise_inertia, tool_rpy=tool_rpy)
     md = build_model(der.urdf)
@@ -180,7 +210,8 @@ def load_robot(path, tool_frame, task_scale: float | None = None, *, lock=None, 
     scale, src = (reach / preach, "reach ratio") if task_scale is None else (float(task_scale), "--task-scale")
     spec = RobotSpec(str(p), tool_frame, int(md.nv), reach, tuple(map(float, shoulder)), scale, src, preach,
                      tuple(map(float, pshoulder)), roles=roles, roles_source=roles_source,
-                     model_urdf=der.urdf if der.changed else "", derivation=der.as_dict())
+                     model_urdf=der.urdf if der.changed else "", derivation=der.as_dict(),
+                     placements=tuple(sorted(groups)))
     spec.model()  # the checks of RobotModel (inertias, M(q) positive definite) on what every plant loads
     return spec
 
@@ -279,7 +310,10 @@ def report_lines(run: dict) -> list[str]:
          f"{[round(x, 4) for x in rb['project_shoulder']]} m and s0' = {[round(x, 4) for x in rb['shoulder']]} m "
          f"are the first-joint origins of the project arm and of this robot, s = {rb['task_scale']:.4g} "
          f"({rb['task_scale_source']}; reaches {rb['project_reach_m']:.4f} m and {rb['reach_m']:.4f} m, the chain "
-         "length from the first joint to the tool frame). Tool orientations are kept. Home poses by Pinocchio "
+         "length from the first joint to the tool frame)"
+         + "".join(f"; the scenarios of placement group `{g}` at s = {v['task_scale']:.4g} ({v['task_scale_source']})"
+                   for g, v in sorted(rb.get("placements", {}).items()))
+         + ". Tool orientations are kept. Home poses by Pinocchio "
          "CLIK inside the joint limits (`paper_repro/robot_task.py`):", "",
          "| scenario | home q [rad] |", "|---|---|"]
     for k, q in sorted(rb.get("homes", {}).items()):

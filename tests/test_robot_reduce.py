@@ -7,13 +7,17 @@ relative in M and g (measured ~1e-16: the only difference is the rounding of the
 roll-pitch-yaw).  Every plant loading the derived URDF against that reduced model: 1e-9 relative, the
 tolerance of tests/test_robots.py and tests/test_conformance.py (the engines' own recursive algorithms;
 PyBullet's M differs by ~3e-11, MuJoCo's and DART's by ~1e-15) -- not bitwise: four different
-algorithms never agree bit for bit, so "bit-identical across the four plants" is checked as "the one
-description, loaded by all four, agreeing to the conformance tolerance".
+algorithms never agree bit for bit.  What is bitwise (``test_locking_is_bitwise_on_every_plant``): the
+derived file's bytes (a function of the inputs only; the one file every plant is given), and, on each plant,
+M and g of the locked robot against the same plant loading the reduced URDF written out by hand.
 
 Robots from example-robot-data (skipped when absent unless ``HFPC_REQUIRE_ROBOTS=1``, as in
 tests/test_robots.py); the inertia and role tests use the project arm only.
 """
 from __future__ import annotations
+
+import re
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -78,6 +82,51 @@ def test_locked_description_matches_pinocchio_reduced_model_on_every_plant(backe
 def _frame_pos(model, data, q, frame):
     pin.framesForwardKinematics(model, data, q)
     return np.array(data.oMf[model.getFrameId(frame)].translation)
+
+
+def _fixed_by_hand(path, joints, out) -> str:
+    """The reduced URDF written out directly, without this project's reduction code: the source file's text with
+    ``type="..."`` of each of ``joints`` replaced by ``type="fixed"`` (a lock at 0: the joint's origin is its
+    fixed transform), and ``package://`` mesh URIs made absolute so that it loads from ``out``."""
+    from core._urdf import package_dirs
+
+    text = Path(path).read_text()
+    for j in joints:
+        head = re.compile(r'(<joint\s+name="' + re.escape(j) + r'"\s+type=")(\w+)(")')
+        assert len(head.findall(text)) == 1, j
+        text = head.sub(r"\1fixed\3", text)
+    for pkg, d in package_dirs(path).items():
+        text = text.replace(f"package://{pkg}/", f"{d}/")
+    out.write_text(text)
+    return str(out)
+
+
+@pytest.mark.parametrize("robot, tool, lock", [("panda", "panda_hand_tcp", {}), ("z1", "gripperMover",
+                                                                               {"jointGripper": 0.0})])
+def test_locking_is_bitwise_on_every_plant(backend_name, robot, tool, lock, rng, tmp_path, monkeypatch):
+    """What is bitwise about locking (docs/ROBOT.md): (1) the derived description is one file whose bytes depend
+    only on the inputs (derived twice into two caches: the same bytes), the one every plant is given; (2) each
+    plant reports M(q) and g(q) bit for bit equal to the same plant loading the reduced URDF written out directly
+    (:func:`_fixed_by_hand`): locking adds no numerical difference of its own on any plant.  Across plants M and g
+    agree to the conformance tolerance only (test above: four engines' own algorithms)."""
+    path, _ = robot_args(robot)
+    d = derive(path, tool_frame=tool, lock=lock, lock_outside_chain=True)  # the Panda: fingers at 0 (the default)
+    monkeypatch.setenv("HFPC_ROBOT_CACHE", str(tmp_path / "again"))
+    d2 = derive(path, tool_frame=tool, lock=lock, lock_outside_chain=True)
+    assert d2.urdf != d.urdf and Path(d2.urdf).read_bytes() == Path(d.urdf).read_bytes()
+    assert d.locks and all(v == 0.0 for _, v, _ in d.locks)
+    direct = _fixed_by_hand(path, [j for j, _, _ in d.locks], tmp_path / "by_hand.urdf")
+    a = backends.make(backend_name, robot=d.urdf, tool_frame=tool)
+    b = backends.make(backend_name, robot=direct, tool_frame=tool)
+    try:
+        assert a.dof == b.dof == RobotModel(d.urdf, tool_frame=tool, sensor_frame=None).dof
+        for k in range(6):
+            q = np.zeros(a.dof) if k == 0 else a.model.random_configuration(rng)
+            np.testing.assert_array_equal(a.mass_matrix(q), b.mass_matrix(q))
+            np.testing.assert_array_equal(a.gravity(q), b.gravity(q))
+    finally:
+        a.close()
+        b.close()
 
 
 def test_outside_chain_default_locks_the_fingers_only_and_a_6_joint_arm_is_unchanged():

@@ -271,7 +271,7 @@ def _robot_home(spec, model):
 @SUITE.add(figures={"fig10": fp.fig10}, jobs=jobs, claims=CLAIMS, cost={"inverse": 6.0, "direct": 6.0, "press": 7.0},
            sweep={"fig10/force1d": SweepJob("force1d", None, cost=0.3),
                   "fig10/reference": SweepJob("reference", None, cost=10.0)}, reading=sweep_reading,
-           robot=RobotParts(home=_robot_home, parts=("press",), full_pose=True),
+           robot=RobotParts(home=_robot_home, parts=("press",), full_pose=True, placement="contact"),
            windows={"run": (0.0, T), "after_event": (T_EV, T)}, events={"event": T_EV},
            # tag: the plant, or convention_shape on the 1-DOF plant
            outputs=Outputs(traces=("fig10{case}_{tag}", "fig10all_{tag}", "fig10_sserr_{tag}",

@@ -178,7 +178,7 @@ def _robot_home(spec, model):
 
 @SUITE.add(figures={"fig8": fp.fig8, "fig9": fp.fig9}, jobs=jobs, claims=CLAIMS, cost=8.0,
            sweep={"fig8_9/reference": SweepJob("reference", "fig8_9", cost=3.0)}, reading=sweep_reading,
-           robot=RobotParts(home=_robot_home),
+           robot=RobotParts(home=_robot_home, placement="tracking"),
            windows={"convergence": (0.0, T_DIST), "disturbance": (T_DIST, T_DIST + D_DIST),
                     "peak_error": (T_DIST, T_DIST + D_DIST + 1.0), "run": (0.0, T)},
            events={"disturbance": T_DIST},

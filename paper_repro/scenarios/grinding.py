@@ -90,7 +90,7 @@ def _emax(df):
 @SUITE.add(figures={"fig15": fp.fig15, "fig16_17": fp.fig16_17, "grinding_joint_error": fp.grinding_joint_error,
                      "removal": removal_report.draw}, selected_by=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0,
            sweep={"grinding/reference": SweepJob("reference", "grinding", cost=30.0)}, reading=gs.sweep_reading,
-           robot=RobotParts(home=_robot_home, full_pose=True),
+           robot=RobotParts(home=_robot_home, full_pose=True, placement="contact"),
            windows={"quiet": QUIET, "disturbance_1": (D1, D1 + D1_LEN), "disturbance_2": (D2, D2 + D2_LEN),
                     "exclude_approach": DOMAIN_EXCLUDE[0], "exclude_disturbance_1": DOMAIN_EXCLUDE[1],
                     "exclude_disturbance_2": DOMAIN_EXCLUDE[2]},

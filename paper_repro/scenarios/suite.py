@@ -92,11 +92,14 @@ class RobotParts:
     """How a scenario runs on another arm (``--robot``): ``parts`` (None: every 6-DOF part) and ``home``,
     ``fn(robot_spec, model) -> q``, the start pose the scenario solves, checked before any simulation.
     ``full_pose``: the task is a full 6-D tool pose (the hybrid controller's task frame), so it does not
-    run on an arm with fewer than 6 joints (issue 24)."""
+    run on an arm with fewer than 6 joints (issue 24).  ``placement``: the scenario's placement group (e.g.
+    ``"tracking"``, ``"contact"``): a robot profile's ``[placement.GROUP]`` gives the task placement of every
+    scenario declaring that group (``paper_repro/robot_options.py``); None: the robot's one placement."""
 
     home: Callable
     parts: tuple[str, ...] | None = None
     full_pose: bool = False
+    placement: str | None = None
 
     def __post_init__(self) -> None:
         if not callable(self.home):
@@ -106,6 +109,8 @@ class RobotParts:
             if not parts or not all(isinstance(p, str) and p for p in parts):
                 raise InvalidParameter("parts", self.parts, "None or a non-empty tuple of part names")
             object.__setattr__(self, "parts", parts)
+        if self.placement is not None and (not isinstance(self.placement, str) or not self.placement.isidentifier()):
+            raise InvalidParameter("placement", self.placement, "None or a group name (an identifier)")
 
     def runs(self, part) -> bool:
         return self.parts is None or part is None or part in self.parts

@@ -99,7 +99,7 @@ def main(a) -> int:
             if a.robot is None or a.tool_frame is None:
                 raise CliError("--robot PATH and --tool-frame NAME go together (--task-scale needs both)")
             robot = robot_options.load_from_args(a)
-            print(f"robot: {robot.label()}; task scale {robot.scale:.4g} ({robot.scale_source})")
+            print(f"robot: {robot.label()}; {robot.placement_text()}")
         sigterm_as_interrupt()
         base = _baseline_copy(a) if getattr(a, "check", False) else None
         meta = run_sweep(a.out, design=a.design, axes=_list(a.axes), n=a.n, seed=a.seed, seeds=a.seeds,

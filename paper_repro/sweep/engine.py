@@ -34,6 +34,7 @@ from core.errors import SimulationDiverged
 from paper_repro import calibration, scenarios
 from paper_repro.manifest import stride_of
 from paper_repro.measure import evaluate
+from paper_repro.robot_plan import for_scenario
 from paper_repro.scenarios import fig8_9, fig10
 from paper_repro.scenarios.common import RunContext, force_controller
 from paper_repro.seeds import Draw
@@ -123,7 +124,7 @@ def run_task(job: str, items: tuple, cal: dict, robot=None, seed: int = 0) -> di
     try:
         part, ctx = job_ctx(mod, be, part, Reading(items), cal)
         if robot is not None:
-            ctx = ctx.replace(robot=robot)
+            ctx = ctx.replace(robot=for_scenario(robot, mod))  # the scenario's placement group (robot profile)
         if seed:
             ctx = ctx.replace(seeds=Draw(seed).context_seeds())
         res = scenarios.registry()[mod].run(be, part, ctx)
