@@ -99,3 +99,32 @@ def test_robot_parts_placement_is_a_group_name():
 
     with pytest.raises(InvalidParameter, match="placement"):
         RobotParts(home=lambda spec, model: None, placement="two words")
+
+
+def test_the_run_and_the_sweep_give_each_scenario_its_groups_placement(monkeypatch):
+    """The run's worker (``pipeline._worker``) and the sweep's task (``sweep.engine.run_task``) hand each scenario
+    the robot placed for its group (the scenario's run function replaced by one recording its context)."""
+    import dataclasses
+
+    from paper_repro import calibration, pipeline, scenarios
+    from paper_repro.scenarios.common import Result
+    from paper_repro.sweep import engine
+    from paper_repro.sweep.space import load_space
+
+    spec = load_from_args(_args(*KINOVA))
+    reg, seen = scenarios.registry(), []
+
+    def record(backend, part, ctx):
+        seen.append(ctx.robot.scale)
+        return Result()
+
+    for name in ("fig8_9", "fig10"):
+        monkeypatch.setitem(reg._specs, name, dataclasses.replace(reg[name], run=record))
+    for mod, part in (("fig8_9", "fig8_9"), ("fig10", "press")):
+        out = pipeline._worker((mod, "reference", part, "/nonexistent", None, spec))
+        assert out["error"] is None, out["error"]
+    space = load_space()
+    for job in ("fig8_9/reference", "fig10/reference"):
+        res = engine.run_task(job, space.projection(space.literal(), job).items, calibration.load(), spec)
+        assert res["error"] is None, res["error"]
+    assert seen == [0.6, 0.95, 0.6, 0.95]
