@@ -11,7 +11,9 @@ the project arm (``core/robots/ur5_grinder.urdf``) is a world point ``p`` plus a
 
 where ``s0`` and ``s0'`` are the origins of the first joint (the shoulder) of the project arm and of
 the robot, and ``s`` is the task scale: by default the ratio of the two arms' reaches
-(``reach' / reach``), or the user's ``--task-scale``.  The reach of an arm is the length of its
+(``reach' / reach``), or the user's ``--task-scale``, or, for the scenarios of one placement group
+(``RobotParts(placement=GROUP)``), a robot profile's ``[placement.GROUP] task_scale`` (:meth:`RobotSpec.placed`,
+applied per scenario by ``paper_repro.robot_plan.for_scenario``).  The reach of an arm is the length of its
 kinematic chain from the first joint to the tool frame (the sum of the joint-to-joint offsets and
 the tool frame's offset): an upper bound on the distance between shoulder and tool.  The task's
 shape (path length, Fig. 8 amplitude in joint space, forces) is not scaled.
