@@ -50,7 +50,7 @@ def test_committed_profile_makes_every_arm_scenario_one_run(robot):
     assert set(spec.homes) == set(ARM) and spec.dof == 6
 
 
-def test_kinova_profile_places_each_group_at_its_scale_and_no_one_scale_fits_both():
+def test_kinova_profile_places_each_group_at_its_scale_and_neither_scale_fits_both():
     rel, tool, prof = KINOVA
     spec = load_from_args(_args(*KINOVA))
     assert spec.placements == (("contact", 0.95), ("tracking", 0.6))
