@@ -22,7 +22,7 @@ from paper_repro.measure import TRACE_SUFFIX
 from paper_repro.registry import load_claims
 from paper_repro.verdict import judge
 
-__all__ = ["seeded_jobs", "apply", "seed_table", "SEED_COLUMNS", "ROW_COLUMNS", "row_key"]
+__all__ = ["seeded_jobs", "seed_groups", "apply", "seed_table", "SEED_COLUMNS", "ROW_COLUMNS", "row_key"]
 
 SEED_COLUMNS = ("claim_id", "backend", "variant", "trace", "seed_index", "network_seed", "sensor_seed", "measured",
                 "verdict")
@@ -42,6 +42,24 @@ def seeded_jobs(todo, seedset, registry) -> list[tuple]:
     for job in todo:
         if registry[job[0]].seeds:
             out += [(job, d) for d in seedset.draws()[1:]]
+    return out
+
+
+def seed_groups(todo, seedset, registry, chunks: int = 1) -> list[list[tuple]]:
+    """[[(job, Draw), ...], ...]: every job of ``todo`` with its seeds, the seeds of one stochastic job in at most
+    ``chunks`` groups of consecutive indices (the first holds index 0, the main run).  A group runs in one
+    process (``pipeline._worker_seeds``), so the sub-runs that draw from no seed stream are computed once per
+    group (:mod:`paper_repro.shared_runs`); ``chunks`` (the executor's workers) keeps the groups spread over
+    the workers.  A deterministic job, or a run without ``--seeds``, is a group of one (index 0)."""
+    later = {}
+    for job, d in seeded_jobs(todo, seedset, registry):
+        later.setdefault(id(job), []).append(d)
+    out = []
+    for job in todo:
+        draws = [sd.FIRST] + later.get(id(job), [])
+        k = max(1, min(int(chunks), len(draws)))
+        size = -(-len(draws) // k)
+        out += [[(job, d) for d in draws[i:i + size]] for i in range(0, len(draws), size)]
     return out
 
 

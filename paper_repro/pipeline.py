@@ -16,7 +16,7 @@ import backends
 from core import compile_time
 from core._io import staged
 from core.errors import InvalidParameter
-from paper_repro import calibration, ensemble, manifest, precompile, report, scenarios, seeds, trace_store
+from paper_repro import calibration, ensemble, manifest, precompile, report, scenarios, seeds, shared_runs, trace_store
 from paper_repro import figures as figmod
 from paper_repro.executor import Executor, make_executor
 from paper_repro.manifest import stride_of
@@ -110,6 +110,13 @@ def _worker(args):
     except Exception:  # noqa: BLE001 - reported, makes the run fail
         return {"job": (mod, be, part), "rows": [], "info": {}, "error": traceback.format_exc(),
                 "seconds": time.perf_counter() - t0, "compile_seconds": compile_time.seconds() - c0, "draw": draw}
+
+
+def _worker_seeds(group):
+    """Several seeds of one job (``run --seeds N``), one :func:`_worker` each, in this process: the sub-runs
+    that draw from no seed stream are computed once for them (:mod:`paper_repro.shared_runs`)."""
+    with shared_runs.scope():
+        return [_worker(args) for args in group]
 
 
 def _fmt(v) -> str:
@@ -240,13 +247,14 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         tmp = st.path
         (tmp / "traces").mkdir()
         (tmp / "figures").mkdir()
-        args = [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading)
-                for mod, be, part, *ctx in todo]
         helper = precompile.start(todo) if ex.jobs == 1 else None  # the 1-DOF kernels on the idle core
-        args += [(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading, d)
-                 for (mod, be, part, *ctx), d in ensemble.seeded_jobs(todo, seedset, scenarios.registry())]
+        # each job with its seeds (run --seeds N), in groups that share their seed-independent sub-runs
+        groups = [[(mod, be, part, str(tmp / "traces"), cal, robot, (ctx or [None])[0], reading, d)
+                   for (mod, be, part, *ctx), d in g]
+                  for g in ensemble.seed_groups(todo, seedset, scenarios.registry(), ex.jobs)]
         try:
-            results = ex.map(_worker, args, progress="paper_repro" if progress else None)
+            results = [r for rs in ex.map(_worker_seeds, groups, progress="paper_repro" if progress else None)
+                       for r in rs]
         finally:
             precompile.finish(helper)
             if own:

@@ -37,7 +37,7 @@ import numpy as np
 from core.errors import InvalidParameter
 
 __all__ = ["BASE", "STREAMS", "FIRST_SEEDS", "SeedSet", "Draw", "FIRST", "seed", "consumed",
-           "reset_consumed", "ensemble_verdict", "summary", "REPRODUCED_AT", "DEVIATES_AT"]
+           "reset_consumed", "restore_consumed", "ensemble_verdict", "summary", "REPRODUCED_AT", "DEVIATES_AT"]
 
 BASE = 20260419  # the committed base seed of the declared seed set (any fixed integer; never tuned)
 STREAMS = ("network", "sensor")
@@ -119,6 +119,13 @@ def reset_consumed() -> None:
 
 def consumed() -> tuple[str, ...]:
     return tuple(sorted(_CONSUMED))
+
+
+def restore_consumed(streams) -> None:
+    """Mark ``streams`` (a :func:`consumed` tuple taken earlier) as consumed again (paper_repro.shared_runs)."""
+    for s in streams:
+        _stream(s)  # an unknown name is InvalidParameter
+        _CONSUMED.add(s)
 
 
 def ensemble_verdict(verdicts) -> str:

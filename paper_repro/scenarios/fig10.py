@@ -41,7 +41,7 @@ from core.params import DOBParams, NFTSMCParams
 from core.plant_models import FrictionParams, SensorParams
 from core.runner import run_closed_loop
 from paper_repro import figures_paper as fp
-from paper_repro import seeds
+from paper_repro import seeds, shared_runs
 from paper_repro.robot_options import per_joint
 from paper_repro.scenarios import _fig10_theory
 from paper_repro.scenarios.common import (
@@ -215,7 +215,8 @@ def _press_run(backend, case, kind, ctx: RunContext, native=False):
         else:
             pl.contact = backends.Contact(InclinedPlane(centre + (XE2 - XE) * w * n, 0.0, "y"), KE, 0.0)
 
-    df = run_closed_loop(plant, ctrl, T, q0, on_step=on_step)
+    # cases a and d change nothing of the plant: no per-step hook (the same run, without a callback per step)
+    df = run_closed_loop(plant, ctrl, T, q0, on_step=on_step if case in ("b", "c") else None)
     ftrue = df[["fx_true", "fy_true", "fz_true"]].to_numpy() @ n
     plant.close()
     return df["t"].to_numpy(), ftrue, df
@@ -292,8 +293,8 @@ def run(backend, part, ctx: RunContext) -> Result:
                     continue
                 d = {}
                 for kind in ("aic", "avic"):
-                    t, f, df = _run_1d(case, kind, conv, shape, ctx)
-                    d[kind] = (t, f, df)
+                    d[kind] = _sub_run(ctx, kind, ("force1d", case, conv, shape),
+                                       lambda: _run_1d(case, kind, conv, shape, ctx))  # noqa: B023 - called at once
                 runs[(case, shape)] = d
         for shape in shapes:
             variant = rd.variant or VARIANTS_1D[(conv, shape)]
@@ -301,12 +302,20 @@ def run(backend, part, ctx: RunContext) -> Result:
         return r
     d = {}
     for case in CASES:
-        d[case] = {kind: _press_run(backend, case, kind, ctx) for kind in ("aic", "avic")}
+        d[case] = {kind: _sub_run(ctx, kind, (backend, case),
+                                  lambda: _press_run(backend, case, kind, ctx))  # noqa: B023 - called at once
+                   for kind in ("aic", "avic")}
     _emit(r, backend, "primary", backend, d, "fig10_6dof")
     if backend != "reference":  # the engines' own soft contact: where the plants really differ
         _native_case_a(r, backend, ctx)
     r.info["choices"] = {"fig10": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
     return r
+
+
+def _sub_run(ctx, kind, key, fn):
+    """One (case, controller) run.  AIC reads no seed stream (AVIC draws its network's initial weights), so
+    the seeds of one seed ensemble share it: computed once (paper_repro.shared_runs; bitwise the same)."""
+    return shared_runs.once(ctx, ("fig10", kind, *key), fn) if kind == "aic" else fn()
 
 
 def _native_case_a(r, backend, ctx):

@@ -31,10 +31,11 @@ from pathlib import Path
 from backends.reference.force1d import ForcePlant1D, run_force_1d
 from core._io import write_json
 from core.errors import SimulationDiverged
-from paper_repro import calibration, scenarios
+from paper_repro import calibration, scenarios, shared_runs
+from paper_repro import seeds as seeds_mod
 from paper_repro.manifest import stride_of
 from paper_repro.measure import evaluate
-from paper_repro.scenarios import fig8_9, fig10
+from paper_repro.scenarios import fig8_9, fig10, grinding_setup
 from paper_repro.scenarios.common import RunContext, force_controller
 from paper_repro.seeds import Draw
 from paper_repro.sweep.cache import read_entry
@@ -43,7 +44,7 @@ from paper_repro.sweep.space import Reading, Space, digest
 from paper_repro.trace_store import as_stored
 
 __all__ = ["job_parts", "jobs_for", "code_version", "run_task", "job_ctx", "Task", "plan_tasks", "seed_tasks",
-           "compute", "warm"]
+           "compute", "warm", "run_seeds"]
 
 CAL_JOB = "fig10/force1d"  # where the calibration claims are measured (verdicts.CAL_PLANT)
 
@@ -118,22 +119,44 @@ def run_task(job: str, items: tuple, cal: dict, robot=None, seed: int = 0) -> di
     """Compute one job under one (projected) reading; returns metric rows (no traces).
     ``robot``: a ``--robot`` sweep's RobotSpec (paper_repro/robot_task.py), put in the scenario's context;
     ``seed``: the index into the declared seed set (paper_repro.seeds) the run draws from."""
+    return run_seeds(job, items, cal, robot, (seed,))[seed]
+
+
+def run_seeds(job: str, items: tuple, cal: dict, robot=None, seeds: tuple = (0,)) -> dict:
+    """{seed index: :func:`run_task`'s result} of one job under one (projected) reading, for every index of
+    ``seeds``, in one process: the sub-runs that draw from no seed stream (Fig. 10's AIC runs) are computed
+    once for all of them (:mod:`paper_repro.shared_runs`); each seed's rows are bitwise those of its own
+    :func:`run_task` (``paper_repro/tests/test_shared_runs.py``).  Each result records the seed streams its
+    run consumed (``seed_streams``) and its own seconds (the first computed seed carries the shared sub-runs)."""
+    mod, be, part0 = job_parts()[job]
+    out = {}
+    with shared_runs.scope():
+        for seed in seeds:
+            out[int(seed)] = _run_one(job, mod, be, part0, items, cal, robot, int(seed))
+    return out
+
+
+def _run_one(job, mod, be, part, items, cal, robot, seed) -> dict:
     t0 = time.perf_counter()
-    mod, be, part = job_parts()[job]
     try:
         part, ctx = job_ctx(mod, be, part, Reading(items), cal)
         if robot is not None:
             ctx = ctx.replace(robot=robot)
         if seed:
             ctx = ctx.replace(seeds=Draw(seed).context_seeds())
+        seeds_mod.reset_consumed()
         res = scenarios.registry()[mod].run(be, part, ctx)
-        rows = []
+        used = list(seeds_mod.consumed())
+        rows, stored = [], {}
         for m in res.measurements:
             if m.claim_id and m.variant == "primary":
-                v = evaluate(as_stored(res.traces[m.trace], stride_of(m.trace, mod)), m)  # as the run stores it
+                if m.trace not in stored:  # each trace as the run stores it, once (not once per measurement)
+                    stored[m.trace] = as_stored(res.traces[m.trace], stride_of(m.trace, mod))
+                v = evaluate(stored[m.trace], m)
                 rows.append({"claim_id": m.claim_id, "backend": m.backend, "variant": m.variant,
                              "measured": None if (v is None or math.isnan(v)) else float(v)})
-        return {"rows": rows, "error": None, "seconds": time.perf_counter() - t0, "pid": os.getpid()}
+        return {"rows": rows, "error": None, "seconds": time.perf_counter() - t0, "pid": os.getpid(),
+                "seed_streams": used}
     except SimulationDiverged as exc:  # a reading that diverges is a result: every claim of the job deviates
         return {"rows": [], "error": None, "diverged": str(exc), "seconds": time.perf_counter() - t0,
                 "pid": os.getpid()}
@@ -177,32 +200,40 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
             results[key] = hit
         else:
             todo.append(t)
-    todo.sort(key=lambda t: -_cost(t.job))
-    stats = {"tasks": len(uniq), "cached": len(results), "computed": len(todo), "errors": [], "pids": set()}
-    futs = {}
+    groups: dict = {}  # the seeds of one (job, reading) run in one task: their seed-independent sub-runs once
     for t in todo:
-        futs[executor.submit(run_task, t.job, t.reading.items, cal, robot, t.seed)] = t
+        groups.setdefault((t.job, t.reading.rid), []).append(t)
+    order = sorted(groups.values(), key=lambda g: -_cost(g[0].job) * len(g))
+    stats = {"tasks": len(uniq), "cached": len(results), "computed": len(todo), "errors": [], "pids": set(),
+             "submitted": len(order)}
+    futs = {}
+    for g in order:
+        g.sort(key=lambda t: t.seed)
+        futs[executor.submit(run_seeds, g[0].job, g[0].reading.items, cal, robot, tuple(t.seed for t in g))] = g
     bar = None
     if progress and todo:
         from tqdm import tqdm
 
         bar = tqdm(total=len(todo), desc="sweep", unit="run")
     for fut in executor.as_completed(list(futs)):
-        t = futs[fut]
+        g = futs[fut]
         try:
-            res = fut.result()
+            by_seed = fut.result()
         except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker) is this run's error, not a crash
-            res = {"rows": [], "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0, "pid": None}
-        res.update(job=t.job, reading=dict(t.reading.items), seed=t.seed)
-        stats["pids"].add(res.get("pid"))
-        if res["error"]:
-            stats["errors"].append((t.job, t.reading.rid, res["error"]))
-        else:
-            write_json(_cache_path(cache, t), res, indent=None)  # errors are not cached: a rerun retries them
-        results[t.key] = res
-        if bar:
-            bar.update(1)
-            bar.set_postfix_str(t.job)
+            by_seed = {t.seed: {"rows": [], "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0, "pid": None}
+                       for t in g}
+        for t in g:
+            res = by_seed[t.seed]
+            res.update(job=t.job, reading=dict(t.reading.items), seed=t.seed)
+            stats["pids"].add(res.get("pid"))
+            if res["error"]:
+                stats["errors"].append((t.job, t.reading.rid, res["error"]))
+            else:
+                write_json(_cache_path(cache, t), res, indent=None)  # errors are not cached: a rerun retries them
+            results[t.key] = res
+            if bar:
+                bar.update(1)
+                bar.set_postfix_str(t.job)
     if bar:
         bar.close()
     stats["pids"] = sorted(p for p in stats["pids"] if p is not None)
@@ -225,3 +256,8 @@ def warm(jobs) -> None:
                 fig8_9.run("reference", "fig8_9", RunContext(cal=cal))
         finally:
             fig10.T, fig8_9.T = saved
+    if "grinding/reference" in jobs:  # its laws' fused kernels (basic, PID joint loop, noisy sensor, curved face)
+        ctx = RunContext(cal=cal)
+        for kind, joint, path in (("basic", "nftsmc", None), ("aic", "nftsmc", None), ("avic", "nftsmc", None),
+                                  ("avic", "pid", None), ("avic", "nftsmc", "curved")):
+            grinding_setup.run_one("reference", kind, ctx, path=path, joint=joint, T=0.01)

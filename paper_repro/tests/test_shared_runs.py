@@ -1,0 +1,58 @@
+"""Seed ensembles share their seed-independent sub-runs (paper_repro.shared_runs) and stay bitwise per seed.
+
+``sweep --seeds N`` runs the N seeds of one job under one reading in one task (``engine.run_seeds``): Fig. 10's
+AIC runs read no seed stream, so they are computed once.  Each seed's rows must be bitwise what a separate
+run of that seed gives (``engine.run_task``, no sharing), and a sub-run that does read a stream, or a reuse
+under another context, must fail loudly instead of being shared.
+"""
+from __future__ import annotations
+
+import pytest
+
+from paper_repro import calibration, seeds, shared_runs
+from paper_repro.scenarios.context import RunContext
+from paper_repro.sweep import engine
+from paper_repro.sweep.space import load_space
+
+
+def _rows(res):
+    return [(r["claim_id"], r["backend"], r["variant"], r["measured"]) for r in res["rows"]]
+
+
+@pytest.mark.parametrize("job", ["fig10/force1d", "fig10/reference"])
+def test_grouped_seeds_are_bitwise_the_separate_runs(job):
+    space, cal = load_space(), calibration.load()
+    items = space.projection(space.literal(), job).items
+    before = shared_runs.stats()
+    grouped = engine.run_seeds(job, items, cal, None, (0, 1, 2))
+    after = shared_runs.stats()
+    assert after["computed"] - before["computed"] == 4  # the four AIC cases, once
+    assert after["reused"] - before["reused"] == 8  # ... reused by seeds 1 and 2
+    for s in (0, 1, 2):
+        alone = engine.run_task(job, items, cal, seed=s)  # no scope: every sub-run computed
+        assert alone["error"] is None and grouped[s]["error"] is None
+        assert _rows(grouped[s]) == _rows(alone), s  # == on floats: bit for bit (no NaN: None when missing)
+        assert grouped[s]["seed_streams"] == ["network"]
+    assert _rows(grouped[1]) != _rows(grouped[0])  # the seed does move the AVIC rows
+
+
+def test_a_sub_run_that_draws_is_refused():
+    ctx = RunContext()
+    with shared_runs.scope():
+        with pytest.raises(RuntimeError, match="network"):
+            shared_runs.once(ctx, ("x",), lambda: seeds.seed(ctx, "network"))
+    seeds.reset_consumed()
+    with shared_runs.scope():
+        seeds.seed(ctx, "sensor")
+        assert shared_runs.once(ctx, ("y",), lambda: 3) == 3
+        assert seeds.consumed() == ("sensor",)  # what the run consumed before stays recorded
+
+
+def test_a_reuse_under_another_context_is_refused():
+    a, b = RunContext(), RunContext(cal={"k": 1.0})
+    with shared_runs.scope():
+        assert shared_runs.once(a, ("z",), lambda: [1]) == [1]
+        assert shared_runs.once(a.replace(seeds=seeds.Draw(3).context_seeds()), ("z",), lambda: [2]) == [1]
+        with pytest.raises(RuntimeError, match="another context"):
+            shared_runs.once(b, ("z",), lambda: [2])
+    assert shared_runs.once(a, ("z",), lambda: [5]) == [5]  # outside a scope: always computed
