@@ -25,7 +25,7 @@ import backends
 from core.model import RobotModel
 from core.plant_models import FrictionParams, StribeckFriction, friction_torque, stribeck_torque
 from core.runner import Disturbance, run_closed_loop
-from paper_repro import windows
+from paper_repro import shared_runs, windows
 from paper_repro.scenarios import fig8_9 as f89
 from paper_repro.scenarios import grinding as gr
 from paper_repro.scenarios import grinding_setup as gs
@@ -95,7 +95,9 @@ def run(backend, part, ctx: RunContext) -> Result:
     cols: dict = {}
     for ctrl, _ in F89_CTRLS:
         for fr in FRICTIONS:
-            df = run_fig8_9(backend, ctrl, fr, ctx)
+            # no seed stream (no network, ideal sensor): the seeds of one ensemble share it (paper_repro.shared_runs)
+            df = shared_runs.once(as_context(ctx), ("friction", "fig8_9", backend, ctrl, fr),
+                                  lambda: run_fig8_9(backend, ctrl, fr, ctx))  # noqa: B023 - called at once
             t = df["t"].to_numpy()
             cols["t"] = t
             cols[f"emax_{ctrl}_{fr}"] = fig8_9_emax(df)
