@@ -115,8 +115,9 @@ class PathCoordinate:
     def __call__(self, p) -> float:
         q = np.asarray(p, dtype=np.float64)
         r = q - self._a
-        u = np.clip(np.einsum("ij,ij->i", r, self._u), 0.0, self._l)
-        d2 = np.einsum("ij,ij->i", r, r) - 2 * u * np.einsum("ij,ij->i", r, self._u) + u * u
+        ru = np.einsum("ij,ij->i", r, self._u)  # once (it was computed twice): called every step of a run
+        u = np.minimum(np.maximum(ru, 0.0), self._l)  # = np.clip(ru, 0, l), without its Python wrapper
+        d2 = np.einsum("ij,ij->i", r, r) - 2 * u * ru + u * u
         k = int(np.argmin(d2))
         return float(self._s0[k] + u[k])
 

@@ -201,14 +201,16 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
         else:
             todo.append(t)
     groups: dict = {}  # the seeds of one (job, reading) run in one task: their seed-independent sub-runs once
-    for t in todo:
+    for t in sorted(todo, key=lambda t: t.seed):
         groups.setdefault((t.job, t.reading.rid), []).append(t)
+    workers = max(1, int(getattr(executor, "workers", 1) or 1))
+    if len(groups) < 4 * workers:  # a small sweep: each group in up to `workers` tasks, so that all workers run
+        groups = {(k, i): g[i::workers] for k, g in groups.items() for i in range(min(workers, len(g)))}
     order = sorted(groups.values(), key=lambda g: -_cost(g[0].job) * len(g))
     stats = {"tasks": len(uniq), "cached": len(results), "computed": len(todo), "errors": [], "pids": set(),
              "submitted": len(order)}
     futs = {}
     for g in order:
-        g.sort(key=lambda t: t.seed)
         futs[executor.submit(run_seeds, g[0].job, g[0].reading.items, cal, robot, tuple(t.seed for t in g))] = g
     bar = None
     if progress and todo:

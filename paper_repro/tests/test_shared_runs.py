@@ -56,3 +56,19 @@ def test_a_reuse_under_another_context_is_refused():
         with pytest.raises(RuntimeError, match="another context"):
             shared_runs.once(b, ("z",), lambda: [2])
     assert shared_runs.once(a, ("z",), lambda: [5]) == [5]  # outside a scope: always computed
+
+
+def test_compute_runs_the_seeds_of_a_reading_as_one_task_and_caches_each(tmp_path):
+    from paper_repro.sweep.executor import SerialExecutor
+
+    space, cal = load_space(), calibration.load()
+    per, _ = engine.plan_tasks(space, [space.literal()], ["fig10/force1d"])
+    (t0,) = per[space.literal().rid].values()
+    tasks = [t0] + engine.seed_tasks(per, 3)[space.literal().rid]["fig10/force1d"]
+    res, stats = engine.compute(tasks, tmp_path, SerialExecutor(), cal, progress=False)
+    assert stats["computed"] == 3 and not stats["errors"]
+    assert all(engine.cached(tmp_path, t) is not None for t in tasks)  # one cache entry per seed
+    for t in tasks:
+        assert _rows(res[t.key]) == _rows(engine.run_task(t.job, t.reading.items, cal, seed=t.seed))
+    again, st2 = engine.compute(tasks, tmp_path, SerialExecutor(), cal, progress=False)
+    assert st2["cached"] == 3 and st2["computed"] == 0
