@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import dataclasses
 
 from paper_repro import seeds as sd
 from paper_repro.scenarios.context import Seeds
@@ -51,6 +52,20 @@ def _copy(v):
     return copy.deepcopy(v)  # numpy arrays and DataFrames: a reuse never shares mutable state with the first
 
 
+def _same(a, b) -> bool:
+    """The two contexts (seeds cleared) hold the same inputs: field by field, the same object or equal."""
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if x is y:
+            continue
+        try:
+            if not bool(x == y):
+                return False
+        except (TypeError, ValueError):  # e.g. arrays inside: not comparable as one truth value
+            return False
+    return True
+
+
 def once(ctx, key, fn):
     """``fn()``, computed once per :func:`scope` for ``key``; ``fn`` must not draw from a seed stream."""
     if _MEMO is None:
@@ -58,7 +73,7 @@ def once(ctx, key, fn):
     base = ctx.replace(seeds=Seeds())
     hit = _MEMO.get(key)
     if hit is not None:
-        if hit[0] != base:
+        if not _same(hit[0], base):
             raise RuntimeError(f"shared sub-run {key!r}: asked for under another context than the first seed's "
                                "(a scope holds the seeds of ONE job under one reading)")
         _STATS["reused"] += 1
