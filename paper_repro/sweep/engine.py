@@ -16,6 +16,10 @@ module and data file, the URDFs, space.toml, claims.csv, the calibration data, t
 engine and numerics versions); entries are checked against a schema when read, and a bad one
 is named, deleted and recomputed.
 
+Seeds (``sweep --seeds N``): the seeds of one (job, projection) are one executor task
+(:func:`run_seeds`), so the sub-runs that draw from no seed stream (Fig. 10's AIC runs) are computed
+once for all of them (:mod:`paper_repro.shared_runs`); each seed keeps its own cache file and key.
+
 Rows hold metric values only (computed on the in-memory traces; the full run's CSV traces
 are rounded to 10 significant digits, so the last digits can differ from ``results/``).
 """
