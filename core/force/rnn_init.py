@@ -7,6 +7,7 @@ to the *stationary* hidden outputs.  No torch here (the definition is
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,8 +99,48 @@ class RNNState:
 
     @classmethod
     def initial(cls, p: RNNParams) -> RNNState:
-        th = init_theta(p)
-        return cls(th, np.zeros(p.n_theta), initial_state_z(p, th), 0.0)
+        th, z = _initial(p)
+        return cls(th.copy(), np.zeros(p.n_theta), z.copy(), 0.0)
 
     def copy(self) -> RNNState:
         return RNNState(self.theta.copy(), self.vel.copy(), self.z.copy(), self.df_prev)
+
+
+def _initial_uncached(p: RNNParams) -> tuple[np.ndarray, np.ndarray]:
+    th = init_theta(p)
+    return th, initial_state_z(p, th)
+
+
+_INITIAL: dict = {}  # content key of p -> (theta, z); bounded (first-in first-out)
+
+
+def _frozen(v):
+    """``v`` as an exact hashable key (floats by their bits: -0.0 and 0.0 differ; arrays by dtype, shape, bytes)."""
+    if isinstance(v, np.ndarray):
+        return ("a", v.dtype.str, v.shape, v.tobytes())
+    if isinstance(v, (float, np.floating)):
+        return ("f", float(v).hex())
+    if isinstance(v, (tuple, list)):
+        return ("t", tuple(_frozen(x) for x in v))
+    hash(v)  # TypeError: not cacheable
+    return v
+
+
+def _key(p: RNNParams):
+    return (type(p),) + tuple((f.name, _frozen(getattr(p, f.name))) for f in dataclasses.fields(p))
+
+
+def _initial(p: RNNParams) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, z) of :meth:`RNNState.initial`: a deterministic function of the content of ``p``, computed once
+    per content in a process (every AVIC controller built or reset with the same parameters and seed asks
+    for it; a seed ensemble builds eight per seed); the caller copies the arrays."""
+    try:
+        key = _key(p)
+    except TypeError:  # a field that is not hashable: no cache
+        return _initial_uncached(p)
+    hit = _INITIAL.get(key)
+    if hit is None:
+        if len(_INITIAL) >= 64:
+            _INITIAL.pop(next(iter(_INITIAL)))
+        hit = _INITIAL[key] = _initial_uncached(p)
+    return hit
