@@ -20,6 +20,7 @@ from paper_repro import (
     scenarios,
 )
 from paper_repro._cli_checks import positive_int, positive_jobs
+from paper_repro.diff import SEED_KEY, failures, seed_count
 from paper_repro.diff import main as _diff
 from paper_repro.profiles import add_parser as _add_profiles  # issue 9: the engine-profile table
 from paper_repro.profiles import expand, parse_profiles  # --profile (issue 9): ENGINE@PROFILE plants
@@ -178,16 +179,30 @@ def _run_reading(a) -> int:
     return 2 if s["errors"] else 0
 
 
+def held_to_expect(rows, baseline) -> list[dict]:
+    """The ``rows`` that the ``expect`` column judges: ``expect`` records the baseline's verdicts, over its
+    seeds when it ran ``run --seeds N``; a row this run judged on another seed count is held to the
+    baseline's first-seed verdict instead (the diff compares those, :mod:`paper_repro.diff`), not to a
+    verdict over seeds this run did not run."""
+    first = {(r["claim_id"], r["backend"], r.get("variant", "")): r for r in (baseline or [])}
+
+    def comparable(r):
+        b = first.get((r["claim_id"], r["backend"], r.get("variant", "")))
+        return b is None or seed_count(b) == seed_count(r) or not b.get("first_seed_verdict")
+
+    return [r for r in rows if comparable(r)]
+
+
 def _check(a, out, s, requested, todo, baseline, stale) -> int:
     rows = chk.read_claims_csv(out / "claims.csv")
     fails = []
-    for r in s["unexpected"]:
+    for r in held_to_expect(s["unexpected"], baseline):
         fails.append(f"{r['claim_id']} on {r['backend']}: expected {r['expected']}, got {r['verdict']} "
                      f"(measured {r['measured']}, paper {r['paper_value']})")
     fails += [f"requested plant {b} produced no row" for b in chk.missing_plants(requested, rows)]
     fails += [f"{c}: registered simulable claim of a scenario that ran, but no row"
               for c in chk.missing_claim_rows(rows, todo)]
-    fails += [_check_line(c) for c in s["changes"]]  # paper_repro diff against the baseline
+    fails += [_check_line(c) for c in failures(s["changes"])]  # paper_repro diff against the baseline
     fails += [f"calibration.json is stale ({conv})" for conv in stale]
     for f in fails:
         print(f"CHECK FAILED: {f}", file=sys.stderr)
@@ -195,8 +210,10 @@ def _check(a, out, s, requested, todo, baseline, stale) -> int:
         print(f"{len(fails)} check failure(s) against {a.baseline or chk.REPO_RESULTS / 'claims.csv'}",
               file=sys.stderr)
         return 1
-    print("check passed: same rows, verdicts and values (within the regression tolerance) as "
-          f"{a.baseline or chk.REPO_RESULTS / 'claims.csv'}")
+    seeds = [c for c in s["changes"] if c.what == "provenance" and c.key == SEED_KEY]
+    print("check passed: same rows, " + ("first-seed verdicts" if seeds else "verdicts") + " and values (within "
+          f"the regression tolerance) as {a.baseline or chk.REPO_RESULTS / 'claims.csv'}"
+          + "".join(f" (baseline ran {c.a} seed(s), this run {c.b}: {c.detail})" for c in seeds))
     return 0
 
 

@@ -9,9 +9,17 @@ sweep's ``claims_by_reading.csv``, (claim, plant) in ``robust.csv``).  Reported,
    kind (:data:`REGRESSION_TOL`: a change passes when ``|b - a| <= abs + rel * |a|``; claims on a wall-clock
    signal, :data:`WALL_CLOCK_SIGNALS`, are compared by verdict only); 4. rows in one only.
 
+**Seed counts** (issue 19: ``run --seeds N``).  A claims row's ``verdict`` is the verdict over its
+``n_seeds`` seeds and ``measured`` is the first seed's value.  Where the two rows ran different seed counts
+(a 1-seed ``run --check`` against a committed ``run --seeds 20`` baseline), the diff compares like with
+like: each side's ``first_seed_verdict`` (the 1-seed side's verdict is its first seed's), and the values as
+always.  The seed-count mismatch is reported as a provenance line (``provenance n_seeds``) and in the
+summary line ("compared first-seed verdicts"), and is not a failure by itself (:func:`failures`).  Rows
+with the same seed count compare their verdicts.
+
 Output: a table on stdout and, with ``--csv FILE``, the same rows as CSV.  Exit status 1 when anything
-differs, 0 otherwise.  ``run --check`` is this diff against the baseline; ``sweep --check`` compares the
-sweep's ``claims_by_reading.csv`` and ``robust.csv`` the same way.
+differs (the seed-count note alone does not count), 0 otherwise.  ``run --check`` is this diff against
+the baseline; ``sweep --check`` compares the sweep's ``claims_by_reading.csv`` and ``robust.csv`` the same way.
 """
 from __future__ import annotations
 
@@ -26,8 +34,8 @@ from pathlib import Path
 from paper_repro.registry import load_claims
 from paper_repro.trace_store import metadata
 
-__all__ = ["REGRESSION_TOL", "Change", "diff_rows", "diff_folders", "diff_sweeps", "provenance_of", "table",
-           "to_csv", "main"]
+__all__ = ["REGRESSION_TOL", "SEED_KEY", "Change", "diff_rows", "diff_folders", "diff_sweeps", "failures",
+           "provenance_of", "seed_count", "table", "to_csv", "main"]
 
 #: regression tolerance (relative, absolute) per quantity kind of claims.csv: a value change within it is
 #: round-off, not a change.  Signals are stored in float32 (6e-8 relative), and every claim is computed from the
@@ -42,6 +50,7 @@ REGRESSION_TOL = {"quantitative": (1e-6, 1e-9), "qualitative": (1e-6, 1e-9), "or
 WALL_CLOCK_SIGNALS = ("step_ms",)
 
 CHANGE_COLUMNS = ("what", "key", "a", "b", "detail")
+SEED_KEY = "n_seeds"  # the key of the provenance line on different seed counts (informational, not a failure)
 
 
 @dataclass(frozen=True)
@@ -86,13 +95,40 @@ def _value_changed(a, b, kind) -> str:
     return f"{x!r} -> {y!r} (rel {abs(y - x) / abs(x):.2e})" if x else f"{x!r} -> {y!r}"
 
 
+def seed_count(row: dict) -> int:
+    """The seeds a claims row's verdict was taken over (``n_seeds``; 1 when empty or absent: one run)."""
+    try:
+        return max(1, int(float(row.get("n_seeds") or 1)))
+    except (TypeError, ValueError):
+        return 1
+
+
+def _first_seed(row: dict, verdict: str) -> str:
+    return row.get("first_seed_verdict") or row.get(verdict, "")
+
+
+def failures(changes: list[Change]) -> list[Change]:
+    """The changes that fail a check: all but the seed-count provenance note."""
+    return [c for c in changes if not (c.what == "provenance" and c.key == SEED_KEY)]
+
+
 def diff_rows(a: list[dict], b: list[dict], keys=("claim_id", "backend", "variant"), value="measured",
               verdict="verdict", kind_of=None) -> list[Change]:
-    """Changes between two lists of rows (see the module docstring)."""
+    """Changes between two lists of rows (see the module docstring; rows of different seed counts compare
+    their first seeds' verdicts, and one ``provenance n_seeds`` change says so)."""
     kind_of = _kind_of() if kind_of is None else kind_of
     ka = {tuple(r.get(k, "") for k in keys): r for r in a}
     kb = {tuple(r.get(k, "") for k in keys): r for r in b}
     out = []
+    mixed = [k for k in set(ka) & set(kb) if seed_count(ka[k]) != seed_count(kb[k])
+             and max((ka[k], kb[k]), key=seed_count).get("first_seed_verdict")]  # the ensemble side records it
+    if mixed:
+        na = sorted({seed_count(ka[k]) for k in mixed})
+        nb = sorted({seed_count(kb[k]) for k in mixed})
+        out.append(Change("provenance", SEED_KEY, ";".join(map(str, na)), ";".join(map(str, nb)),
+                          f"different seed counts on {len(mixed)} row(s): compared first-seed verdicts there "
+                          "(first_seed_verdict), values as always; not a failure by itself"))
+    mixed = set(mixed)
     for k in sorted(set(ka) | set(kb)):
         name = "/".join(x or "primary" for x in k)
         if k not in kb:
@@ -101,9 +137,13 @@ def diff_rows(a: list[dict], b: list[dict], keys=("claim_id", "backend", "varian
             out.append(Change("only-in-b", name, "", kb[k].get(verdict, ""), f"measured {kb[k].get(value, '')}"))
         else:
             ra, rb = ka[k], kb[k]
-            if ra.get(verdict, "") != rb.get(verdict, ""):
-                out.append(Change("verdict", name, ra.get(verdict, ""), rb.get(verdict, ""),
-                                  f"measured {ra.get(value, '') or '-'} -> {rb.get(value, '') or '-'}"))
+            va, vb = ((_first_seed(ra, verdict), _first_seed(rb, verdict)) if k in mixed
+                      else (ra.get(verdict, ""), rb.get(verdict, "")))
+            if va != vb:
+                first = (f" (first-seed verdicts: {seed_count(ra)} vs {seed_count(rb)} seed(s))" if k in mixed
+                         else "")
+                out.append(Change("verdict", name, va, vb,
+                                  f"measured {ra.get(value, '') or '-'} -> {rb.get(value, '') or '-'}{first}"))
             elif value and not any(w in ra.get("signal", "") for w in WALL_CLOCK_SIGNALS):
                 d = _value_changed(ra.get(value, ""), rb.get(value, ""), kind_of.get(ra.get("claim_id", ""), ""))
                 if d:
@@ -180,13 +220,18 @@ def to_csv(changes: list[Change]) -> str:
 
 
 def summary_line(changes: list[Change], a, b) -> str:
-    """One line: same verdicts and values, or the counts of each kind of difference."""
-    if not changes:
-        return f"compared with {a}: same rows, same verdicts, values equal within the regression tolerance"
+    """One line: same verdicts and values, or the counts of each kind of difference; where the seed counts
+    differ, it says that it compared first-seed verdicts."""
+    seeds = [c for c in changes if c.what == "provenance" and c.key == SEED_KEY]
+    note = "".join(f" (compared first-seed verdicts: {c.detail.split(':')[0]}, {a} ran {c.a} seed(s), {b} ran "
+                   f"{c.b})" for c in seeds)
+    fails = failures(changes)
+    if not fails:
+        return f"compared with {a}: same rows, same verdicts, values equal within the regression tolerance" + note
     n = {}
-    for c in changes:
+    for c in fails:
         n[c.what] = n.get(c.what, 0) + 1
-    return f"compared with {a}: " + ", ".join(f"{v} {k}" for k, v in n.items()) + " difference(s)"
+    return f"compared with {a}: " + ", ".join(f"{v} {k}" for k, v in n.items()) + " difference(s)" + note
 
 
 def main(argv=None) -> int:
@@ -208,4 +253,4 @@ def main(argv=None) -> int:
         with open(a.csv, "w", newline="") as f:
             f.write(to_csv(changes))
     print(summary_line(changes, a.a, a.b))
-    return 1 if changes else 0
+    return 1 if failures(changes) else 0

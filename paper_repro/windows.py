@@ -16,7 +16,15 @@ The words fix no recovery length.  :data:`RECOVERY_OPTIONS` are the lengths they
 "quickly" -- well under the 2 s of the first disturbance); they are the options of the declared axis
 ``recovery_window`` of ``paper_repro/space.toml`` (literal 1 s, the rule the suite declared in
 issue 15), and the main run measures every option as a variant row (``recovery_<x>s``), so a claim
-that passes only under a generous window is visible (REPORT.md headline).
+that passes only under a generous window is visible (REPORT.md headline), and ``sweep`` writes the
+verdict under every option of the axis beside each row it can reach (``robust.csv`` column
+``window_verdicts``).
+
+The path-recovery claims (``fig15.avic.recovery_1/2``: "rapidly converged back to the desired path
+after disturbance removal") measure a recovery *time* from each disturbance's removal (its logged
+falling edge) to the next event (the next logged onset, or the end of the run): :func:`recoveries`.
+No recovery allowance enters that time -- it is what they measure; their bound ("rapidly") is the
+pre-registered tolerance of claims.csv, so the axis cannot move them (their ``window_verdicts`` show it).
 """
 from __future__ import annotations
 
@@ -24,12 +32,13 @@ import numpy as np
 
 from core.errors import InvalidParameter
 
-__all__ = ["ONSET_FORCE", "RECOVERY_OPTIONS", "RECOVERY_LITERAL", "WORDS", "contact_onset", "edges", "exclude",
-           "recovery_of", "option"]
+__all__ = ["ONSET_FORCE", "RECOVERY_OPTIONS", "RECOVERY_LITERAL", "AXIS", "WORDS", "contact_onset", "edges",
+           "exclude", "recoveries", "recovery_of", "option"]
 
 ONSET_FORCE = 0.5  # N: ten times the sensor's 0.05 N resolution (above its noise, far below f_d = 25 N)
 RECOVERY_OPTIONS = (0.5, 1.0, 2.0)
 RECOVERY_LITERAL = 1.0
+AXIS = "recovery_window"  # the declared axis of space.toml whose options are RECOVERY_OPTIONS
 WORDS = {"approach": "the tool approaches the spoke, then 'maintains a nearly constant normal grinding force'",
          "disturbance": "'momentarily deviates along the normal direction, yet quickly returns to the desired "
                         "trajectory'; 'rapidly converged back to the desired path after disturbance removal'"}
@@ -72,6 +81,21 @@ def edges(t, d) -> list[tuple[float, float]]:
             k = j
         else:
             k += 1
+    return out
+
+
+def recoveries(t, d) -> list[tuple[float, float]]:
+    """[(removal, until)] per logged disturbance: its falling edge, and the last sample before the next
+    disturbance's onset (the last sample of the run after the last one)."""
+    t = np.asarray(t, dtype=np.float64)
+    ed = edges(t, d)
+    out = []
+    for k, (_, b) in enumerate(ed):
+        if k + 1 < len(ed):
+            nxt = int(np.searchsorted(t, ed[k + 1][0], side="left"))
+            out.append((b, float(t[max(nxt - 1, 0)])))
+        else:
+            out.append((b, float(t[-1])))
     return out
 
 

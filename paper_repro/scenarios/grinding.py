@@ -199,7 +199,7 @@ def run(backend, part, ctx: RunContext) -> Result:
               label="controller step [ms]")
     gm.measure_issue15(r, backend, tr_ctl=tr_ctl, tr_avic=tr2, tr_var=tr_var, dom=dom,
                        windows=[tuple(w) for w in dom["exclude"][1:]],
-                       d_ends=((D1 + D1_LEN, D2 - DT), (D2 + D2_LEN, T_LONG)), variants=rd.variants,
+                       d_ends=windows.recoveries(full["t"], full["dist"]), variants=rd.variants,
                        variant=variant_path, curved="curved" in runs)
     r.info["choices"] = {"grinding": __doc__.split("\n\n", 1)[1].replace("\n", " ")}
     removal.add_outputs(r, backend, {k: runs[k] for k in ("basic", "aic", "avic")}, gs.task(rd.path, ctx), model,

@@ -65,7 +65,8 @@ def measure_issue15(r, backend, *, tr_ctl, tr_avic, tr_var, dom, windows, d_ends
     """The issue-15 grinding claims: smoother than AIC, no vibration, path recovery, curved face, PID baseline.
 
     ``dom``: the claims' domain kwargs (t0, t1, exclude); ``windows``: the disturbance windows
-    with their recovery ([a, b) pairs); ``d_ends``: ((end of disturbance, next event), ...);
+    with their recovery ([a, b) pairs); ``d_ends``: ((end of disturbance, next event), ...) from the
+    logged disturbance (``paper_repro.windows.recoveries``);
     ``variants``: also the other path's variant rows (its runs are in ``tr_var``), named ``variant``."""
     sc = "grinding"
     r.measure("fig15.avic.smoother_than_aic", backend, tr_ctl, ("f_n_aic", "f_n_avic"), "half_p2p_domain",

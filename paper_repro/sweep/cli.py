@@ -13,7 +13,7 @@ import sys
 from core.errors import HfpcError, InvalidParameter
 from paper_repro import robot_options
 from paper_repro._cli_checks import REPO_RESULTS, CliError, positive_int, sigterm_as_interrupt
-from paper_repro.diff import diff_sweeps, summary_line, table
+from paper_repro.diff import diff_sweeps, failures, summary_line, table
 from paper_repro.executor import WORKER_TIMEOUT
 
 __all__ = ["add_parser", "main"]
@@ -143,5 +143,5 @@ def main(a) -> int:
         for line in table(changes):
             print(line)
         print(summary_line(changes, base[1], a.out))
-        return 1 if changes else 0
+        return 1 if failures(changes) else 0
     return 0

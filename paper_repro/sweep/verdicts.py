@@ -20,6 +20,10 @@
   paper).  Which axes can reach a row comes from the measured axis reach
   (:mod:`paper_repro.sweep.reach`, ``reach.csv``), never from the hand-written claim lists of
   space.toml (``moved_by``: the axes measured to move the row one at a time).
+* ``window_verdicts`` (issue 19 item 5): for every row on a job of the declared window axis
+  (``paper_repro.windows.AXIS``, recovery_window), its verdict under each option of that axis with every
+  other axis literal (``0.5s:deviates;1s:deviates;2s:reproduced``; ``not-run`` where the sweep did not
+  run it), so a row that passes only under a generous window is visible in robust.csv itself.
 """
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ import math
 
 import pandas as pd
 
-from paper_repro import calibration
+from paper_repro import calibration, windows
 from paper_repro.registry import load_claims
 from paper_repro.seeds import ensemble_verdict
 from paper_repro.sweep import reach as reach_mod
@@ -119,6 +123,18 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
         return proj[(rid, job)]
 
     lit = space.literal().rid
+    wax = space.axis(windows.AXIS) if windows.AXIS in space.names else None
+
+    def window_verdicts(g, job):
+        if wax is None or job not in wax.jobs:
+            return ""
+        at = {}
+        for rid, v in zip(g.reading_id, g.verdict):
+            at.setdefault(pj(rid, job).rid, v)
+        lit_r = space.literal()
+        return ";".join(f"{o}:{at.get(space.projection(lit_r.replace(**{wax.name: o}), job).rid, 'not-run')}"
+                        for o in wax.options)
+
     out = []
     for (cid, be), g in cbr.groupby(["claim_id", "backend"], sort=True):
         c = byid[cid]
@@ -135,7 +151,8 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
         base = {"claim_id": cid, "backend": be, "literal_verdict": lv.iloc[0] if len(lv) else "not-run",
                 "n_readings": int(runs.nunique()), "n_reproduced": int(runs[g.verdict == "reproduced"].nunique()),
                 "best_verdict": bv.iloc[0] if len(bv) else "not-run", "readings": ";".join(labels),
-                "not_run": ";".join(blocked), "moved_by": ";".join(moved_by), "cause": ""}
+                "not_run": ";".join(blocked), "moved_by": ";".join(moved_by), "cause": "",
+                "window_verdicts": window_verdicts(g, job)}
         if c.role in ("calibrate", "calibrate-derived") and be == CAL_PLANT:
             v = "calibration"
         elif not c.simulable:
@@ -159,9 +176,9 @@ def robust(space: Space, readings, cbr: pd.DataFrame, best: str, not_run: list, 
         if c.claim_id not in seen and not c.simulable:
             out.append({"claim_id": c.claim_id, "backend": "none", "literal_verdict": "not-simulable", "n_readings": 0,
                         "n_reproduced": 0, "best_verdict": "not-simulable", "readings": "", "not_run": "",
-                        "moved_by": "", "cause": c.note, "robust_verdict": "not-simulable"})
+                        "moved_by": "", "cause": c.note, "robust_verdict": "not-simulable", "window_verdicts": ""})
     cols = ["claim_id", "backend", "literal_verdict", "n_readings", "n_reproduced", "best_verdict", "robust_verdict",
-            "readings", "not_run", "moved_by", "cause"]
+            "readings", "not_run", "moved_by", "cause", "window_verdicts"]
     return pd.DataFrame(out, columns=cols)
 
 

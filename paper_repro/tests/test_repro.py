@@ -111,10 +111,20 @@ def test_committed_rows_recompute_exactly_from_traces():
 
 def test_committed_verdicts_match_expectations():
     """The first seed's verdict is the registry's judgement of the stored value; the row's verdict is the
-    declared rule over every seed of seeds.csv (issue 19; one seed: the same verdict)."""
+    declared rule over every seed of seeds.csv (issue 19; one seed: the same verdict).  ``expect`` records the
+    committed run's verdicts (over its seeds): a results folder of another seed count (the paper env's 1-seed
+    run under ``--results``) is held, where the committed row expects reproduced, to that row's first-seed
+    verdict instead (like with like, as ``run --check`` does)."""
     import csv
 
+    from paper_repro.diff import seed_count
     from paper_repro.seeds import ensemble_verdict
+
+    committed = {}
+    repo = Path(__file__).resolve().parents[2] / "results" / "claims.csv"
+    if repo.is_file():
+        with open(repo, newline="") as f:
+            committed = {(r["claim_id"], r["backend"], r["variant"]): r for r in csv.DictReader(f)}
 
     claims = {c.claim_id: c for c in load_claims()}
     per_seed = {}
@@ -131,7 +141,11 @@ def test_committed_verdicts_match_expectations():
         if key in per_seed and r["verdict"] != "not-simulable":
             vs = [judge(c, float(v) if v else math.nan) for v in per_seed[key]]
             assert ensemble_verdict(vs) == r["verdict"], r
-        if r["expected"] == "reproduced":
+        b = committed.get((r["claim_id"], r["backend"], r["variant"]))
+        if b is not None and seed_count(b) != seed_count(r) and b.get("first_seed_verdict"):
+            if b["verdict"] == "reproduced" and r["expected"] == "reproduced":
+                assert first == b["first_seed_verdict"], (r, b)
+        elif r["expected"] == "reproduced":
             assert r["verdict"] == "reproduced", r
 
 

@@ -94,3 +94,29 @@ def test_pruning_reverts_axes_that_do_not_move_the_calibration_claims(tmp_path):
     assert not rows.empty
     pruned = run._prune(SPACE, r.rid, [r], {}, tmp_path, cal, CLAIMS, [engine.CAL_JOB])
     assert SPACE.deviations(pruned) == {"gain57": "direct"}
+
+
+def test_every_declared_window_verdict_is_in_robust_csv():
+    """robust.csv: the verdict of a grinding row under each recovery_window option (issue 19 Done-when),
+    the tracking rows (moved by the window) and the path-recovery rows (not moved by it) alike."""
+    from paper_repro import windows
+
+    byid = {c.claim_id: c for c in CLAIMS}
+    job = "grinding/reference"
+    half, two = LIT.replace(recovery_window="0.5s"), LIT.replace(recovery_window="2s")
+    track = {LIT: 0.424, half: 0.644, two: 0.152}  # measured on the reference plant (commit 3865deb)
+    out = []
+    for r, m in track.items():
+        for cid, v in (("abstract.tracking_error", m), ("fig15.avic.recovery_1", 1.99)):
+            out.append({"reading_id": r.rid, "claim_id": cid, "backend": "reference", "variant": "primary",
+                        "measured": repr(v), "verdict": verdicts.judge(byid[cid], v), "job": job})
+    rows = pd.DataFrame(out)
+    rob = verdicts.robust(SPACE, list(track), rows, LIT.rid, [], CLAIMS).set_index("claim_id")
+    assert rob.loc["abstract.tracking_error", "window_verdicts"] == "0.5s:deviates;1s:deviates;2s:reproduced"
+    assert rob.loc["fig15.avic.recovery_1", "window_verdicts"] == "0.5s:deviates;1s:deviates;2s:deviates"
+    assert SPACE.axis(windows.AXIS).options == ("0.5s", "1s", "2s")
+    # a window the sweep did not run is said so; a row on a job the axis cannot reach has none
+    rob2 = verdicts.robust(SPACE, [LIT, two], rows[rows.reading_id != half.rid], LIT.rid, [], CLAIMS)
+    assert rob2.set_index("claim_id").loc["abstract.tracking_error", "window_verdicts"].startswith("0.5s:not-run;")
+    rob3 = verdicts.robust(SPACE, [LIT], _rows({LIT: {"fig10d.aic.max": 36.0}}), LIT.rid, [], CLAIMS)
+    assert rob3.set_index("claim_id").loc["fig10d.aic.max", "window_verdicts"] == ""

@@ -44,3 +44,12 @@ def test_headline_reports_a_window_sensitive_claim():
     lines = window_lines(rows)
     assert any("reproduces only with a recovery of 2s" in x for x in lines)
     assert window_lines([{**r, "verdict": "deviates"} for r in rows]) == []
+
+
+def test_recovery_rows_take_their_events_from_the_logged_disturbance():
+    t, f, d = _trace()
+    (e1, n1), (e2, n2) = windows.recoveries(t, d)
+    assert (e1, e2) == pytest.approx((9.0, 28.0))  # the falling edges
+    assert n1 == pytest.approx(26.498) and n2 == pytest.approx(t[-1])  # last sample before the next onset / end
+    d2 = np.where((t >= 7.5) & (t < 8.0), 5.0, 0.0)  # a shifted, shorter disturbance moves the event
+    assert windows.recoveries(t, d2) == [pytest.approx((8.0, t[-1]))]
