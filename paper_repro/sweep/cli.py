@@ -129,8 +129,11 @@ def main(a) -> int:
     srch = meta.get("search", {})
     if srch.get("optuna"):
         o, db = srch["optuna"], srch.get("design_best") or {}
-        print(f"optuna: {o['n_evaluated']} readings ({o['n_pruned']} pruned) in {o['seconds']:.0f} s, best "
-              f"{(o['best'] or {}).get('objective')} vs one-at-a-time/factorial best {db.get('objective')}")
+        sb = o.get("study_best") or {}
+        print(f"optuna: {o['n_evaluated']} new readings ({o['n_pruned']} pruned, {o.get('n_warm', 0)} warm-start) in "
+              f"{o['seconds']:.0f} s, best new {(o['best'] or {}).get('objective')} vs one-at-a-time/factorial best "
+              f"{db.get('objective')}" + (" (the study's best trial is a warm-start, designed reading)"
+                                          if sb.get("warm_start") else ""))
     for job, rid, err in meta["errors"]:
         print(f"ERROR in {job} under reading {rid}:\n{err}", file=sys.stderr)
     if meta["errors"]:

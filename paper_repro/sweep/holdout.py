@@ -83,6 +83,8 @@ def objective(rows: pd.DataFrame, claims, cal_rows, readings=None) -> dict:
     if not want:
         rids = readings if readings is not None else rows.reading_id.unique()
         return {rid: 0.0 for rid in rids}
+    if not len(rows):  # nothing measured (a run that diverged before any run of its job gave the rows)
+        return {}
     g = _keyed(rows)
     key = list(zip(g.claim_id, g.backend))
     g = g[[k in want for k in key]].assign(s=score(g[[k in want for k in key]]))

@@ -167,9 +167,14 @@ def heldout_lines(out: Path, meta: dict, folder=None, link_prefix: str = "") -> 
                f"(objective {db.get('objective', float('nan')):.4g}).")
         if o:
             ob = o.get("best") or {}
-            txt += (f" Optuna TPE study ({o['n_evaluated']} readings evaluated, {o['n_pruned']} pruned as incompatible "
-                    f"or declared-not-run, {o['seconds']:.0f} s): best `{ob.get('reading')}` (objective "
+            txt += (f" Optuna TPE study ({o['n_evaluated']} new readings evaluated, {o['n_pruned']} pruned as "
+                    f"incompatible or declared-not-run, {o.get('n_warm', 0)} designed readings as warm-start trials, "
+                    f"{o['seconds']:.0f} s): best new reading `{ob.get('reading')}` (objective "
                     f"{ob.get('objective', float('nan')):.4g}).")
+            sb = o.get("study_best") or {}
+            if sb.get("warm_start"):
+                txt += (f" The study's best trial overall is a warm-start trial, i.e. the designed reading "
+                        f"`{sb.get('reading')}` (objective {sb.get('objective', float('nan')):.4g}).")
         else:
             txt += " No optuna study in this sweep (`--optuna-readings 0`)."
         L += ["### Search that sees interactions", "", txt, ""]

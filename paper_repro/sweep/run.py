@@ -300,7 +300,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
             found = None
             if optuna_readings > 0 and optuna_seconds > 0:  # the interaction search, same executor and cache
                 found = search.search(space, job_list, cache, ex, cal, verdicts.load_registry(), optuna_readings,
-                                      optuna_seconds, seed, robot)
+                                      optuna_seconds, seed, robot, design=(list(readings), per_reading, results))
                 for r in found["readings"]:
                     if r.rid not in per_reading:
                         tagged.append(("optuna", r))
@@ -318,9 +318,12 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         t0 = time.perf_counter()
         cal_jobs = sorted(set(cbr[[k in set(space.calibration) for k in zip(cbr.claim_id, cbr.backend)]].job))
         pruned = _prune(space, best, readings, objective, cache, cal, claims, cal_jobs) if best else None
-        if pruned is not None and pruned.rid != best:  # run the pruned best reading on every job
-            tagged.append(("best", pruned))
-            readings.append(pruned)
+        partial = (pruned is not None and pruned.rid == best  # a study reading ran the calibration jobs only
+                   and set(per_reading.get(best, {})) < set(engine.plan_tasks(space, [pruned], job_list)[0][best]))
+        if pruned is not None and (pruned.rid != best or partial):  # run the pruned best reading on every job
+            if not partial:
+                tagged.append(("best", pruned))
+                readings.append(pruned)
             per2, nr2 = engine.plan_tasks(space, [pruned], job_list)
             per_reading.update(per2)
             not_run += nr2

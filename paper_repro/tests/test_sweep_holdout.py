@@ -135,3 +135,51 @@ def test_key_claims_slot_without_a_sweep_lists_the_literal_verdicts(tmp_path):
     lines = keyclaims.key_claims_table(rows, tmp_path)
     assert any("abstract.force_error" in x and "reproduced" in x for x in lines)
     assert not any("fig3.fal.continuous" in x for x in lines)  # not a key claim
+
+
+def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tmp_path, monkeypatch):
+    """The designed readings' objective values are the study's first trials (no run, nothing enqueued); only
+    axes that reach a calibration row are sampled; incompatible readings never run; the budget counts new
+    readings only; only the calibration rows' jobs run; the result names the best new reading and whether
+    the study's best trial is a designed one."""
+    from paper_repro.sweep import engine, search
+    from paper_repro.sweep.executor import SerialExecutor
+
+    cal = [c for c, b in SPACE.calibration if b == "force1d" and c.startswith("fig10")]
+
+    def rows_of(r):  # half the rows reproduce under avic_eta=0.5, the other half under target_inertia=4
+        out = []
+        for i, c in enumerate(cal):
+            hit = r["avic_eta"] == "0.5" if i % 2 else r["target_inertia"] == "4"
+            p = BYID[c].paper_value
+            out.append({"claim_id": c, "backend": "force1d", "variant": "primary",
+                        "measured": p if hit else 10.0 * p + 100.0})
+        return out
+
+    ran_jobs = []
+
+    def fake_compute(tasks, cache, executor, cal_, progress=True, robot=None):
+        ran_jobs.extend(t.job for t in tasks)
+        return {t.key: {"rows": rows_of(t.reading), "job": t.job} for t in tasks}, {"errors": []}
+
+    design = oat(SPACE, ["avic_eta", "target_inertia", "contact_clamp"])
+    jobs = [JOB, "fig3/model"]
+    per, _ = engine.plan_tasks(SPACE, design, [JOB])
+    results = {t.key: {"rows": rows_of(t.reading), "job": JOB} for d in per.values() for t in d.values()}
+    monkeypatch.setattr(engine, "compute", fake_compute)
+    found = search.search(SPACE, jobs, tmp_path, SerialExecutor(), {}, CLAIMS, readings=4, seconds=60, seed=0,
+                          design=(design, per, results))
+    assert "contact_clamp" not in found["axes"]  # measured to move no calibration row: not sampled
+    assert {"avic_eta", "target_inertia"} <= set(found["axes"])
+    assert found["n_warm"] == len(design) - 1  # contact_clamp=clamped holds the literal's sampled options
+    assert len(found["readings"]) == 4  # new readings only: warm-start trials and repeats do not count
+    warm = {tuple(r[a] for a in found["axes"]) for r in design}
+    for r in found["readings"]:
+        assert tuple(r[a] for a in found["axes"]) not in warm  # a designed reading is never run again
+        assert not any(SPACE.not_run(r, j) for j in jobs)  # nothing incompatible ran
+    assert set(ran_jobs) == {JOB}  # the calibration rows' job only (fig3/model holds none of these rows)
+    best_design = min(holdout.objective(verdicts.claims_by_reading(per, results, CLAIMS), CLAIMS,
+                                        [(c, "force1d") for c in cal]).values())
+    sb, bn = found["study_best"], found["best_new"]
+    assert sb["objective"] == min(best_design, bn["objective"])
+    assert sb["warm_start"] == (best_design <= bn["objective"])
