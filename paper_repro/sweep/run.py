@@ -299,8 +299,10 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
             t_compute = time.perf_counter() - t0
             found = None
             if optuna_readings > 0 and optuna_seconds > 0:  # the interaction search, same executor and cache
-                found = search.search(space, job_list, cache, ex, cal, verdicts.load_registry(), optuna_readings,
-                                      optuna_seconds, seed, robot, design=(list(readings), per_reading, results))
+                reg = verdicts.load_registry()
+                designed = (list(readings), verdicts.claims_by_reading(per_reading, results, reg))  # first seed
+                found = search.search(space, job_list, cache, ex, cal, reg, optuna_readings, optuna_seconds, seed,
+                                      robot, design=designed)
                 for r in found["readings"]:
                     if r.rid not in per_reading:
                         tagged.append(("optuna", r))

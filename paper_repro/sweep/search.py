@@ -89,10 +89,10 @@ def _warm_trials(space, axes, readings, values) -> tuple[list, dict]:
 
 def search(space, job_list, cache, executor, cal, claims, readings=DEFAULT_READINGS, seconds=DEFAULT_SECONDS,
            seed=0, robot=None, design=None) -> dict:
-    """Run the study; ``design``: (designed readings, per_reading, results) of the sweep (the warm start and
-    the reach; None: a cold study over every axis and job).  Returns {readings: [new Reading], per_reading,
-    results, values: {rid: J}, n_pruned, n_trials, n_repeats, n_warm, axes, jobs, best_new, study_best,
-    design_best (the best warm-start trial), seconds, errors}."""
+    """Run the study; ``design``: (designed readings, their claims_by_reading rows on the first seed) of the
+    sweep (the warm start and the reach; None: a cold study over every axis and job).  Returns {readings:
+    [new Reading], per_reading, results, values: {rid: J}, n_pruned, n_trials, n_repeats, n_warm, axes, jobs,
+    best_new, study_best, design_best (the best warm-start trial), seconds, errors}."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -100,9 +100,8 @@ def search(space, job_list, cache, executor, cal, claims, readings=DEFAULT_READI
     cal_rows, cal_jobs, warm, known, byrid = list(space.calibration), list(job_list), [], {}, {}
     axes = sampled_axes(space)
     if design is not None:
-        d_readings, d_per, d_results = design
+        d_readings, rows = design
         byrid = {r.rid: r for r in d_readings}
-        rows = verdicts.claims_by_reading(d_per, d_results, claims)  # first seed, as the study's own trials
         here = set(zip(rows.claim_id, rows.backend))
         cal_rows = [k for k in space.calibration if k in here]
         cal_jobs = sorted({j for c, b, j in zip(rows.claim_id, rows.backend, rows.job) if (c, b) in set(cal_rows)}

@@ -168,7 +168,7 @@ def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tm
     results = {t.key: {"rows": rows_of(t.reading), "job": JOB} for d in per.values() for t in d.values()}
     monkeypatch.setattr(engine, "compute", fake_compute)
     found = search.search(SPACE, jobs, tmp_path, SerialExecutor(), {}, CLAIMS, readings=4, seconds=60, seed=0,
-                          design=(design, per, results))
+                          design=(design, verdicts.claims_by_reading(per, results, CLAIMS)))
     assert "contact_clamp" not in found["axes"]  # measured to move no calibration row: not sampled
     assert {"avic_eta", "target_inertia"} <= set(found["axes"])
     assert found["n_warm"] == len(design) - 1  # contact_clamp=clamped holds the literal's sampled options
