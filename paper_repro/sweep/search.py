@@ -16,7 +16,8 @@ by the other designs):
 * **Pruning.** A sampled reading that an ``[[incompatible]]`` entry or a declared-not-run option stops
   on any sweep job is told to the study as pruned before anything runs.  A sampled reading whose
   options the design (or an earlier trial) already holds is told its known value and runs nothing.
-* **Runs.** A new reading runs the calibration rows' jobs only (the objective needs nothing else),
+* **Runs.** A new reading runs the calibration rows' jobs only (the objective needs nothing else), and
+  on a job where its projection is a designed reading's it reuses that run's rows (no run); the rest go
   through the sweep's engine: the same executor (dask) and the same content-keyed cache, in batches of
   the executor's worker count (``constant_liar`` keeps a batch's trials apart).  The sweep's best
   reading, if it is one of these, is then run on every job (``run._prune``).  The value of a trial is
@@ -87,6 +88,22 @@ def _warm_trials(space, axes, readings, values) -> tuple[list, dict]:
     return trials, best
 
 
+def _designed_runs(space, byrid, rows, jobs) -> dict:
+    """{task key: result} of the designed runs on ``jobs``, rebuilt from their first-seed rows: a study
+    reading whose projection on a job is a designed reading's reuses its rows (no run, as a cache hit would)."""
+    out = {}
+    if not len(rows):
+        return out
+    for (rid, job), g in rows[rows.job.isin(list(jobs))].groupby(["reading_id", "job"], sort=False):
+        if rid not in byrid or (g.variant == "diverged").any():
+            continue
+        t = engine.Task(job, space.projection(byrid[rid], job))
+        out.setdefault(t.key, {"job": job, "rows": [
+            {"claim_id": c, "backend": b, "variant": v, "measured": None if m in ("", None) else float(m)}
+            for c, b, v, m in zip(g.claim_id, g.backend, g.variant, g.measured)]})
+    return out
+
+
 def search(space, job_list, cache, executor, cal, claims, readings=DEFAULT_READINGS, seconds=DEFAULT_SECONDS,
            seed=0, robot=None, design=None) -> dict:
     """Run the study; ``design``: (designed readings, their claims_by_reading rows on the first seed) of the
@@ -109,6 +126,7 @@ def search(space, job_list, cache, executor, cal, claims, readings=DEFAULT_READI
         reach = reach_mod.measure_reach(space, d_readings, rows)
         axes = sampled_axes(space, reach, cal_jobs, cal_rows)
         warm, known = _warm_trials(space, axes, d_readings, objective(rows, claims, cal_rows))
+    reuse = _designed_runs(space, byrid, rows, cal_jobs) if design is not None else {}
     sampler = optuna.samplers.TPESampler(seed=int(seed), multivariate=True, constant_liar=True,
                                          n_startup_trials=max(4, int(readings) // 3))
     study = optuna.create_study(direction="minimize", sampler=sampler)
@@ -141,15 +159,17 @@ def search(space, job_list, cache, executor, cal, claims, readings=DEFAULT_READI
             per, _ = engine.plan_tasks(space, [r], cal_jobs)
             trials.append((tr, r, key))
             out["per_reading"].update(per)
-            todo += list(per[r.rid].values())
+            todo += [t for t in per[r.rid].values() if t.key not in reuse]  # a designed run is not run again
         if not trials:
             continue
-        res, stats = engine.compute(todo, cache, executor, cal, False, robot)
-        out["errors"] += stats["errors"]
-        out["results"].update(res)
+        if todo:
+            res, stats = engine.compute(todo, cache, executor, cal, False, robot)
+            out["errors"] += stats["errors"]
+            out["results"].update(res)
         for tr, r, key in trials:
             per = {r.rid: out["per_reading"][r.rid]}
-            rows = verdicts.claims_by_reading(per, out["results"], claims)  # all results: a diverged run's rows
+            # all results (a diverged run's rows), and the designed runs' rows where the projection is one
+            rows = verdicts.claims_by_reading(per, {**reuse, **out["results"]}, claims)
             # a reading whose rows are missing (diverged before any run of its job gave the row list): every row missed
             j = objective(rows, claims, cal_rows).get(r.rid, len(cal_rows) + TIE_WEIGHT)
             study.tell(tr, j)

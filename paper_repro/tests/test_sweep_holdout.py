@@ -149,7 +149,7 @@ def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tm
 
     def rows_of(r):  # half the rows reproduce under avic_eta=0.5, the other half under target_inertia=4
         out = []
-        for i, c in enumerate(cal):
+        for i, c in enumerate(cal[:-1] if cal[-1].startswith("fig3") else cal):
             hit = r["avic_eta"] == "0.5" if i % 2 else r["target_inertia"] == "4"
             p = BYID[c].paper_value
             out.append({"claim_id": c, "backend": "force1d", "variant": "primary",
@@ -164,8 +164,11 @@ def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tm
 
     design = oat(SPACE, ["avic_eta", "target_inertia", "contact_clamp"])
     jobs = [JOB, "fig3/model"]
-    per, _ = engine.plan_tasks(SPACE, design, [JOB])
-    results = {t.key: {"rows": rows_of(t.reading), "job": JOB} for d in per.values() for t in d.values()}
+    per, _ = engine.plan_tasks(SPACE, design, jobs)
+    fig3 = [{"claim_id": "fig3.switching.approach_one", "backend": "model", "variant": "primary", "measured": 0.95}]
+    results = {t.key: {"rows": rows_of(t.reading) if t.job == JOB else fig3, "job": t.job}
+               for d in per.values() for t in d.values()}
+    cal.append("fig3.switching.approach_one")
     monkeypatch.setattr(engine, "compute", fake_compute)
     found = search.search(SPACE, jobs, tmp_path, SerialExecutor(), {}, CLAIMS, readings=4, seconds=60, seed=0,
                           design=(design, verdicts.claims_by_reading(per, results, CLAIMS)))
@@ -177,9 +180,10 @@ def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tm
     for r in found["readings"]:
         assert tuple(r[a] for a in found["axes"]) not in warm  # a designed reading is never run again
         assert not any(SPACE.not_run(r, j) for j in jobs)  # nothing incompatible ran
-    assert set(ran_jobs) == {JOB}  # the calibration rows' job only (fig3/model holds none of these rows)
+    assert set(found["jobs"]) == set(jobs)  # both hold calibration rows ...
+    assert set(ran_jobs) == {JOB}  # ... but fig3/model's projection is a designed run's: reused, not run
     best_design = min(holdout.objective(verdicts.claims_by_reading(per, results, CLAIMS), CLAIMS,
-                                        [(c, "force1d") for c in cal]).values())
+                                        [(c, "model" if c.startswith("fig3") else "force1d") for c in cal]).values())
     sb, bn = found["study_best"], found["best_new"]
     assert sb["objective"] == min(best_design, bn["objective"])
     assert sb["warm_start"] == (best_design <= bn["objective"])
