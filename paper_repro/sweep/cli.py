@@ -15,6 +15,7 @@ from paper_repro import robot_options
 from paper_repro._cli_checks import REPO_RESULTS, CliError, positive_int, sigterm_as_interrupt
 from paper_repro.diff import diff_sweeps, failures, summary_line, table
 from paper_repro.executor import WORKER_TIMEOUT
+from paper_repro.sweep.search import DEFAULT_SAMPLER, SAMPLERS
 
 __all__ = ["add_parser", "main"]
 
@@ -49,9 +50,12 @@ def add_parser(sub) -> None:
                    help="allow a results/ folder with uncommitted space.toml / calibration_set.toml (marked)")
     s.add_argument("--fig10-only", action="store_true", help="skip the literal-only jobs (Figs. 3, 5, 7, 8-9, 15-18)")
     s.add_argument("--optuna-readings", type=int, default=None, metavar="N",
-                   help="readings the optuna (TPE) study may run on the calibration objective (default design: 24; "
+                   help="new readings the optuna study may run on the calibration objective (default design: 24; "
                    "other designs: 0 = no study)")
     s.add_argument("--optuna-seconds", type=float, default=240.0, metavar="S", help="wall-time budget of the study")
+    s.add_argument("--optuna-sampler", choices=SAMPLERS, default=DEFAULT_SAMPLER,
+                   help=f"the study's sampler: tpe (TPESampler) or gp (GPSampler); default {DEFAULT_SAMPLER} "
+                   "(paper_repro/sweep/search.py says why)")
     s.add_argument("--quiet", action="store_true")
     s.add_argument("--robot", metavar="PATH", help="sweep on your own arm (a URDF; as `run --robot`): "
                    "the Figs. 8-9, press and grinding jobs on the reference plant; the others are skipped and listed")
@@ -107,7 +111,8 @@ def main(a) -> int:
                          executor="serial" if a.serial else "dask", exploratory=a.exploratory,
                          progress=not a.quiet, with_literal_only=not a.fig10_only, robot=robot,
                          optuna_readings=(24 if a.design == "default" else 0) if a.optuna_readings is None
-                         else a.optuna_readings, optuna_seconds=a.optuna_seconds, force=a.force,
+                         else a.optuna_readings, optuna_seconds=a.optuna_seconds,
+                         optuna_sampler=a.optuna_sampler, force=a.force,
                          worker_timeout=a.worker_timeout, announce=print)
     except KeyboardInterrupt:
         print(f"interrupted: {a.out}/sweep/ is unchanged; the runs finished so far are cached in {a.out}/sweep/cache/ "

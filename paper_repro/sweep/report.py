@@ -164,17 +164,17 @@ def heldout_lines(out: Path, meta: dict, folder=None, link_prefix: str = "") -> 
     if srch:
         db, o = srch.get("design_best") or {}, srch.get("optuna")
         txt = (f"Best one-at-a-time / factorial reading on the calibration objective: `{db.get('reading')}` "
-               f"(objective {db.get('objective', float('nan')):.4g}).")
+               f"(objective {db.get('objective', float('nan')):.6g}).")
         if o:
             ob = o.get("best") or {}
-            txt += (f" Optuna TPE study ({o['n_evaluated']} new readings evaluated, {o['n_pruned']} pruned as "
-                    f"incompatible or declared-not-run, {o.get('n_warm', 0)} designed readings as warm-start trials, "
-                    f"{o['seconds']:.0f} s): best new reading `{ob.get('reading')}` (objective "
-                    f"{ob.get('objective', float('nan')):.4g}).")
+            txt += (f" Optuna study (sampler {o.get('sampler', 'tpe')}; {o['n_evaluated']} new readings evaluated, "
+                    f"{o['n_pruned']} pruned as incompatible or declared-not-run, {o.get('n_warm', 0)} designed "
+                    f"readings as warm-start trials, {o['seconds']:.0f} s): best new reading `{ob.get('reading')}` "
+                    f"(objective {ob.get('objective', float('nan')):.6g}).")
             sb = o.get("study_best") or {}
             if sb.get("warm_start"):
                 txt += (f" The study's best trial overall is a warm-start trial, i.e. the designed reading "
-                        f"`{sb.get('reading')}` (objective {sb.get('objective', float('nan')):.4g}).")
+                        f"`{sb.get('reading')}` (objective {sb.get('objective', float('nan')):.6g}).")
         else:
             txt += " No optuna study in this sweep (`--optuna-readings 0`)."
         L += ["### Search that sees interactions", "", txt, ""]

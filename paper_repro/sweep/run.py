@@ -228,7 +228,8 @@ def _refuse_shrink(d: Path, readings, force: bool) -> None:
 
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
               executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None,
-              optuna_readings=0, optuna_seconds=0.0, seeds: int = 1, force=False, worker_timeout=None,
+              optuna_readings=0, optuna_seconds=0.0, optuna_sampler=search.DEFAULT_SAMPLER,
+              seeds: int = 1, force=False, worker_timeout=None,
               announce=None) -> dict:
     """The sweep into ``out/sweep/`` (swapped in whole, locked; the cache carried over).  ``announce``:
     called with one line (the design size and the time estimate) before any run; ``print`` when None
@@ -302,7 +303,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
                 reg = verdicts.load_registry()
                 designed = (list(readings), verdicts.claims_by_reading(per_reading, results, reg))  # first seed
                 found = search.search(space, job_list, cache, ex, cal, reg, optuna_readings, optuna_seconds, seed,
-                                      robot, design=designed)
+                                      robot, design=designed, sampler=optuna_sampler)
                 for r in found["readings"]:
                     if r.rid not in per_reading:
                         tagged.append(("optuna", r))

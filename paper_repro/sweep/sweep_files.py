@@ -78,6 +78,7 @@ def search_vs_design(space, readings, design_of: dict, objective: dict, found) -
     if found is not None:
         out["optuna"] = {"n_trials": found["n_trials"], "n_pruned": found["n_pruned"],
                          "n_evaluated": len(found["readings"]), "seconds": found["seconds"],
+                         "sampler": found.get("sampler", "tpe"),
                          "n_warm": found.get("n_warm", 0), "n_repeats": found.get("n_repeats", 0),
                          "axes": found.get("axes", []), "jobs": found.get("jobs", []),
                          "study_best": found.get("study_best"),  # may be a warm-start (designed) reading

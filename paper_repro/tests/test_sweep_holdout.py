@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from paper_repro.registry import load_claims
 from paper_repro.sweep import calset, holdout, reach, verdicts
@@ -137,7 +138,8 @@ def test_key_claims_slot_without_a_sweep_lists_the_literal_verdicts(tmp_path):
     assert not any("fig3.fal.continuous" in x for x in lines)  # not a key claim
 
 
-def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tmp_path, monkeypatch):
+@pytest.mark.parametrize("sampler", ["tpe", "gp"])
+def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tmp_path, monkeypatch, sampler):
     """The designed readings' objective values are the study's first trials (no run, nothing enqueued); only
     axes that reach a calibration row are sampled; incompatible readings never run; the budget counts new
     readings only; only the calibration rows' jobs run; the result names the best new reading and whether
@@ -171,7 +173,7 @@ def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tm
     cal.append("fig3.switching.approach_one")
     monkeypatch.setattr(engine, "compute", fake_compute)
     found = search.search(SPACE, jobs, tmp_path, SerialExecutor(), {}, CLAIMS, readings=4, seconds=60, seed=0,
-                          design=(design, verdicts.claims_by_reading(per, results, CLAIMS)))
+                          design=(design, verdicts.claims_by_reading(per, results, CLAIMS)), sampler=sampler)
     assert "contact_clamp" not in found["axes"]  # measured to move no calibration row: not sampled
     assert {"avic_eta", "target_inertia"} <= set(found["axes"])
     assert found["n_warm"] == len(design) - 1  # contact_clamp=clamped holds the literal's sampled options
@@ -187,3 +189,12 @@ def test_optuna_search_warm_starts_on_the_design_and_counts_only_new_readings(tm
     sb, bn = found["study_best"], found["best_new"]
     assert sb["objective"] == min(best_design, bn["objective"])
     assert sb["warm_start"] == (best_design <= bn["objective"])
+
+
+def test_optuna_search_refuses_an_unknown_sampler(tmp_path):
+    from core.errors import InvalidParameter
+    from paper_repro.sweep import search
+    from paper_repro.sweep.executor import SerialExecutor
+
+    with pytest.raises(InvalidParameter, match="sampler"):
+        search.search(SPACE, [JOB], tmp_path, SerialExecutor(), {}, CLAIMS, readings=1, seconds=1, sampler="cmaes")
