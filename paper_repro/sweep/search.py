@@ -34,8 +34,8 @@ sampled axes at once (the one-at-a-time design tells it almost nothing about a n
 its density ratio is the prior's) and its 8 new readings in 262 s (3 of them cache hits of an earlier
 attempt) reached J 14.05-17.06; GP's proposals
 are one- or two-axis moves from the designed best, cheap because they reuse the designed runs of the
-jobs they do not change: 19 new readings in 271 s, best new J 12.04664 against the designed 12.04701
-(the same rows reproduced, a smaller distance term).  On a small design (one-at-a-time over six AVIC /
+jobs they do not change: 24 new readings (the whole budget) in 224 s, best new J 12.04664 against the
+designed 12.04701 (the same rows reproduced, a smaller distance term).  On a small design (one-at-a-time over six AVIC /
 event axes, 1-DOF Fig. 10 only, 19 warm-start trials, 12 new readings) TPE did better (J 3.02 against
 the designed 6.07; GP 6.068): ``--optuna-sampler tpe`` keeps it.
 
