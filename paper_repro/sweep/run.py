@@ -228,7 +228,8 @@ def _refuse_shrink(d: Path, readings, force: bool) -> None:
 
 def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, jobs=2, scheduler=None,
               executor="dask", exploratory=False, progress=True, with_literal_only=True, robot=None,
-              optuna_readings=0, optuna_seconds=0.0, seeds: int = 1, force=False, worker_timeout=None,
+              optuna_readings=0, optuna_seconds=0.0, optuna_sampler=search.DEFAULT_SAMPLER,
+              seeds: int = 1, force=False, worker_timeout=None,
               announce=None) -> dict:
     """The sweep into ``out/sweep/`` (swapped in whole, locked; the cache carried over).  ``announce``:
     called with one line (the design size and the time estimate) before any run; ``print`` when None
@@ -301,8 +302,10 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
             t_compute = time.perf_counter() - t0
             found = None
             if optuna_readings > 0 and optuna_seconds > 0:  # the interaction search, same executor and cache
-                found = search.search(space, job_list, cache, ex, cal, verdicts.load_registry(), optuna_readings,
-                                      optuna_seconds, seed, robot)
+                reg = verdicts.load_registry()
+                designed = (list(readings), verdicts.claims_by_reading(per_reading, results, reg))  # first seed
+                found = search.search(space, job_list, cache, ex, cal, reg, optuna_readings, optuna_seconds, seed,
+                                      robot, design=designed, sampler=optuna_sampler)
                 for r in found["readings"]:
                     if r.rid not in per_reading:
                         tagged.append(("optuna", r))
@@ -320,9 +323,12 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         t0 = time.perf_counter()
         cal_jobs = sorted(set(cbr[[k in set(space.calibration) for k in zip(cbr.claim_id, cbr.backend)]].job))
         pruned = _prune(space, best, readings, objective, cache, cal, claims, cal_jobs) if best else None
-        if pruned is not None and pruned.rid != best:  # run the pruned best reading on every job
-            tagged.append(("best", pruned))
-            readings.append(pruned)
+        partial = (pruned is not None and pruned.rid == best  # a study reading ran the calibration jobs only
+                   and set(per_reading.get(best, {})) < set(engine.plan_tasks(space, [pruned], job_list)[0][best]))
+        if pruned is not None and (pruned.rid != best or partial):  # run the pruned best reading on every job
+            if not partial:
+                tagged.append(("best", pruned))
+                readings.append(pruned)
             per2, nr2 = engine.plan_tasks(space, [pruned], job_list)
             per_reading.update(per2)
             not_run += nr2
