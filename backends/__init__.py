@@ -251,8 +251,29 @@ def _check_value(key: str, value, default) -> None:
         _profiles.check(value)
 
 
+def _import_plant(entry_point: str):
+    """The Plant class of an installed string entry (imports its module: only for registered ``kwargs``)."""
+    mod_name, _, attr = entry_point.partition(":")
+    try:
+        cls = getattr(importlib.import_module(mod_name), attr)
+    except Exception as exc:  # noqa: BLE001 - any import-time failure of the entry's module is this one line
+        raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' that imports",
+                               f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
+    if not (isinstance(cls, type) and issubclass(cls, Plant)):
+        raise InvalidParameter("entry_point", entry_point, "'package.module:PlantClass' naming a subclass of "
+                               "backends.base.Plant", f"{attr} is {cls!r}")
+    return cls
+
+
 def _check_kwargs(name: str, entry_point, module, kwargs) -> dict:
-    """Registered default options: a dict of known keyword names (not make()'s robot/dt/contact)."""
+    """Registered default options: a dict of known keyword names (not make()'s robot/dt/contact) whose values
+    pass the plant's own checks.  Names come from the Plant's signature; values get the type of the plant's
+    default and then the plant's :meth:`~backends.base.Plant.check_options` (the checks ``make()`` runs, so
+    a keyword whose default is None is checked too).  With ``kwargs`` and an installed simulator the entry's
+    module is imported here; a plugin whose simulator is missing gets the names and default types only."""
+    if kwargs is not None and isinstance(entry_point, str) and _module_installed(module):
+        _plant_parameters(entry_point, module)  # the entry resolves to a class of a module (without importing)
+        entry_point = _import_plant(entry_point)
     known = _plant_parameters(entry_point, module)  # also: a string entry resolves to a class of a module
     if kwargs is None:
         return {}
@@ -262,14 +283,15 @@ def _check_kwargs(name: str, entry_point, module, kwargs) -> dict:
     if clash:
         raise InvalidParameter("kwargs", kwargs, "options other than robot, dt and contact (give those to "
                                "backends.make)", f"{', '.join(clash)} given")
-    if known is None:
-        return dict(kwargs)
-    unknown = sorted(set(kwargs) - set(known))
-    if unknown:
-        raise InvalidParameter("kwargs", kwargs, f"keyword names of {name!r}'s plant: "
-                               + ", ".join(sorted(set(known) - set(_RESERVED))), f"unknown {', '.join(unknown)}")
-    for k, v in kwargs.items():
-        _check_value(k, v, known[k])
+    if known is not None:
+        unknown = sorted(set(kwargs) - set(known))
+        if unknown:
+            raise InvalidParameter("kwargs", kwargs, f"keyword names of {name!r}'s plant: "
+                                   + ", ".join(sorted(set(known) - set(_RESERVED))), f"unknown {', '.join(unknown)}")
+        for k, v in kwargs.items():
+            _check_value(k, v, known[k])
+    if not isinstance(entry_point, str):
+        entry_point.check_options(**kwargs)  # make()'s own checks: InvalidParameter naming the option
     return dict(kwargs)
 
 

@@ -88,12 +88,33 @@ class Plant(ABC):
     name = "abstract"
     native_contact_supported = False
 
+    @classmethod
+    def check_options(cls, **options) -> None:
+        """The checks of keyword options that need no robot (types and ranges): ``make()`` runs them (each
+        plant's ``__init__`` calls this with its own options first) and ``backends.register`` runs them on
+        registered ``kwargs``.  A plant with options of its own overrides it and calls ``super()``; a
+        keyword not named here is not checked (the robot-dependent checks, e.g. friction's dof, stay in
+        ``__init__``)."""
+        o = options
+        if o.get("friction") is not None and not isinstance(o["friction"], (FrictionParams, StribeckFriction)):
+            raise InvalidParameter("friction", o["friction"], "None or a core.plant_models.FrictionParams or "
+                                   "StribeckFriction")
+        if o.get("sensor") is not None and not isinstance(o["sensor"], SensorParams):
+            raise InvalidParameter("sensor", o["sensor"], "None or a core.plant_models.SensorParams")
+        if "qd_max" in o and not as_float("qd_max", o["qd_max"]) > 0.0:
+            raise InvalidParameter("qd_max", o["qd_max"], "qd_max > 0 rad/s (the joint-speed divergence envelope)")
+        if "gravity" in o:
+            state_vector("gravity", o["gravity"], 3, finite=True)
+        if o.get("tool_frame") is not None and not (isinstance(o["tool_frame"], str) and o["tool_frame"]):
+            raise InvalidParameter("tool_frame", o["tool_frame"], "None or a frame name (a non-empty str)")
+
     def __init__(self, robot: str | os.PathLike | None = None, dt: float = 1e-3, contact: Contact | None = None, *,
                  friction: FrictionParams | None = None, sensor: SensorParams | None = None,
                  qd_max: float = 100.0, gravity=(0.0, 0.0, -9.81), tool_frame: str | None = None) -> None:
         self.dt = as_float("dt", dt)
         if not (0.0 < self.dt <= 0.05):
             raise InvalidParameter("dt", dt, "0 < dt <= 0.05 s")
+        Plant.check_options(friction=friction, sensor=sensor, qd_max=qd_max, gravity=gravity, tool_frame=tool_frame)
         self.model = _plant_model(robot, gravity, tool_frame)
         self.gravity_vector = self.model.gravity_vector.copy()
         self.urdf_path = self.model.urdf_path
@@ -110,8 +131,6 @@ class Plant(ABC):
             raise InvalidParameter("sensor", sensor, "a core.plant_models.SensorParams")
         self.sensor = ForceSensor(sensor, 6)
         self.qd_max = as_float("qd_max", qd_max)
-        if not self.qd_max > 0.0:
-            raise InvalidParameter("qd_max", qd_max, "qd_max > 0 rad/s (the joint-speed divergence envelope)")
         try:  # compiled tool kinematics for the per-step contact path (revolute serial chains)
             self._kin = SerialChainKernel(self.model.model, self.model.tool_id)
         except InvalidParameter:

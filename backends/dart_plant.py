@@ -90,6 +90,19 @@ class DartPlant(Plant):
     name = "dart"
     native_contact_supported = True
 
+    @classmethod
+    def check_options(cls, **options) -> None:
+        """DART's own options through ``_dart_util.check_options`` (which ``__init__`` calls too; None is the
+        profile's choice for the two flags), the profile's and the base options."""
+        o = options
+        d = {"joint_limits": False, "native_friction": False, "collision_detector": "dart", "workpiece_mass": None,
+             "contact_compensation": True}
+        check_options(**{k: d[k] if o.get(k) is None and k in ("joint_limits", "native_friction") else o.get(k, d[k])
+                         for k in d})
+        if "profile" in o or "native_friction" in o:
+            resolve_profile(o.get("profile", "normalised"), None, o.get("native_friction"))
+        super().check_options(**o)
+
     def __init__(self, robot=None, dt: float = 1e-3, contact=None, *, friction=None, sensor=None,
                  qd_max: float = 100.0, gravity=(0.0, 0.0, -9.81), joint_limits: bool | None = None,
                  native_friction: bool | None = None, collision_detector: str = "dart",

@@ -111,26 +111,36 @@ class MujocoPlant(Plant):
     name = "mujoco"
     native_contact_supported = True
 
+    @classmethod
+    def check_options(cls, **options) -> None:
+        """MuJoCo's own options (and the profile's and the base options); ``make()`` runs the same checks."""
+        o = options
+        if o.get("joint_limits") is not None and not isinstance(o["joint_limits"], bool):
+            raise InvalidParameter("joint_limits", o["joint_limits"], "None, True or False")
+        if o.get("integrator") is not None and o["integrator"] not in _INTEGRATORS:
+            raise InvalidParameter("integrator", o["integrator"], f"None or one of {sorted(_INTEGRATORS)}")
+        if "contact_impedance" in o and not (_MIN_IMP <= as_float("contact_impedance", o["contact_impedance"])
+                                             <= _MAX_IMP):
+            raise InvalidParameter("contact_impedance", o["contact_impedance"], f"{_MIN_IMP} <= d <= {_MAX_IMP}")
+        if "contact_radius" in o and not (0.0 < as_float("contact_radius", o["contact_radius"]) <= 0.1):
+            raise InvalidParameter("contact_radius", o["contact_radius"], "0 < radius <= 0.1 m")
+        if "profile" in o or "native_friction" in o:
+            resolve_profile(o.get("profile", "normalised"), None, o.get("native_friction"))
+        super().check_options(**o)
+
     def __init__(self, robot=None, dt: float = 1e-3, contact=None, *, friction=None, sensor=None,
                  qd_max: float = 100.0, gravity=(0.0, 0.0, -9.81), native_friction: bool | None = None,
                  joint_limits: bool | None = None, contact_impedance: float = 1e-4,
                  contact_radius: float = 1e-4, tool_frame: str | None = None, profile: str = "normalised",
                  integrator: str | None = None) -> None:
+        self.check_options(joint_limits=joint_limits, integrator=integrator, contact_impedance=contact_impedance,
+                           contact_radius=contact_radius)
         profile, contact, native_friction = resolve_profile(profile, contact, native_friction)
         self.profile = profile
         if joint_limits is None:
             joint_limits = profile == "defaults"
-        if not isinstance(joint_limits, bool):
-            raise InvalidParameter("joint_limits", joint_limits, "None, True or False")
-        if integrator is not None and integrator not in _INTEGRATORS:
-            raise InvalidParameter("integrator", integrator, f"None or one of {sorted(_INTEGRATORS)}")
         self._integrator_name = integrator
-        imp = as_float("contact_impedance", contact_impedance)
-        if not (_MIN_IMP <= imp <= _MAX_IMP):
-            raise InvalidParameter("contact_impedance", contact_impedance, f"{_MIN_IMP} <= d <= {_MAX_IMP}")
-        rad = as_float("contact_radius", contact_radius)
-        if not (0.0 < rad <= 0.1):
-            raise InvalidParameter("contact_radius", contact_radius, "0 < radius <= 0.1 m")
+        imp, rad = float(contact_impedance), float(contact_radius)
         native_fp = friction if native_friction else None
         super().__init__(robot, dt, contact, friction=None if native_friction else friction, sensor=sensor,
                          qd_max=qd_max, gravity=gravity, tool_frame=tool_frame)

@@ -114,17 +114,28 @@ class PyBulletPlant(Plant):
     name = "pybullet"
     native_contact_supported = True
 
+    @classmethod
+    def check_options(cls, **options) -> None:
+        """PyBullet's own options (and the profile's and the base options); ``make()`` runs the same checks."""
+        o = options
+        if o.get("joint_limits") is not None and not isinstance(o["joint_limits"], bool):
+            raise InvalidParameter("joint_limits", o["joint_limits"], "None, True or False")
+        if "solver_iterations" in o:
+            check_int("solver_iterations", o["solver_iterations"], 1, 10000)
+        if "profile" in o or "native_friction" in o:
+            resolve_profile(o.get("profile", "normalised"), None, o.get("native_friction"))
+        super().check_options(**o)
+
     def __init__(self, robot=None, dt: float = 1e-3, contact=None, *, friction=None, sensor=None,
                  qd_max: float = 100.0, gravity=(0.0, 0.0, -9.81), joint_limits: bool | None = None,
                  native_friction: bool | None = None, solver_iterations: int = 50, tool_frame: str | None = None,
                  profile: str = "normalised") -> None:
+        self.check_options(joint_limits=joint_limits, solver_iterations=solver_iterations)
         profile, contact, native_friction = resolve_profile(profile, contact, native_friction)
         self.profile = profile
         if joint_limits is None:
             joint_limits = profile == "defaults"
-        if not isinstance(joint_limits, bool):
-            raise InvalidParameter("joint_limits", joint_limits, "None, True or False")
-        solver_iterations = check_int("solver_iterations", solver_iterations, 1, 10000)
+        solver_iterations = int(solver_iterations)
         super().__init__(robot, dt, contact, friction=None if native_friction else friction, sensor=sensor,
                          qd_max=qd_max, gravity=gravity, tool_frame=tool_frame)
         if native_friction:

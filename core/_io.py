@@ -9,8 +9,10 @@
   renames).  The commit refuses, unless ``force``, to drop a top-level entry of the old folder the
   new set does not hold (:class:`WouldLose`, naming the entries; the new set is then kept and
   named).  A folder is locked for its writer's whole life (:func:`output_lock`: ``.NAME.lock``
-  next to it, holding the writer's pid); a second writer gets :class:`OutputLocked` naming it.
-  A lock whose pid is gone (a killed writer) is taken over.
+  next to it, holding the writer's pid and host); a second writer gets :class:`OutputLocked` naming it.
+  A lock of this host whose pid is gone (a killed writer) is taken over; a lock written on another host
+  (a shared filesystem) is refused with one line naming the host, pid and lock file and how to remove
+  it, never broken (its pid cannot be checked from here).
 
 Used by ``run`` (paper_repro.pipeline), ``run --reading`` (sweep/best_run.py), ``sweep``
 (sweep/run.py, its cache entries and outputs), ``profiles``, the benchmarks' ``--json`` files and
@@ -21,8 +23,10 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shlex
 import shutil
 import signal
+import socket
 import tempfile
 import threading
 from collections.abc import Callable, Iterator
@@ -135,7 +139,12 @@ def output_lock(out, what: str = "") -> Iterator[Path]:
                 holder = json.loads(p.read_text() or "{}")
             except (OSError, ValueError):
                 holder = {}
-            pid = holder.get("pid")
+            pid, host = holder.get("pid"), holder.get("host")
+            if isinstance(host, str) and host and host != _HOST:  # its pid cannot be checked from here
+                raise OutputLocked(f"{str(Path(out))!r} is locked by pid {pid} on host {host!r}"
+                                   + (f" ({holder['command']})" if holder.get("command") else "")
+                                   + f", not this host ({_HOST!r}), so it is never broken from here; if that "
+                                     f"writer is gone, remove the lock file: rm {shlex.quote(str(p))}") from None
             if isinstance(pid, int) and pid != os.getpid() and _alive(pid):
                 raise OutputLocked(f"{str(Path(out))!r} is being written by another process (pid {pid}"
                                    + (f", {holder['command']}" if holder.get("command") else "")
@@ -145,7 +154,7 @@ def output_lock(out, what: str = "") -> Iterator[Path]:
                 p.unlink()
             continue
         with os.fdopen(fd, "w") as f:
-            json.dump({"pid": os.getpid(), "command": what}, f)
+            json.dump({"pid": os.getpid(), "host": _HOST, "command": what}, f)
         break
     else:  # pragma: no cover - three races in a row
         raise OutputLocked(f"could not take the lock {str(p)!r} of {str(Path(out))!r}")
@@ -159,6 +168,8 @@ def output_lock(out, what: str = "") -> Iterator[Path]:
 
 
 _HELD: dict[str, int] = {}
+#: the host a lock names: a lock of another host is refused (its pid means nothing here), never broken
+_HOST = socket.gethostname()
 
 
 # ------------------------------------------------------------------ the folder swap

@@ -19,6 +19,8 @@ call on every per-joint 6-vector and parameter set of the paper (identity on a 6
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import hashlib
 from pathlib import Path
 
 from core.errors import InvalidParameter
@@ -107,8 +109,12 @@ def load_from_args(a):
     scale = a.task_scale if a.task_scale is not None else prof.get("task_scale")
     rpy = getattr(a, "tool_rpy", None)
     rpy = prof.get("tool_rpy") if rpy is None else rpy
-    return load_robot(a.robot, a.tool_frame, scale, lock=lock, lock_outside_chain=loc, regularise_inertia=eps,
+    spec = load_robot(a.robot, a.tool_frame, scale, lock=lock, lock_outside_chain=loc, regularise_inertia=eps,
                       roles=prof.get("roles"), roles_source=f"robot profile {a.robot_profile}", tool_rpy=rpy)
+    if not getattr(a, "robot_profile", None):
+        return spec
+    digest = hashlib.sha256(Path(a.robot_profile).expanduser().read_bytes()).hexdigest()
+    return dataclasses.replace(spec, profile_sha256=digest)  # the profile's content is part of the sweep's key
 
 
 def _spec(robot):

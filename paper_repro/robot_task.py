@@ -95,6 +95,7 @@ class RobotSpec:
     roles_source: str = "joint-role rule"
     model_urdf: str = ""  # the derived description every plant loads ("" = urdf itself)
     derivation: dict = field(default_factory=dict, compare=False)  # core.robot_reduce.Derivation.as_dict()
+    profile_sha256: str = ""  # the --robot-profile file's content ("" = none); part of the sweep's robot_key
 
     @property
     def name(self) -> str:
@@ -118,14 +119,6 @@ class RobotSpec:
     def model(self):
         sensor = SENSOR_FRAME if SENSOR_FRAME in frame_names(self.plant_urdf) else None
         return RobotModel(self.plant_urdf, tool_frame=self.tool_frame, sensor_frame=sensor)
-
-    def key(self) -> str:
-        """A short digest of what the numbers depend on (the sweep's cache folder name)."""
-        import hashlib
-
-        h = hashlib.sha256(Path(self.plant_urdf).read_bytes() + f"|{self.tool_frame}|{self.scale!r}".encode()
-                           + (f"|{self.roles!r}".encode() if self.dof != DOF else b""))
-        return f"{self.name}-{h.hexdigest()[:10]}"
 
     def as_dict(self) -> dict:
         return {"urdf": self.urdf, "tool_frame": self.tool_frame, "dof": self.dof, "reach_m": self.reach,

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _bad_faults import cases as _fault_cases
 from _bad_surfaces import cases as _surface_cases
 
 import backends
@@ -613,6 +614,7 @@ CASES: list[Case] = [
               "--regularise-inertia", "-1", *OUT], 2, r"invalid regularise_inertia=-1.0: allowed 0 < EPS < 1")),
 ]
 CASES += _surface_cases(Case, cli, raises)  # issue 26: sweep, cache, swap/lock, cluster, registration, ...
+CASES += _fault_cases(Case, cli, raises)  # issue 26, second pass: --robot cache key, register checks, host locks
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
@@ -627,8 +629,8 @@ def test_case_ids_are_unique():
 
 def render() -> str:
     lines = ["# Bad inputs and what they give", "",
-             "Generated from `CASES` in `tests/test_bad_inputs.py` (issue 26's surfaces: `tests/_bad_surfaces.py`, "
-             "appended to it) "
+             "Generated from `CASES` in `tests/test_bad_inputs.py` (issue 26's surfaces: `tests/_bad_surfaces.py` "
+             "and `tests/_bad_faults.py`, appended to it) "
              "(`PYTHONPATH=. python tests/test_bad_inputs.py` rewrites this file; "
              "`test_doc_table_is_generated_from_cases` fails when they drift apart). Each row is one "
              "parametrised case of `tests/test_bad_inputs.py::test_bad_input`, which feeds exactly that input and "

@@ -28,17 +28,26 @@ class ReferencePlant(Plant):
     def __init__(self, robot=None, dt: float = 1e-3, contact=None, *, friction=None, sensor=None,
                  substeps: int = 1, qd_max: float = 100.0, gravity=(0.0, 0.0, -9.81),
                  tool_frame: str | None = None, profile: str = "normalised") -> None:
-        if profile != "normalised":
-            raise InvalidParameter("profile", profile, "'normalised' (the reference plant is Pinocchio's ABA with "
-                                   "semi-implicit Euler: it has no engine defaults, engine friction or native contact)")
+        self.check_options(profile=profile, substeps=substeps)
         self.profile = profile
         super().__init__(robot, dt, contact, friction=friction, sensor=sensor, qd_max=qd_max, gravity=gravity,
                          tool_frame=tool_frame)
-        self.substeps = check_int("substeps", substeps, 1, 1000)
+        self.substeps = int(substeps)
         self._pm = self.model.model
         self._pd = self._pm.createData()
         self._q = np.zeros(self.dof)
         self._qd = np.zeros(self.dof)
+
+    @classmethod
+    def check_options(cls, **options) -> None:
+        """``profile`` is 'normalised' only, ``substeps`` an integer in [1, 1000] (and the base options)."""
+        if "profile" in options and options["profile"] != "normalised":
+            raise InvalidParameter("profile", options["profile"], "'normalised' (the reference plant is Pinocchio's "
+                                   "ABA with semi-implicit Euler: it has no engine defaults, engine friction or "
+                                   "native contact)")
+        if "substeps" in options:
+            check_int("substeps", options["substeps"], 1, 1000)
+        super().check_options(**options)
 
     def _engine_reset(self, q, qd) -> None:
         self._q[:] = q

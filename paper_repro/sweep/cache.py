@@ -6,7 +6,10 @@ modules, the URDFs and their meshes, ``space.toml``, ``claims.csv``, ``calibrati
 calibration data) plus the Python version and the installed versions of the engines and numerics
 (:data:`DISTS`).  An edit to any of them (a URDF mass, a claims.csv window, a numba upgrade) is a
 new key, so a cached number is never reused for other inputs.  Workers of a cluster report the same
-hash of *their* files before they get work (``paper_repro.executor.DaskExecutor``).
+hash of *their* files before they get work (``paper_repro.executor.DaskExecutor``).  A ``--robot`` sweep's
+cache folder adds :func:`robot_key`: the user's robot files (URDF, every mesh it names, the derived description)
+and the robot options (locks, tool frame and rpy, task scale, regularise-inertia, joint roles, the robot profile
+file's content).
 
 Entries (:func:`read_entry`): a JSON object with ``rows`` (a list of ``{claim_id, backend, variant,
 measured}``, measured a number (not NaN: that is null) or null), ``error`` null, ``seconds`` >= 0, ``pid``, ``job``
@@ -24,9 +27,10 @@ import platform
 import sys
 from pathlib import Path
 
+from backends._meshes import mesh_paths
 from paper_repro.executor import ROOT
 
-__all__ = ["code_version", "input_files", "read_entry", "DISTS", "SUFFIXES", "entry_problem"]
+__all__ = ["code_version", "input_files", "read_entry", "DISTS", "SUFFIXES", "entry_problem", "robot_key"]
 
 #: the distributions whose installed versions are part of the key (engines and numerics)
 DISTS = ("numpy", "scipy", "numba", "llvmlite", "pin", "mujoco", "pybullet", "dartpy", "torch", "pandas")
@@ -65,6 +69,28 @@ def code_version(root: Path | None = None) -> str:
         h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")
     h.update("\n".join(_versions()).encode())
     return h.hexdigest()[:12]
+
+
+def robot_key(spec) -> str:
+    """``<stem>-<10 hex>``: sha256 over the content of a ``--robot`` run's files (the user's URDF and every mesh
+    it names, the derived description every plant loads and its meshes; a missing mesh counts as missing) and its
+    options (tool frame, task scale and its source, joint roles, locks, regularise-inertia, tool rpy, the robot
+    profile's sha256).  ``spec``: a :class:`paper_repro.robot_task.RobotSpec`.  Paths are not part of it (a moved
+    copy of the same files is the same key); an edit of any byte of them is a new key."""
+    h = hashlib.sha256()
+    for f in dict.fromkeys([spec.urdf, spec.plant_urdf]):
+        h.update(b"urdf\0" + Path(f).read_bytes() + b"\0")
+        for link, _, p in mesh_paths(f):
+            h.update(f"mesh {link}\0".encode() + (p.read_bytes() if p is not None and p.is_file() else b"<missing>")
+                     + b"\0")
+    der = spec.derivation or {}
+    opts = {"tool_frame": spec.tool_frame, "task_scale": repr(spec.scale), "task_scale_source": spec.scale_source,
+            "dof": spec.dof, "roles": list(spec.roles),
+            "locked": [[d["joint"], repr(d["value"])] for d in der.get("locked", [])],
+            "regularise_inertia": repr(der.get("regularise_inertia")), "tool_rpy": repr(der.get("tool_rpy")),
+            "tool_parent": der.get("tool_parent"), "profile_sha256": getattr(spec, "profile_sha256", "")}
+    h.update(json.dumps(opts, sort_keys=True).encode())
+    return f"{Path(spec.urdf).stem}-{h.hexdigest()[:10]}"
 
 
 def entry_problem(obj, job: str, reading: dict) -> str | None:

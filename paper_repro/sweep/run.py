@@ -42,7 +42,7 @@ from paper_repro.robot_task import label_frame, sweep_note  # --robot: name the 
 from paper_repro.seeds import SeedSet
 from paper_repro.sweep import curves, engine, keyclaims, search, verdicts
 from paper_repro.sweep import reach as reach_mod
-from paper_repro.sweep.cache import entry_problem
+from paper_repro.sweep.cache import entry_problem, robot_key
 from paper_repro.sweep.coverage import uncovered_pairs
 from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
 from paper_repro.sweep.holdout import objective as cal_objective
@@ -267,7 +267,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     cal = calibration.load()
     version = engine.code_version()
     with staged(d, force=force, what="paper_repro sweep", carry=("cache",)) as st:
-        cache = d / "cache" / (version if robot is None else f"{version}-{robot.key()}")
+        cache = d / "cache" / (version if robot is None else f"{version}-{robot_key(robot)}")
         seeded = engine.seed_tasks(per_reading, int(seeds))  # sweep --seeds N: seeds 1..N-1 of the stochastic jobs
         tasks = [t for r in per_reading.values() for t in r.values()]
         tasks += [t for r in seeded.values() for ts in r.values() for t in ts]
