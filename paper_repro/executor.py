@@ -174,6 +174,16 @@ def _workers_ignore_sigint():
         signal.signal(signal.SIGINT, old)
 
 
+def _quiet_logs() -> None:
+    """Run on each worker of the local cluster: it logs nothing below CRITICAL.  The client reports every job's
+    error itself; what a worker would log is shutdown noise (a Ctrl-C closes the scheduler while a worker sends
+    its heartbeat: a 31-line ``Failed to communicate with scheduler`` traceback on the terminal).  ``silence_logs``
+    does not reach the worker processes (they set their logging up when they import ``distributed``)."""
+    import logging
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
 def _seconds(name: str, value) -> float:
     v = as_float(name, value)
     check_range(name, v, 0.0, 86400.0, lo_open=True, hi_open=False)
@@ -212,6 +222,7 @@ class DaskExecutor(Executor):
                 self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                              dashboard_address=":0", silence_logs=40)  # any free port
             self._client = Client(self._cluster)
+            self._client.run(_quiet_logs)  # the workers started with the cluster (all of them: n_workers)
         else:
             address = self.address = check_address(address)
             try:

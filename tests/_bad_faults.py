@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import signal
 import socket
 import subprocess
 import sys
@@ -102,42 +103,86 @@ def _finish(engine, seen) -> None:
                                  "reading": dict(t.reading.items)}))
 
 
+class _Stop(Exception):
+    pass
+
+
+def announced(out, **kw) -> str:
+    """The announce line of ``run_sweep(out, **kw)`` (exploratory, serial); the sweep is stopped there, before any
+    run (the line counts the cached runs)."""
+    from paper_repro.sweep.run import run_sweep
+
+    lines = []
+
+    def stop(line):
+        lines.append(line)
+        raise _Stop
+
+    with pytest.raises(_Stop):
+        run_sweep(out, exploratory=True, progress=False, executor="serial", announce=stop, **kw)
+    return lines[0]
+
+
 def _sweep_misses(mp, tmp):
     """``sweep --robot`` on a copy of a user's URDF: the same inputs hit the cache, an edit of the URDF's masses
     (or of a mesh) misses it (every run to compute).  The sweep is stopped at its announce line (no run)."""
     from paper_repro.sweep import engine
-    from paper_repro.sweep import run as run_mod
 
     mp.setenv("HFPC_ROBOT_CACHE", str(tmp / "robot-cache"))
     urdf = _user_robot(tmp)
-    seen, lines = [], []
+    seen = []
     real = engine.cached
     mp.setattr(engine, "cached", lambda cache, t, quiet=False: seen.append((cache, t)) or real(cache, t, quiet))
 
-    class Stop(Exception):
-        pass
-
-    def stop(line):
-        lines.append(line)
-        raise Stop
-
     def sweep():
         seen.clear()
-        with pytest.raises(Stop):
-            run_mod.run_sweep(tmp / "s", design="random", n=1, plants=("reference",), with_literal_only=False,
-                              exploratory=True, progress=False, executor="serial", robot=_load(urdf), announce=stop)
-        return re.search(r"\((\d+) cached, (\d+) to compute\)", lines[-1]).groups()
+        line = announced(tmp / "s", design="random", n=1, plants=("reference",), with_literal_only=False,
+                         robot=_load(urdf))
+        return re.search(r"\((\d+) cached, (\d+) to compute\)", line).groups()
 
     n = sweep()[1]
-    assert int(n) >= 1, lines
+    assert int(n) >= 1
     _finish(engine, seen)  # as if those runs had finished: valid entries in the folder the sweep reads
-    assert sweep() == (n, "0"), lines  # same inputs: all cached
+    assert sweep() == (n, "0")  # same inputs: all cached
     _edit_mass(mp, tmp, urdf)
-    assert sweep() == ("0", n), lines  # the URDF edited in the copy: the cache misses
+    assert sweep() == ("0", n)  # the URDF edited in the copy: the cache misses
     _finish(engine, seen)  # the edited URDF's runs finished too; then a mesh it names is edited: a miss again
     assert sweep() == (n, "0")
     _edit_mesh(mp, tmp, urdf)
-    assert sweep() == ("0", n), lines
+    assert sweep() == ("0", n)
+
+
+def _sigint_workers(mp, tmp):
+    """Ctrl-C during a sweep on the local dask cluster reaches the whole process group: the client stops with one
+    line (``sweep-sigint``); its workers ignore SIGINT and log nothing below CRITICAL, so they print no
+    traceback (a worker's heartbeat to the closing scheduler was a 31-line ``Failed to communicate`` log)."""
+    import logging
+
+    from paper_repro.executor import DaskExecutor
+
+    ex = DaskExecutor(jobs=1, worker_timeout=120)
+    try:
+        c = ex.client
+        assert set(c.run(signal.getsignal, signal.SIGINT).values()) == {signal.SIG_IGN}
+        assert set(c.run(logging.getLogger("distributed").getEffectiveLevel).values()) == {logging.CRITICAL}
+        assert set(c.run(logging.getLogger("distributed.worker").getEffectiveLevel).values()) == {logging.CRITICAL}
+    finally:
+        ex.close()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the client's Ctrl-C is its own
+
+
+def _profiles_shrink(mp, tmp, cli):
+    """``profiles`` over an OUT/profiles/ holding jobs this run does not recompute: refused before any job, naming
+    them; nothing deleted."""
+    engine = next((b for b in ("mujoco", "pybullet", "dart") if b in backends.available()), None)
+    if engine is None:  # the core env has no engine; the engine envs run this case (tox.ini: -k profiles)
+        pytest.skip("needs an installed engine with profiles (mujoco, pybullet or dart)")
+    (tmp / "p" / "profiles").mkdir(parents=True)
+    job = "fig8_9/nosuch@defaults/fig8_9"
+    (tmp / "p" / "profiles" / "run.json").write_text(json.dumps({"job_seconds": {job: 1.0}}))
+    cli(["profiles", "--out", "{tmp}/p", "--quiet", "--backend", engine, "--profile", "native"], 2,
+        rf"holds results this run would not recompute \({re.escape(job)}\).*--force")(mp, tmp)
+    assert json.loads((tmp / "p" / "profiles" / "run.json").read_text()) == {"job_seconds": {job: 1.0}}
 
 
 # ------------------------------------------------------------------ registration
@@ -225,6 +270,9 @@ def _same_host_lock_written(mp, tmp):
 
 
 def cases(Case, cli, raises) -> list:
+    def prep2(fn):
+        return lambda mp, tmp: fn(mp, tmp, cli)
+
     def prep(fn):
         def run(mp, tmp):
             (tmp / "x").mkdir()
@@ -250,6 +298,11 @@ def cases(Case, cli, raises) -> list:
              _key_moves(lambda mp, tmp, u: _load(u, regularise_inertia=1e-3))),
         Case("robot-key-profile", "an edit of the `--robot-profile` file", "a new `--robot` cache key",
              _key_moves(_profile)),
+        Case("sweep-sigint-workers", "Ctrl-C (SIGINT to the process group) during a sweep on the local dask cluster",
+             "the workers ignore it and log nothing below CRITICAL (a worker's heartbeat traceback used to follow the "
+             "client's line); the client stops with one line", _sigint_workers),
+        Case("profiles-shrink", "`profiles --out DIR` where DIR/profiles/ holds jobs this run does not recompute",
+             "refused before any job naming them (--force replaces), exit 2; nothing deleted", prep2(_profiles_shrink)),
         # ------------------------------------------------------------ registration: every keyword at register
         Case("register-kwargs-none-default", "`backends.register(..., kwargs={'friction': 3})` (default None)",
              "InvalidParameter from the plant's own check (it used to pass until make)",

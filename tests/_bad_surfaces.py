@@ -179,9 +179,17 @@ def _sigint_sweep(mp, tmp):
     from paper_repro.sweep.cache import entry_problem
 
     entries = list((tmp / "s").glob("sweep/cache/*/*/*.json"))
-    assert entries and all(entry_problem(json.loads(e.read_text()), "fig10/force1d",
-                                         json.loads(e.read_text())["reading"]) is None for e in entries)
+    assert entries
+    for e in entries:  # each a valid entry of the job its folder names
+        obj = json.loads(e.read_text())
+        assert e.parent.name == str(obj.get("job")).replace("/", "_"), (e, obj)
+        assert entry_problem(obj, obj["job"], obj["reading"]) is None, (e, obj, entry_problem(obj, obj["job"],
+                                                                                             obj["reading"]))
     assert not (tmp / "s" / "sweep" / "readings.csv").exists()  # outputs are only swapped in whole
+    from _bad_faults import announced  # the same sweep again, stopped at its announce line: it resumes
+
+    assert f"({len(entries)} cached, " in announced(tmp / "s", design="oat", axes=["xd_entry"], plants=("force1d",),
+                                                   with_literal_only=False)
 
 
 def _removal_help(mp, tmp):
