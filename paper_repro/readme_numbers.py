@@ -13,7 +13,7 @@ from pathlib import Path
 
 from paper_repro.report import headline_counts
 
-__all__ = ["snippet", "blocks", "render_readme", "NAMES"]
+__all__ = ["snippet", "blocks", "render_readme", "NAMES", "main"]
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the key claims quoted in the README's summary (on the reference plant, primary variant)
@@ -63,11 +63,23 @@ def render_readme(text: str, results: Path = ROOT / "results") -> str:
                                 f"<!-- /results:{m.group(1)} -->", text)
 
 
-if __name__ == "__main__":
+def main(argv=None) -> int:
+    """``python -m paper_repro.readme_numbers [--write]``: exit 1 when a generated block is stale (0: current)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m paper_repro.readme_numbers", allow_abbrev=False,
+                                 description="Check (exit 1 when stale) or --write the generated blocks of README.md "
+                                             "from the committed results/.")
+    ap.add_argument("--write", action="store_true", help="rewrite the blocks")
+    a = ap.parse_args(argv)
     readme = ROOT / "README.md"
     new = render_readme(readme.read_text())
-    if "--write" in sys.argv[1:]:
+    if a.write:
         readme.write_text(new)
         print(f"rewrote the generated blocks of {readme}")
-    else:
-        sys.exit(0 if new == readme.read_text() else 1)
+        return 0
+    return 0 if new == readme.read_text() else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -11,6 +11,7 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -171,6 +172,49 @@ def _sigint_workers(mp, tmp):
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the client's Ctrl-C is its own
 
 
+_SWEEPER = "import sys\nfrom paper_repro.cli import main\nsys.exit(main(sys.argv[1:]))\n"
+
+
+def _sigterm_sweep(mp, tmp):
+    """SIGTERM in the middle of a real ``sweep --force`` over an existing sweep: exit 130 and one line; the old set
+    is left whole (every file as it was), no temporary folder or lock is left, the finished runs are cached."""
+    old = tmp / "s" / "sweep"
+    old.mkdir(parents=True)
+    for name in ("readings.csv", "meta.json", "SWEEP.md"):
+        (old / name).write_text(f"old {name}")
+    args = ["sweep", "--serial", "--exploratory", "--quiet", "--fig10-only", "--backend", "force1d", "--design",
+            "oat", "--axes", "xd_entry", "--force", "--out", str(tmp / "s")]
+    p = subprocess.Popen([sys.executable, "-c", _SWEEPER, *args], env={**os.environ, "PYTHONPATH": str(ROOT)},
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while not list(old.glob("cache/*/*/*.json")):
+        assert p.poll() is None and time.monotonic() - t0 < 300, p.communicate()
+        time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert sorted(os.listdir(old)) == ["SWEEP.md", "cache", "meta.json", "readings.csv"]
+    assert all((old / n).read_text() == f"old {n}" for n in ("readings.csv", "meta.json", "SWEEP.md"))
+    assert os.listdir(tmp / "s") == ["sweep"]  # no .sweep.tmp-* folder, no .sweep.lock
+
+
+def _readme_numbers_help(mp, tmp):
+    """``python -m paper_repro.readme_numbers --help`` prints its usage (it used to ignore every argument and run
+    the README check; ``--writ`` was a silent check)."""
+    import io
+    from contextlib import redirect_stderr, redirect_stdout
+
+    from paper_repro.readme_numbers import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), pytest.raises(SystemExit) as ei:
+        main(["--help"])
+    assert ei.value.code == 0 and out.getvalue().startswith("usage: python -m paper_repro.readme_numbers")
+    with redirect_stderr(err), pytest.raises(SystemExit) as ei:
+        main(["--writ"])
+    assert ei.value.code == 2 and "unrecognized arguments: --writ" in err.getvalue()
+
+
 def _profiles_shrink(mp, tmp, cli):
     """``profiles`` over an OUT/profiles/ holding jobs this run does not recompute: refused before any job, naming
     them; nothing deleted."""
@@ -298,6 +342,15 @@ def cases(Case, cli, raises) -> list:
              _key_moves(lambda mp, tmp, u: _load(u, regularise_inertia=1e-3))),
         Case("robot-key-profile", "an edit of the `--robot-profile` file", "a new `--robot` cache key",
              _key_moves(_profile)),
+        Case("sweep-out-empty", "`sweep --out ''`", "one line: a folder path (it used to sweep into ./sweep/ of the "
+             "current directory), exit 2", cli(["sweep", "--serial", "--exploratory", "--quiet", "--out", ""], 2,
+                                                r"invalid out='': allowed a folder path")),
+        Case("readme-numbers-help", "`python -m paper_repro.readme_numbers --help` (and `--writ`)",
+             "prints the usage, exit 0 (it used to run the check and ignore the option); `--writ` is an argparse "
+             "error, exit 2", _readme_numbers_help),
+        Case("sweep-sigterm-old-set", "SIGTERM in the middle of `sweep --force` over an existing sweep",
+             "exit 130, one line; the old set is left whole (each file unchanged), no temporary folder or lock left",
+             _sigterm_sweep),
         Case("sweep-sigint-workers", "Ctrl-C (SIGINT to the process group) during a sweep on the local dask cluster",
              "the workers ignore it and log nothing below CRITICAL (a worker's heartbeat traceback used to follow the "
              "client's line); the client stops with one line", _sigint_workers),

@@ -27,6 +27,7 @@ Pre-registration: writing under a ``results`` folder of the repository refuses w
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 
@@ -234,6 +235,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     called with one line (the design size and the time estimate) before any run; ``print`` when None
     and ``progress``.  ``force``: allow a design above the caps, and replacing a sweep with fewer readings."""
     t_start = time.perf_counter()
+    if not isinstance(out, (str, os.PathLike)) or not str(out).strip():  # Path('') is '.': never the cwd
+        raise InvalidParameter("out", out, "a folder path (e.g. results)")
     out = Path(out)
     _check_out(out)
     for p in plants:
