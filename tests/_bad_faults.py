@@ -178,6 +178,8 @@ _SWEEPER = "import sys\nfrom paper_repro.cli import main\nsys.exit(main(sys.argv
 def _sigterm_sweep(mp, tmp):
     """SIGTERM in the middle of a real ``sweep --force`` over an existing sweep: exit 130 and one line; the old set
     is left whole (every file as it was), no temporary folder or lock is left, the finished runs are cached."""
+    from _bad_surfaces import _entries  # (it imports this module's ``announced`` lazily too: no cycle at import)
+
     old = tmp / "s" / "sweep"
     old.mkdir(parents=True)
     for name in ("readings.csv", "meta.json", "SWEEP.md"):
@@ -187,11 +189,12 @@ def _sigterm_sweep(mp, tmp):
     p = subprocess.Popen([sys.executable, "-c", _SWEEPER, *args], env={**os.environ, "PYTHONPATH": str(ROOT)},
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     t0 = time.monotonic()
-    while not list(old.glob("cache/*/*/*.json")):
+    while not _entries(old):
         assert p.poll() is None and time.monotonic() - t0 < 300, p.communicate()
         time.sleep(0.05)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=120)
+    assert _entries(old)  # the finished runs stay cached
     assert p.returncode == 130 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert sorted(os.listdir(old)) == ["SWEEP.md", "cache", "meta.json", "readings.csv"]
     assert all((old / n).read_text() == f"old {n}" for n in ("readings.csv", "meta.json", "SWEEP.md"))

@@ -163,12 +163,18 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+def _entries(sweep: Path) -> list[Path]:
+    """The finished cache entries under ``sweep/cache/`` (not an atomic write's hidden ``.NAME.*.tmp.json``: a
+    signal sent when only that exists interrupts the first write, and no entry is left)."""
+    return [p for p in sweep.glob("cache/*/*/*.json") if not p.name.startswith(".")]
+
+
 def _sigint_sweep(mp, tmp):
     args = [*SWEEP, "--design", "oat", "--axes", "xd_entry", "--out", str(tmp / "s")]
     p = subprocess.Popen([sys.executable, "-c", _SWEEPER, *args], env=_env(), stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     t0 = time.monotonic()
-    while not list((tmp / "s").glob("sweep/cache/*/*/*.json")):
+    while not _entries(tmp / "s" / "sweep"):
         assert p.poll() is None and time.monotonic() - t0 < 300, p.communicate()
         time.sleep(0.05)
     p.send_signal(signal.SIGINT)
@@ -178,7 +184,7 @@ def _sigint_sweep(mp, tmp):
     assert "the same command resumes" in err
     from paper_repro.sweep.cache import entry_problem
 
-    entries = list((tmp / "s").glob("sweep/cache/*/*/*.json"))
+    entries = _entries(tmp / "s" / "sweep")
     assert entries
     for e in entries:  # each a valid entry of the job its folder names
         obj = json.loads(e.read_text())
