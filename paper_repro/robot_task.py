@@ -101,6 +101,7 @@ class RobotSpec:
     #: ((group, task scale), ...): a robot profile's [placement.GROUP] (the scenarios' RobotParts.placement)
     placements: tuple = ()
     group: str | None = None  # the placement group this spec is placed for (None: the robot's one placement)
+    profile_sha256: str = ""  # the --robot-profile file's content ("" = none); part of the sweep's robot_key
 
     @property
     def name(self) -> str:
@@ -138,15 +139,6 @@ class RobotSpec:
     def model(self):
         sensor = SENSOR_FRAME if SENSOR_FRAME in frame_names(self.plant_urdf) else None
         return RobotModel(self.plant_urdf, tool_frame=self.tool_frame, sensor_frame=sensor)
-
-    def key(self) -> str:
-        """A short digest of what the numbers depend on (the sweep's cache folder name)."""
-        import hashlib
-
-        h = hashlib.sha256(Path(self.plant_urdf).read_bytes() + f"|{self.tool_frame}|{self.scale!r}".encode()
-                           + (f"|{self.roles!r}".encode() if self.dof != DOF else b"")
-                           + (f"|{self.placements!r}".encode() if self.placements else b""))
-        return f"{self.name}-{h.hexdigest()[:10]}"
 
     def as_dict(self) -> dict:
         return {"urdf": self.urdf, "tool_frame": self.tool_frame, "dof": self.dof, "reach_m": self.reach,

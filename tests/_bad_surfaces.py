@@ -163,12 +163,18 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+def _entries(sweep: Path) -> list[Path]:
+    """The finished cache entries under ``sweep/cache/`` (not an atomic write's hidden ``.NAME.*.tmp.json``: a
+    signal sent when only that exists interrupts the first write, and no entry is left)."""
+    return [p for p in sweep.glob("cache/*/*/*.json") if not p.name.startswith(".")]
+
+
 def _sigint_sweep(mp, tmp):
     args = [*SWEEP, "--design", "oat", "--axes", "xd_entry", "--out", str(tmp / "s")]
     p = subprocess.Popen([sys.executable, "-c", _SWEEPER, *args], env=_env(), stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     t0 = time.monotonic()
-    while not list((tmp / "s").glob("sweep/cache/*/*/*.json")):
+    while not _entries(tmp / "s" / "sweep"):
         assert p.poll() is None and time.monotonic() - t0 < 300, p.communicate()
         time.sleep(0.05)
     p.send_signal(signal.SIGINT)
@@ -178,10 +184,18 @@ def _sigint_sweep(mp, tmp):
     assert "the same command resumes" in err
     from paper_repro.sweep.cache import entry_problem
 
-    entries = list((tmp / "s").glob("sweep/cache/*/*/*.json"))
-    assert entries and all(entry_problem(json.loads(e.read_text()), "fig10/force1d",
-                                         json.loads(e.read_text())["reading"]) is None for e in entries)
+    entries = _entries(tmp / "s" / "sweep")
+    assert entries
+    for e in entries:  # each a valid entry of the job its folder names
+        obj = json.loads(e.read_text())
+        assert e.parent.name == str(obj.get("job")).replace("/", "_"), (e, obj)
+        assert entry_problem(obj, obj["job"], obj["reading"]) is None, (e, obj, entry_problem(obj, obj["job"],
+                                                                                             obj["reading"]))
     assert not (tmp / "s" / "sweep" / "readings.csv").exists()  # outputs are only swapped in whole
+    from _bad_faults import announced  # the same sweep again, stopped at its announce line: it resumes
+
+    assert f"({len(entries)} cached, " in announced(tmp / "s", design="oat", axes=["xd_entry"], plants=("force1d",),
+                                                   with_literal_only=False)
 
 
 def _removal_help(mp, tmp):

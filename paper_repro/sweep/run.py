@@ -27,6 +27,7 @@ Pre-registration: writing under a ``results`` folder of the repository refuses w
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 
@@ -42,7 +43,7 @@ from paper_repro.robot_task import label_frame, sweep_note  # --robot: name the 
 from paper_repro.seeds import SeedSet
 from paper_repro.sweep import curves, engine, keyclaims, search, tables, verdicts
 from paper_repro.sweep import reach as reach_mod
-from paper_repro.sweep.cache import entry_problem
+from paper_repro.sweep.cache import entry_problem, robot_key
 from paper_repro.sweep.coverage import uncovered_pairs
 from paper_repro.sweep.executor import ROOT, SerialExecutor, make_executor
 from paper_repro.sweep.holdout import objective as cal_objective
@@ -235,6 +236,8 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     called with one line (the design size and the time estimate) before any run; ``print`` when None
     and ``progress``.  ``force``: allow a design above the caps, and replacing a sweep with fewer readings."""
     t_start = time.perf_counter()
+    if not isinstance(out, (str, os.PathLike)) or not str(out).strip():  # Path('') is '.': never the cwd
+        raise InvalidParameter("out", out, "a folder path (e.g. results)")
     out = Path(out)
     _check_out(out)
     for p in plants:
@@ -270,7 +273,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
     with staged(d, force=force, what="paper_repro sweep", carry=("cache",)) as st:
         if d.is_dir():  # a folder of the CSV format: its big tables to parquet, exactly (the swap then loses none)
             tables.convert(d)
-        cache = d / "cache" / (version if robot is None else f"{version}-{robot.key()}")
+        cache = d / "cache" / (version if robot is None else f"{version}-{robot_key(robot)}")
         seeded = engine.seed_tasks(per_reading, int(seeds))  # sweep --seeds N: seeds 1..N-1 of the stochastic jobs
         tasks = [t for r in per_reading.values() for t in r.values()]
         tasks += [t for r in seeded.values() for ts in r.values() for t in ts]

@@ -16,6 +16,7 @@ from core.errors import InvalidParameter, TaskOutOfReach
 from paper_repro.robot_options import load_from_args
 from paper_repro.robot_plan import for_scenario, placement_groups, preflight
 from paper_repro.robot_task import load_robot
+from paper_repro.sweep.cache import robot_key
 from paper_repro.tests.test_robot_cli import _robot
 
 PROFILES = Path(__file__).resolve().parents[1] / "data" / "robots"
@@ -64,7 +65,7 @@ def test_kinova_profile_places_each_group_at_its_scale_and_neither_scale_fits_bo
     # the command line wins: --task-scale places every scenario, the groups' included
     one = load_from_args(_args(*KINOVA, task_scale=0.6))
     assert one.placements == () and for_scenario(one, "grinding").scale == 0.6
-    assert one.key() != spec.key()
+    assert robot_key(one) != robot_key(spec)  # the sweep's cache tells the two placements apart
 
 
 def test_z1_profile_locks_the_gripper_and_turns_the_tool_frame():
