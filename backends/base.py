@@ -39,6 +39,7 @@ _T = PLANT.index("t")
 _NOISE_BLOCK = 2048  # sensor samples of noise drawn per refill
 _NO_LOG = np.zeros((1, 1))
 _new, _UNSET = object.__new__, object()
+_ND, _F8 = np.ndarray, np.dtype(np.float64)  # the step's fast type check (identity: builtin dtypes are singletons)
 
 __all__ = ["Plant", "PlantState", "Contact", "PlantDivergence", "BackendNotInstalled", "UnknownBackend"]
 
@@ -123,6 +124,8 @@ class Plant(ABC):
         self._bound = PLANT.bind(n=n, nb=sensor.delay_steps + 1, nz=6 * _NOISE_BLOCK if self._noise_on else 0)
         self._fb = self._bound.alloc()
         self._off = self._bound.off
+        self._t_at = int(self._off[_T])  # the clock's index in the buffer (state() reads it with .item)
+        self._shape = (n,)
         v = self._bound.views(self._fb)
         self._fv = v
         self._tau_d, self._w_ext, self._f_contact = v.tau_d, v.w_ext, v.f_contact
@@ -202,7 +205,7 @@ class Plant(ABC):
             self._update_contact_and_sensor()
 
     def step(self, tau) -> None:
-        if not (isinstance(tau, np.ndarray) and tau.dtype == np.float64 and tau.shape == (self.dof,)):
+        if tau.__class__ is not _ND or tau.dtype is not _F8 or tau.shape != self._shape:
             tau = state_vector("tau", tau, self.dof)  # typed error for non-numeric or misshaped input
         if not self.compiled:
             return self._step_reference(tau)
@@ -267,7 +270,7 @@ class Plant(ABC):
         q, qd = self._engine_q_qd()
         s = _new(PlantState)  # filling __dict__ skips the frozen __init__ (~0.3 us of a ~5 us step)
         d = s.__dict__
-        d["t"] = float(self._fb[self._off[_T]])
+        d["t"] = self._fb.item(self._t_at)
         d["q"] = q.copy()
         d["qd"] = qd.copy()
         return s

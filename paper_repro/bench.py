@@ -1,4 +1,10 @@
-"""``python -m paper_repro.bench [--figure F ...] [--backend B ...] [--json FILE] [--no-startup] [--seeds N]``.
+"""``python -m paper_repro.bench [--figure F ...] [--backend B ...] [--json FILE] [--no-startup] [--seeds N]
+[--targets] [--run-ratio]``.
+
+``--targets`` prints every figure of issue 25's Targets table from this one run, with the ratios
+(:mod:`paper_repro.bench_targets`: the loop ratios and adapter/raw of every plant, the 20-seed
+ensembles, the warm reference-only ``run --jobs 2`` / ``--jobs 1`` in subprocesses back to back).
+``--run-ratio`` prints only the last of these.
 
 First, per seeded job (a 1-DOF AVIC job and a reference-plant grinding loop), the wall time of
 ``--seeds`` N seeds run as one ensemble (``backends.reference.ensemble``: lanes of one
@@ -18,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import shutil
 import subprocess
 import sys
@@ -28,7 +35,7 @@ from pathlib import Path
 import backends
 from backends.bench import readme_setup
 from backends.reference import force1d
-from backends.reference.ensemble import default_workers, run_ensemble, run_force_1d_ensemble
+from backends.reference.ensemble import default_workers, idle_workers, run_ensemble, run_force_1d_ensemble
 from backends.reference.force1d import EnvironmentEvent, ForcePlant1D, SensorModel, run_force_1d
 from core import runner
 from core._io import write_json
@@ -36,7 +43,7 @@ from core.force.controllers import make_force_controller
 from core.force.params import ContactParams
 from core.plant_models import SensorParams
 from core.runner import run_closed_loop
-from paper_repro import calibration, scenarios
+from paper_repro import bench_targets, calibration, scenarios
 from paper_repro.measure import evaluate, trace_file, write_trace
 from paper_repro.pipeline import plan
 from paper_repro.scenarios.context import RunContext
@@ -71,13 +78,14 @@ def bench_ensembles(n: int = 20, T1: float = 2.0, T6: float = 2.0, workers: int 
     seeds = list(range(n))
     out = []
     make, plant, fd, T, dt = _force1d_job(T1)
-    run_force_1d_ensemble(make(), plant, fd, T, dt, seeds[:2])  # compilation / cache load, both kernels
+    run_force_1d_ensemble(make(), plant, fd, T, dt, seeds[:2], parallel=True)  # compilation / cache load, both
     run_force_1d_ensemble(make(), plant, fd, T, dt, seeds[:2], parallel=False)
     run_force_1d(make(), plant, fd, T, dt)
     a = time.perf_counter()
     run_force_1d(make(), dataclasses.replace(plant, sensor=dataclasses.replace(plant.sensor, seed=1)), fd, T, dt)
     single = time.perf_counter() - a
-    for mode, kw in (("prange", {}), ("serial lanes", {"parallel": False})):
+    auto = "default: prange" if idle_workers() > 1 else "default: serial"  # the API's choice now (idle cores)
+    for mode, kw in (("prange", {"parallel": True}), ("serial lanes", {"parallel": False}), (auto, {})):
         a = time.perf_counter()
         run_force_1d_ensemble(make(), plant, fd, T, dt, seeds, **kw)
         ens = time.perf_counter() - a
@@ -88,12 +96,15 @@ def bench_ensembles(n: int = 20, T1: float = 2.0, T6: float = 2.0, workers: int 
     a = time.perf_counter()
     one(1)
     single = time.perf_counter() - a
-    w = default_workers() if workers is None else workers
-    a = time.perf_counter()
-    run_ensemble(one, seeds, workers=w)
-    ens = time.perf_counter() - a
-    out.append({"job": f"reference README loop {T6:g} s", "lanes": f"{w} threads", "seeds": n, "single_s": single,
-                "ensemble_s": ens, "ratio": ens / (n * single)})
+    ws = [default_workers() if workers is None else workers]
+    if workers is None and idle_workers() != ws[0]:
+        ws.append(idle_workers())  # the API's default on this machine now
+    for w in ws:
+        a = time.perf_counter()
+        run_ensemble(one, seeds, workers=w)
+        ens = time.perf_counter() - a
+        out.append({"job": f"reference README loop {T6:g} s", "lanes": f"{w} thread{'s' if w > 1 else ''}",
+                    "seeds": n, "single_s": single, "ensemble_s": ens, "ratio": ens / (n * single)})
     return out
 
 
@@ -155,8 +166,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-startup", action="store_true", help="skip the start-up measurement")
     ap.add_argument("--seeds", type=int, default=20, help="lanes of the ensemble benchmark (default 20)")
     ap.add_argument("--ensembles-only", action="store_true", help="only the N-seed ensemble table")
+    ap.add_argument("--targets", action="store_true",
+                    help="every figure of issue 25's Targets table from this one run (includes --run-ratio)")
+    ap.add_argument("--run-ratio", action="store_true",
+                    help="only the warm reference-only run --jobs 2 / --jobs 1 (subprocesses, back to back)")
     args = ap.parse_args(argv)
     res = {"targets": TARGETS, "note": "a shared, loaded machine unless stated"}
+    if args.targets or args.run_ratio:
+        if args.run_ratio:
+            t = {"load_start": os.getloadavg(), "hybrid": {}, "adapter": {}, "ensembles": [],
+                 "run": bench_targets.run_ratio()}
+            t["load_end"] = os.getloadavg()
+        else:
+            t = bench_targets.targets(args.backend, seeds=args.seeds, ensembles=bench_ensembles)
+        bench_targets.print_targets(t)
+        if args.json:
+            write_json(args.json, {**res, "targets": bench_targets.TARGETS, "measured": t})
+            print(f"wrote {args.json}")
+        return 0
     ens = bench_ensembles(args.seeds)
     res["ensembles"] = ens
     print(f"{'seeded job':30s} {'lanes':>13s} {'seeds':>5s} {'1 seed s':>9s} {'ensemble s':>11s} {'ens/(N x 1)':>12s}"

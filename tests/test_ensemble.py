@@ -95,3 +95,18 @@ def test_threaded_ensemble_of_the_6dof_loop():
     assert not np.array_equal(got[0], got[1])
     with pytest.raises(InvalidParameter):
         run_ensemble(one, [1], workers=0)
+
+
+def test_idle_workers_follow_the_load(monkeypatch):
+    """The ensembles' default lanes: every usable core on an idle machine, one when the load fills the cores."""
+    from backends.reference import ensemble
+
+    monkeypatch.setattr(ensemble, "default_workers", lambda: 2)
+    monkeypatch.setattr(ensemble.os, "getloadavg", lambda: (0.3, 0.0, 0.0))
+    assert ensemble.idle_workers() == 2
+    monkeypatch.setattr(ensemble.os, "getloadavg", lambda: (1.4, 0.0, 0.0))  # the caller's own core
+    assert ensemble.idle_workers() == 2
+    monkeypatch.setattr(ensemble.os, "getloadavg", lambda: (2.0, 0.0, 0.0))
+    assert ensemble.idle_workers() == 1
+    monkeypatch.setattr(ensemble.os, "getloadavg", lambda: (9.0, 0.0, 0.0))
+    assert ensemble.idle_workers() == 1

@@ -26,7 +26,7 @@ from core._validate import check_int
 from core.errors import InvalidParameter, SimulationDiverged
 from core.force.registry import entry_of, specialise
 
-__all__ = ["run_force_1d_ensemble", "run_ensemble", "default_workers"]
+__all__ = ["run_force_1d_ensemble", "run_ensemble", "default_workers", "idle_workers"]
 
 
 def default_workers() -> int:
@@ -35,6 +35,19 @@ def default_workers() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+def idle_workers() -> int:
+    """The usable cores that the 1-minute load average leaves idle, counting the caller's own core as idle (at
+    least 1).  On a machine shared with other work, lanes on a busy core only add thread overhead: measured by
+    ``python -m paper_repro.bench --targets`` at load 8-9 on 2 cores, 20 1-DOF lanes took 0.73 x (20 x one seed)
+    in ``prange`` against 0.48 x serially, and 20 reference-plant seeds on 2 threads 1.41 x."""
+    cores = default_workers()
+    try:
+        load = os.getloadavg()[0]
+    except OSError:  # pragma: no cover - no load average
+        return cores
+    return max(1, min(cores, cores + 1 - int(load + 0.5)))
 
 
 #: in each law's copy of the lane kernels, that law's compiled 1-DOF loop (force1d_kernel.loop_kernel)
@@ -64,7 +77,7 @@ def _seeds(seeds) -> list[int]:
 
 
 def run_force_1d_ensemble(controllers, plant, f_d_schedule, T: float, dt: float, seeds, *,
-                          parallel: bool = True) -> list[pd.DataFrame]:
+                          parallel: bool | None = None) -> list[pd.DataFrame]:
     """``run_force_1d`` for each seed of ``seeds`` (the plant's sensor seed), as lanes of one compiled call.
 
     ``controllers``: one controller (every lane starts from its reset state) or a sequence of
@@ -72,10 +85,14 @@ def run_force_1d_ensemble(controllers, plant, f_d_schedule, T: float, dt: float,
     Returns one DataFrame per lane, in order, each bitwise equal to
     ``run_force_1d(controller_i, replace(plant, sensor=replace(plant.sensor, seed=seed_i)), ...)``.
     A controller without a compiled law runs the lanes one by one through ``run_force_1d``.
-    ``parallel=False`` runs the lanes in one serial compiled loop (the benchmark's baseline).
+    ``parallel=True`` runs the lanes in ``prange``, ``False`` in one serial compiled loop, None (default) in
+    ``prange`` only when :func:`idle_workers` finds an idle core for it.  The lanes are the same bit for bit
+    either way.
     """
     seeds = _seeds(seeds)
     N = len(seeds)
+    if parallel is None:
+        parallel = N > 1 and idle_workers() > 1
     many = isinstance(controllers, (list, tuple))
     ctrls = list(controllers) if many else [controllers] * N
     if len(ctrls) != N:
@@ -125,12 +142,13 @@ def run_ensemble(run: Callable[[int], object], seeds, *, workers: int | None = N
 
     For runs whose loop is one compiled call that releases the GIL (the reference plant's
     ``run_closed_loop``, the 1-DOF loop): ``run`` builds its own plant and controller per seed.
+    ``workers`` None: :func:`idle_workers` (1 on a machine whose cores are busy: the lanes run one by one).
     An exception of any lane is raised after every lane finished.
     """
     seeds = _seeds(seeds)
     if not callable(run):
         raise InvalidParameter("run", run, "a callable run(seed)")
-    w = default_workers() if workers is None else check_int("workers", workers, lo=1)
+    w = idle_workers() if workers is None else check_int("workers", workers, lo=1)
     if w == 1 or len(seeds) == 1:
         return [run(s) for s in seeds]
     with ThreadPoolExecutor(max_workers=min(w, len(seeds))) as pool:
