@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from core._hybrid_kernel import H_FD, H_FN, H_XC, H_XM, I_QD, ROW_HS, fused_step
+from core.compile_time import await_claim
 from core.force.law import H_BD, H_KD, H_KH, H_TH, H_XD
 from core.force.registry import LawEntry, specialise
 from core.layout import field
@@ -101,7 +102,9 @@ _HYBRID_STEP = None
 
 def closed_loop_for(law: LawEntry):
     """The whole-run kernel of the registered force law ``law`` (its own copy, cached; calls its fused step)."""
-    return specialise(_closed_loop_template, law, step=fused_step(law), name="_HYBRID_STEP", nogil=True)
+    kernel = specialise(_closed_loop_template, law, step=fused_step(law), name="_HYBRID_STEP", nogil=True)
+    await_claim(kernel)  # a cold start's helper compiling it now (paper_repro.precompile): wait for its cache entry
+    return kernel
 
 
 def _closed_loop_template(steps, t, dt, log_every, q, qd, wrench, tau, fb, off, log, loff, s0, se, sx,
