@@ -38,9 +38,15 @@ def test_helper_runs_when_cold(monkeypatch):
     assert p.returncode is not None
 
 
-def test_warm_6dof_runs():
-    """The helper's 6-DOF work runs in this process (compiles or loads): the stages it compiles ahead have their
-    signature afterwards.  Whether the main process then finds them in the cache instead of compiling them is a
-    timing, measured on a fresh NUMBA_CACHE_DIR (README Timings), not asserted here."""
+def test_warm_6dof_runs(monkeypatch):
+    """The helper's 6-DOF work runs in this process (compiles or loads; no main process to wait for): the stages it
+    compiles ahead have their signature afterwards.  Whether a main process then finds them in the cache instead of
+    compiling them is a timing, measured on a fresh NUMBA_CACHE_DIR (README Timings), not asserted here."""
+    from core.compiled_loop import closed_loop_for
+    from core.force.registry import entry
+    from core.plant_step import post_engine, pre_engine
+
+    monkeypatch.setattr(precompile, "WAIT_DEP_S", 0.01)
     precompile.warm_6dof(laws=("basic",))
-    assert K.command.signatures and K.joint_dispatch.signatures
+    assert K.joint_dispatch.signatures and pre_engine.signatures and post_engine.signatures
+    assert closed_loop_for(entry("basic")).signatures
