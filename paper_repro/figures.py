@@ -82,10 +82,28 @@ def build(name: str, out, rows):
     raise KeyError(f"no scenario declares a figure {name!r} (figures: {[f for f, _, _ in builders()]})")
 
 
-def make_all(out, rows) -> None:
+def _draw(args) -> str:
+    """One figure ``(out, rows, png id)`` into ``out/figures/`` (a job of :func:`make_all` on an executor)."""
+    out, rows, name = args
+    for fid, f, spec in builders():
+        if fid == name:
+            fig = f(FigureContext(out, rows, spec))
+            if fig is not None:
+                fig.savefig(Path(out) / "figures" / f"{name}.png", dpi=90)
+                plt.close(fig)
+            return name
+    raise KeyError(f"no scenario declares a figure {name!r}")
+
+
+def make_all(out, rows, executor=None) -> None:
+    """Every declared figure into ``out/figures/``.  ``executor`` (the run's, with more than one worker): the
+    figures are drawn by its workers, side by side (rendering is most of a warm run's serial part, issue 25)."""
     out = Path(out)
     fd = out / "figures"
     fd.mkdir(exist_ok=True)
+    if executor is not None and executor.jobs > 1:
+        executor.map(_draw, [(str(out), rows, name) for name, _, _ in builders()])
+        return
     for name, f, spec in builders():
         fig = f(FigureContext(out, rows, spec))
         if fig is not None:  # into the pipeline's temporary folder, swapped in whole

@@ -6,6 +6,7 @@ refusing to drop entries it did not write unless ``force``): no file needs an at
 of its own, and an interrupted run leaves the previous ``out`` untouched."""
 from __future__ import annotations
 
+import contextlib
 import difflib
 import math
 import time
@@ -236,7 +237,8 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         skipped = robot_skipped(figures, backend_names, robot)
     own = not isinstance(executor, Executor)
     ex = make_executor(executor, jobs, address) if own else executor
-    with staged(out, force=force, what="paper_repro run") as st:  # locked; swapped in whole by commit()
+    closing = contextlib.closing(ex) if own else contextlib.nullcontext()  # open until the figures are drawn
+    with staged(out, force=force, what="paper_repro run") as st, closing:  # locked; swapped in whole by commit()
         tmp = st.path
         (tmp / "traces").mkdir()
         (tmp / "figures").mkdir()
@@ -249,8 +251,6 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
             results = ex.map(_worker, args, progress="paper_repro" if progress else None)
         finally:
             precompile.finish(helper)
-            if own:
-                ex.close()
         seed_results = [r for r in results if r["draw"].index]
         results = [r for r in results if not r["draw"].index]
         results += [{**r, "job": ("seeds", f"{r['job'][0]}/{r['job'][1]}/{r['job'][2]}", f"seed {r['draw'].index}")}
@@ -260,7 +260,7 @@ def run_all(out: Path, figures=None, backend_names=None, jobs: int = 1, progress
         rows = ensemble.apply(claim_rows(results, robot=robot), results, [r for r in seed_results if not r["error"]])
         (tmp / "seeds.csv").write_text(report._csv(ensemble.seed_table(results, seed_results), ensemble.SEED_COLUMNS))
         results += coverage_errors(results)
-        figmod.make_all(tmp, rows)
+        figmod.make_all(tmp, rows, executor=ex)  # on the run's workers when it has several
         wall = time.perf_counter() - t_start
         summary = report.write_all(tmp, rows, results, cal, wall, ex.jobs, baseline, baseline_name)
         if robot is not None:
