@@ -25,11 +25,16 @@ The helper claims each whole-loop kernel while it compiles it (``core.compile_ti
 process that gets there meanwhile waits for the cache entry (``await_claim`` in
 ``core.compiled_loop.closed_loop_for``) instead of compiling it a second time.
 
-Warm (the cache indexes exist) no helper is started.  Races: numba writes each cache file to a
-temporary name and renames it, so two processes compiling one kernel at once cost a duplicate
-compilation, never a corrupt cache; the waits (:data:`WAIT_DEP_S`) keep the helper from compiling what
-the main process is compiling.  A failing helper changes nothing but time (its output is discarded);
-it is never waited for longer than :data:`WAIT_S` at the end.  ``HFPC_NO_PRECOMPILE=1`` turns it off.
+Warm (the cache indexes exist), or when the load average leaves no core idle
+(``backends.reference.ensemble.idle_workers``), no helper is started: measured back to back on a fresh
+cache at load 1.5-2 on 2 cores, the reference-only cold run took 113 s wall / 115 s CPU with the helper
+and 89 s / 88 s without it (the helper competed with the main process for a busy core).
+
+Races: numba writes each cache file to a temporary name and renames it, so two processes compiling
+one kernel at once cost a duplicate compilation, never a corrupt cache; the waits (:data:`WAIT_DEP_S`)
+keep the helper from compiling what the main process is compiling.  A failing helper changes nothing
+but time (its output is discarded); it is never waited for longer than :data:`WAIT_S` at the end.
+``HFPC_NO_PRECOMPILE=1`` turns it off.
 """
 from __future__ import annotations
 
@@ -42,6 +47,7 @@ import numpy as np
 from numba import typeof
 
 from backends.bench import readme_setup
+from backends.reference.ensemble import idle_workers
 from backends.reference.force1d import ForcePlant1D, SensorModel, run_force_1d
 from backends.reference.force1d_kernel import loop_kernel
 from core import _hybrid_kernel as K
@@ -143,9 +149,9 @@ def _cached6() -> bool:
 
 def start(todo) -> subprocess.Popen | None:
     """The helper process when the planned jobs (``todo``: (module, backend, part, ...)) need a kernel family that
-    is not in the cache yet: 6-DOF jobs and a cold whole-loop kernel, 1-DOF jobs and a cold 1-DOF loop kernel (a
-    warm run starts no process)."""
-    if os.environ.get("HFPC_NO_PRECOMPILE"):
+    is not in the cache yet (6-DOF jobs and a cold whole-loop kernel, 1-DOF jobs and a cold 1-DOF loop kernel) and a
+    core is idle (a warm run, or one on a busy machine, starts no process)."""
+    if os.environ.get("HFPC_NO_PRECOMPILE") or idle_workers() < 2:  # no idle core: the helper would only compete
         return None
     six = any(j[1] not in _NOT_1DOF for j in todo) and not _cached6()
     one = any(j[1] == "force1d" for j in todo) and not _cached()

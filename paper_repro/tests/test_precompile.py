@@ -9,12 +9,16 @@ JOBS_MODEL = [("theory", "model", "theory")]
 
 def test_no_helper_without_a_cold_family_or_when_disabled(monkeypatch):
     monkeypatch.delenv("HFPC_NO_PRECOMPILE", raising=False)
+    monkeypatch.setattr(precompile, "idle_workers", lambda: 2)
     monkeypatch.setattr(precompile, "_cached6", lambda: True)
     assert precompile.start(JOBS_6) is None  # 6-DOF warm, no 1-DOF job
     monkeypatch.setattr(precompile, "_cached", lambda: False)
     assert precompile.start(JOBS_MODEL) is None  # neither family planned
     monkeypatch.setattr(precompile, "_cached6", lambda: False)
     assert precompile.start(JOBS_MODEL) is None
+    monkeypatch.setattr(precompile, "idle_workers", lambda: 1)
+    assert precompile.start(JOBS_1) is None  # cold, but no idle core
+    monkeypatch.setattr(precompile, "idle_workers", lambda: 2)
     monkeypatch.setenv("HFPC_NO_PRECOMPILE", "1")
     assert precompile.start(JOBS_1) is None
     precompile.finish(None)
@@ -30,6 +34,7 @@ def test_no_helper_when_the_kernels_are_cached(monkeypatch):
 
 def test_helper_runs_when_cold(monkeypatch):
     monkeypatch.delenv("HFPC_NO_PRECOMPILE", raising=False)
+    monkeypatch.setattr(precompile, "idle_workers", lambda: 2)
     monkeypatch.setattr(precompile, "_cached", lambda: False)
     monkeypatch.setattr(precompile, "WAIT_S", 0.01)
     p = precompile.start(JOBS_1)
