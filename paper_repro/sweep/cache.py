@@ -19,8 +19,10 @@ recomputed.
 """
 from __future__ import annotations
 
+import csv
 import hashlib
 import importlib.metadata
+import io
 import json
 import math
 import platform
@@ -61,12 +63,29 @@ def _versions() -> list[str]:
     return out
 
 
+#: columns of a data file that no job reads: (file name, column).  ``expect`` of claims.csv is the record of the
+#: last committed run (scripts/record_expect.py, for ``run --check`` only); recording it is not a new input.
+NOT_INPUTS = (("claims.csv", "expect"),)
+
+
+def _content(p: Path) -> bytes:
+    """The bytes of ``p`` a job can read: the file, less the :data:`NOT_INPUTS` columns of a CSV."""
+    drop = [c for name, c in NOT_INPUTS if p.name == name]
+    if not drop:
+        return p.read_bytes()
+    rows = list(csv.reader(io.StringIO(p.read_text())))
+    keep = [i for i, c in enumerate(rows[0]) if c not in drop] if rows else []
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerows([[r[i] for i in keep if i < len(r)] for r in rows])
+    return out.getvalue().encode()
+
+
 def code_version(root: Path | None = None) -> str:
     """12 hex digits of sha256 over :func:`input_files` (path and bytes) and the installed versions."""
     root = ROOT if root is None else root
     h = hashlib.sha256()
     for p in input_files(root):
-        h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")
+        h.update(str(p.relative_to(root)).encode() + b"\0" + _content(p) + b"\0")
     h.update("\n".join(_versions()).encode())
     return h.hexdigest()[:12]
 
