@@ -127,13 +127,28 @@ def coverage_of(out: Path) -> set[str]:
 OWN_RESULTS = REPO_RESULTS.with_name("results-run")  # where a default run that cannot recompute results/ writes
 
 
-def would_shrink(out: Path, planned) -> bool:
-    """True when ``out`` holds results of jobs ``planned`` does not run (replacing it would lose them)."""
-    return bool(coverage_of(out) - {"/".join(j[:3]) for j in planned})
+def seeds_of(out: Path) -> int:
+    """The seed count of the ensemble an existing results folder holds (the largest ``n_seeds`` of its
+    claims.csv; 1 for a folder without seed columns or without claims.csv)."""
+    p = Path(out) / "claims.csv"
+    if not p.is_file():
+        return 1
+    try:
+        ns = [int(r["n_seeds"]) for r in read_claims_csv(p) if str(r.get("n_seeds") or "").isdigit()]
+    except (OSError, ValueError, KeyError):
+        return 1
+    return max(ns, default=1)
 
 
-def refuse_shrinking(out: Path, planned: list[tuple[str, str, str]], force: bool) -> None:
-    """Refuse to replace a results folder that covers jobs this run does not run, unless ``--force``."""
+def would_shrink(out: Path, planned, seeds: int = 1) -> bool:
+    """True when ``out`` holds results of jobs ``planned`` does not run, or a larger seed ensemble than this
+    run's ``seeds`` (replacing it would lose them)."""
+    return bool(coverage_of(out) - {"/".join(j[:3]) for j in planned}) or seeds_of(out) > seeds
+
+
+def refuse_shrinking(out: Path, planned: list[tuple[str, str, str]], force: bool, seeds: int = 1) -> None:
+    """Refuse to replace a results folder that covers jobs this run does not run, or holds a larger seed
+    ensemble than this run's ``seeds``, unless ``--force``."""
     out = Path(out)
     if not force and out.is_dir() and any(out.iterdir()) and not (out / "run.json").is_file():
         raise CliError(f"--out {str(out)!r} is a non-empty directory that is not a results folder (no run.json); "
@@ -144,6 +159,10 @@ def refuse_shrinking(out: Path, planned: list[tuple[str, str, str]], force: bool
         more = f" and {len(lost) - 4} more" if len(lost) > 4 else ""
         raise CliError(f"--out {str(out)!r} holds results this run would not recompute ({', '.join(lost[:4])}{more}); "
                        "use another --out for a subset run, or --force to replace them")
+    held = seeds_of(out) if out.is_dir() else 1
+    if held > seeds and not force:
+        raise CliError(f"--out {str(out)!r} holds a {held}-seed ensemble (n_seeds in its claims.csv); this run has "
+                       f"{seeds} seed(s) and would lose it: give --seeds {held}, another --out, or --force")
 
 
 def zero_job_plants(requested, planned) -> list[str]:

@@ -61,12 +61,12 @@ def _run(a) -> int:
         if not todo:
             raise chk.CliError("the selection plans no job" + (" that runs on another arm (the skipped jobs are "
                                                                "listed above)" if robot else ""))
-        if not explicit and not a.force and chk.would_shrink(out, todo):
+        if not explicit and not a.force and chk.would_shrink(out, todo, a.seeds):
             # the default run never destroys the committed results: it writes a folder of its own
             out = chk.check_out_dir(str(chk.OWN_RESULTS))
-            print(f"note: this run does not recompute everything {chk.REPO_RESULTS.name}/ holds (a base install or a "
-                  f"subset); writing {out}/ instead and comparing it with the committed results")
-        chk.refuse_shrinking(out, todo, a.force)
+            print(f"note: this run does not recompute everything {chk.REPO_RESULTS.name}/ holds (a base install, "
+                  f"a subset or fewer seeds); writing {out}/ instead and comparing it with the committed results")
+        chk.refuse_shrinking(out, todo, a.force, a.seeds)
         committed = chk.REPO_RESULTS / "claims.csv"
         compare = chk.read_claims_csv(committed) if committed.is_file() else None  # read now: may be replaced
         baseline = None

@@ -46,3 +46,20 @@ def test_default_run_on_a_clone_like_copy_keeps_results_and_compares(tmp_path, m
     # an explicit --out that would lose data is still refused
     assert main(["run", "--figure", "fig3", "--out", "results", "--quiet"]) == 2
     assert "would not recompute" in capsys.readouterr().err
+
+
+def test_a_run_with_fewer_seeds_never_replaces_a_seed_ensemble(tmp_path):
+    """A folder holding an N-seed ensemble (n_seeds in claims.csv) is not recomputed by a run with fewer seeds:
+    the default run writes results-run/ (would_shrink), an explicit --out is refused naming the seed counts."""
+    folder = tmp_path / "results"
+    folder.mkdir()
+    (folder / "run.json").write_text('{"job_seconds": {"fig3/model/fig3": 0.1}}')
+    (folder / "claims.csv").write_text("claim_id,backend,variant,verdict,n_seeds\nfig3.x,model,primary,reproduced,20\n"
+                                       "fig3.y,model,primary,reproduced,\n")
+    planned = [("fig3", "model", "fig3")]
+    assert chk.seeds_of(folder) == 20
+    assert chk.would_shrink(folder, planned, 1) and not chk.would_shrink(folder, planned, 20)
+    with pytest.raises(chk.CliError, match="holds a 20-seed ensemble"):
+        chk.refuse_shrinking(folder, planned, False, 5)
+    chk.refuse_shrinking(folder, planned, False, 20)
+    chk.refuse_shrinking(folder, planned, True, 1)  # --force replaces it
