@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+from _bad_surfaces import _register  # the registration probe the surfaces' rows use
 
 import backends
 from core.errors import InvalidParameter, InvalidShape
@@ -233,16 +234,6 @@ def _profiles_shrink(mp, tmp, cli):
 
 
 # ------------------------------------------------------------------ registration
-def _register(*a, **k):
-    def f():
-        try:
-            backends.register("bad_plant", *a, **k)
-        finally:
-            if "bad_plant" in backends.registered():
-                backends.unregister("bad_plant")
-    return f
-
-
 REF = "backends.reference.rigid6:ReferencePlant"
 
 

@@ -4,9 +4,9 @@ nothing by itself; rows of the same seed count compare their verdicts over seeds
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 from paper_repro import diff
+from paper_repro.tests.test_manifest_diff import _write  # a claims.csv of rows in a folder
 
 
 def _row(verdict, first, n, measured="0.8", cid="abstract.force_error"):
@@ -41,14 +41,6 @@ def test_same_seed_count_compares_verdicts_over_seeds():
     # older results without the seed columns: one run each, verdicts compared
     plain = [{k: v for k, v in one[0].items() if k not in ("n_seeds", "first_seed_verdict")}]
     assert diff.diff_rows(plain, [{**plain[0], "verdict": "deviates"}])[0].what == "verdict"
-
-
-def _write(folder: Path, rows):
-    folder.mkdir(parents=True)
-    with open(folder / "claims.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
 
 
 def test_diff_cli_exit_status_on_seed_counts(tmp_path, capsys):
