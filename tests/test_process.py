@@ -11,6 +11,7 @@ Tolerances:
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from core.process import (
     ProcessDisturbance,
     ProcessSurface,
     RemovalGrid,
+    _kernels,
     apply_roughness_hook,
     band_lengths,
     centre_profile,
@@ -243,3 +245,42 @@ def test_process_surface_disturbances():
                          arc, 1e-3)
     big.on_step(0, -1e-3, None)
     assert big.contact_wrench(p, v, 3500.0, 0.0)[2] == 0.0  # clamped: no adhesion
+
+
+def test_compiled_process_surface_equals_its_readable_twin():
+    """core/process/_kernels.py against the numpy twins, over random points: the arc length on a curved
+    polyline and on a straight one (the grinding spoke: bitwise), the contact force on a plane and on a spline
+    base with every disturbance on, to rounding; and a changed kernel (a wrong sign) is caught."""
+    from core.force.contact import SplineSurface
+
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1.0, 400)
+    curved = PathCoordinate(np.stack([0.3 * t, 0.05 * np.sin(3 * t), 0.01 * t], 1))
+    straight = PathCoordinate(np.stack([0.3 * t, 0 * t, 0 * t], 1))
+    for _ in range(2000):
+        p = rng.normal(size=3) * 0.2
+        assert curved(p) == pytest.approx(curved.reference(p), rel=1e-12, abs=1e-15)
+        q = np.array([rng.uniform(-0.01, 0.31), rng.normal() * 1e-3, rng.normal() * 1e-3])
+        assert straight(q) == straight.reference(q)
+    assert math.isnan(straight(np.array([np.nan, 0.0, 0.0])))
+    x, y = np.linspace(-0.1, 0.5, 12), np.linspace(-0.2, 0.2, 10)
+    bases = (Plane([0.1, 0.0, 0.0], [0.2, 0.1, -1.0]), SplineSurface(x, y, 0.01 * np.sin(np.add.outer(5 * x, 3 * y))))
+    dist = ProcessDisturbance(waviness_amplitude=1e-4, waviness_wavelength=2e-3, stiffness_variation=0.05,
+                              stiffness_wavelength=2e-3, spindle_frequency=100.0, spindle_force=0.7, phase=0.3)
+    for base in bases:
+        s = ProcessSurface(base, dist, curved, 1e-3)
+        hits = 0
+        for i in range(1500):
+            s.on_step(i, i * 1e-3, None)
+            p = np.array([rng.uniform(0.0, 0.3), rng.normal() * 0.02, rng.normal() * 0.003])
+            v = rng.normal(size=3) * 0.01
+            a, b = s.contact_wrench(p, v, 3500.0, 20.0), s.reference_wrench(p, v, 3500.0, 20.0)
+            hits += bool(b.any())
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15)
+        assert 300 < hits < 1400, hits  # both in and out of contact were exercised
+    flipped = ProcessSurface(bases[0], replace(dist, spindle_force=0.7), curved, 1e-3)
+    flipped._prm[_kernels.PROCESS.offset("spindle_force")] *= -1.0  # a kernel that read the wrong sign
+    flipped.on_step(0, 1.5e-3, None)
+    p = np.array([0.1, 0.0, -0.003])  # 3 mm into the plane
+    assert not np.allclose(flipped.contact_wrench(p, np.zeros(3), 3500.0, 0.0),
+                           flipped.reference_wrench(p, np.zeros(3), 3500.0, 0.0), rtol=1e-6)

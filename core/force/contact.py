@@ -201,3 +201,26 @@ class SplineSurface(Surface):
         hx, hy = self._grad(q[0], q[1])
         n = np.array([hx, hy, -1.0])
         return n / np.linalg.norm(n)
+
+    def distance_and_normal(self, p: Any) -> tuple[float, np.ndarray]:
+        """(:meth:`signed_distance`, :meth:`normal`) at ``p`` from one evaluation of the gradient: bitwise the
+        two calls (the same spline evaluations at the same point), with 3 spline evaluations instead of 5."""
+        q = _point(p)
+        hx, hy = self._grad(q[0], q[1])
+        d = (self.height(q[0], q[1]) - float(q[2])) / math.sqrt(1.0 + hx * hx + hy * hy)
+        n = np.array([hx, hy, -1.0])
+        return d, n / np.linalg.norm(n)
+
+    def contact_wrench(self, p_tool: Any, v_tool: Any, k_e: float, b_e: float, clamp: bool = True) -> np.ndarray:
+        """:meth:`Surface.contact_wrench` (bitwise) through :meth:`distance_and_normal`."""
+        p = _point(p_tool)
+        v = np.asarray(v_tool, dtype=np.float64)
+        if v.shape != (3,):
+            raise InvalidShape("v_tool", v_tool, "a 3-vector", f"got shape {v.shape}")
+        d, n = self.distance_and_normal(p)
+        if not d > 0.0:
+            return np.zeros(3)
+        mag = float(k_e) * d + float(b_e) * float(v @ n)
+        if clamp and mag < 0.0:
+            mag = 0.0
+        return mag * n

@@ -28,6 +28,8 @@ import numpy as np
 
 from core._validate import as_float, check_range
 from core.errors import InvalidParameter
+from core.force.contact import Plane
+from core.process._kernels import PROCESS, SIZE, arc_length, plane_process_wrench, process_wrench
 
 __all__ = ["ProcessDisturbance", "ProcessSurface", "PathCoordinate"]
 
@@ -113,9 +115,17 @@ class PathCoordinate:
         self.length = float(np.sum(self._l))
 
     def __call__(self, p) -> float:
+        """The arc length at ``p`` (a 3-vector), compiled (:func:`core.process._kernels.arc_length`)."""
+        q = np.asarray(p, dtype=np.float64)
+        if q.shape != (3,):
+            raise InvalidParameter("p", p, "a 3-vector")
+        return float(arc_length(self._a, self._u, self._l, self._s0, q))
+
+    def reference(self, p) -> float:
+        """The readable numpy twin of :meth:`__call__` (the same arithmetic to rounding; tests)."""
         q = np.asarray(p, dtype=np.float64)
         r = q - self._a
-        ru = np.einsum("ij,ij->i", r, self._u)  # once (it was computed twice): called every step of a run
+        ru = np.einsum("ij,ij->i", r, self._u)
         u = np.minimum(np.maximum(ru, 0.0), self._l)  # = np.clip(ru, 0, l), without its Python wrapper
         d2 = np.einsum("ij,ij->i", r, r) - 2 * u * ru + u * u
         k = int(np.argmin(d2))
@@ -140,6 +150,21 @@ class ProcessSurface:
         if not self.dt > 0:
             raise InvalidParameter("dt", dt, "dt > 0")
         self.t = 0.0
+        prm = np.zeros(SIZE)
+        for f in ("waviness_amplitude", "waviness_wavelength", "spindle_frequency", "spindle_force",
+                  "stiffness_variation", "stiffness_wavelength", "phase"):
+            prm[PROCESS.offset(f)] = getattr(disturbance, f)
+        self._plane = isinstance(base, Plane)  # its distance and normal inside the kernel too
+        if self._plane:
+            o = PROCESS.offset("plane_point")
+            prm[o:o + 3] = base.point
+            o = PROCESS.offset("plane_normal")
+            prm[o:o + 3] = base.normal()
+        self._prm = prm
+        # the compiled path needs the polyline of a PathCoordinate; any other arc-length callable: the reference
+        self._poly = ((arc_length._a, arc_length._u, arc_length._l, arc_length._s0)
+                      if isinstance(arc_length, PathCoordinate) else None)
+        self._out = np.zeros(3)
 
     # the runner's on_step(k, t, plant) hook
     def on_step(self, k, t, plant) -> None:
@@ -155,6 +180,30 @@ class ProcessSurface:
         return d
 
     def contact_wrench(self, p_tool, v_tool, k_e: float, b_e: float, clamp: bool = True) -> np.ndarray:
+        """Force (3-vector) the tool exerts on the workpiece: the base surface's eq. (38) with the declared
+        disturbances (module doc), compiled (:mod:`core.process._kernels`; :meth:`reference_wrench` is the
+        readable twin, equal to rounding)."""
+        if self._poly is None:
+            return self.reference_wrench(p_tool, v_tool, k_e, b_e, clamp)
+        p = np.asarray(p_tool, dtype=np.float64)
+        v = np.asarray(v_tool, dtype=np.float64)
+        if p.shape != (3,) or v.shape != (3,):
+            raise InvalidParameter("p_tool, v_tool", (p.shape, v.shape), "two 3-vectors")
+        out = self._out
+        if self._plane:
+            plane_process_wrench(p, v, float(k_e), float(b_e), bool(clamp), self.t, self._prm, *self._poly, out)
+        else:
+            dn = getattr(self.base, "distance_and_normal", None)
+            if dn is not None:  # one gradient evaluation (core.force.contact.SplineSurface)
+                d, n = dn(p)
+            else:
+                d, n = self.base.signed_distance(p), self.base.normal(p)
+            d, n = float(d), np.asarray(n, dtype=np.float64)
+            process_wrench(p, v, d, n, float(k_e), float(b_e), bool(clamp), self.t, self._prm, *self._poly, out)
+        return out.copy()
+
+    def reference_wrench(self, p_tool, v_tool, k_e: float, b_e: float, clamp: bool = True) -> np.ndarray:
+        """The readable numpy twin of :meth:`contact_wrench`."""
         dist = self.disturbance
         p = np.asarray(p_tool, dtype=np.float64)
         d = self.signed_distance(p)
