@@ -32,9 +32,13 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from backends.reference.force1d import ForcePlant1D, run_force_1d
 from core._io import write_json
 from core.errors import SimulationDiverged
+from core.force.contact import Plane, SplineSurface
+from core.process import PathCoordinate, ProcessDisturbance, ProcessSurface
 from paper_repro import calibration, scenarios, shared_runs
 from paper_repro import seeds as seeds_mod
 from paper_repro.manifest import stride_of
@@ -268,3 +272,15 @@ def warm(jobs) -> None:
         for kind, joint, path in (("basic", "nftsmc", None), ("aic", "nftsmc", None), ("avic", "nftsmc", None),
                                   ("avic", "pid", None), ("avic", "nftsmc", "curved")):
             grinding_setup.run_one("reference", kind, ctx, path=path, joint=joint, T=0.01)
+        warm_process()
+
+
+def warm_process() -> None:
+    """The process surface's kernels (core/process/_kernels.py: the process_* axes of the grinding job), on a
+    plane base and on a spline base, so that no two workers compile them at once."""
+    arc = PathCoordinate([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]])
+    dist = ProcessDisturbance(waviness_amplitude=1e-5, stiffness_variation=0.1, spindle_frequency=1.0,
+                              spindle_force=0.1)
+    grid = np.linspace(-0.1, 0.2, 4)
+    for base in (Plane([0.0, 0.0, 0.0], [0.0, 0.0, -1.0]), SplineSurface(grid, grid, np.zeros((4, 4)))):
+        ProcessSurface(base, dist, arc, 1e-3).contact_wrench(np.array([0.05, 0.0, -1e-3]), np.zeros(3), 1.0, 0.0)
