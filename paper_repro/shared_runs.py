@@ -11,6 +11,13 @@ seed: it is computed for the first seed and reused for the others.
   and robot; only ``ctx.seeds`` differs);
 * :func:`once`: ``once(ctx, key, fn)`` inside a scope computes ``fn()`` the first time ``key`` is asked
   for and returns copies of that result afterwards; outside a scope it is ``fn()``.
+* ``once(ctx, key, fn, seeded=True)``: a sub-run that does draw from seed streams, shared across the
+  readings of one group that differ only in *measurement-only* axes (``measurement_only`` in space.toml:
+  ``recovery_window``, which only moves the windows the grinding claims are measured over).  The memo is
+  keyed by ``key`` and the seeds, the hit check compares the whole context (seeds included), so ``ctx``
+  must be the context the sub-run actually reads (the scenario passes its reading with the
+  measurement-only fields at their literal values, and runs the sub-run under that same context); a hit
+  marks the streams the first computation consumed as consumed again.
 
 Checks, so that a reuse cannot be wrong silently: ``fn`` must consume no seed stream
 (:mod:`paper_repro.seeds` records every stream a run asks for: a sub-run that asks for one raises
@@ -32,15 +39,24 @@ _MEMO: dict | None = None  # key -> (ctx without its seeds, result) while a scop
 _STATS = {"computed": 0, "reused": 0}
 
 
+_SEEDED_KEY = object()  # tags the memo keys of seeded sub-runs: (_SEEDED_KEY, key, seeds)
+_SEEDED = False  # the open scope also shares seeded sub-runs (a group of readings; see scope)
+
+
 @contextlib.contextmanager
-def scope():
-    """Sub-runs asked for through :func:`once` inside are computed once (see the module doc)."""
-    global _MEMO
-    prev, _MEMO = _MEMO, {}
+def scope(seeded: bool = False):
+    """Sub-runs asked for through :func:`once` inside are computed once (see the module doc).  ``seeded``:
+    also those asked for with ``once(..., seeded=True)`` (a sweep group of several readings that differ only
+    in measurement-only axes); otherwise those are plain calls, so a scope over the seeds of one reading
+    holds no copy of them.  Seeded results are kept for the seeds of the latest one asked for only (a group
+    runs its members seed by seed)."""
+    global _MEMO, _SEEDED
+    prev = _MEMO, _SEEDED
+    _MEMO, _SEEDED = {}, bool(seeded)
     try:
         yield
     finally:
-        _MEMO = prev
+        _MEMO, _SEEDED = prev
 
 
 def stats() -> dict:
@@ -66,17 +82,21 @@ def _same(a, b) -> bool:
     return True
 
 
-def once(ctx, key, fn):
-    """``fn()``, computed once per :func:`scope` for ``key``; ``fn`` must not draw from a seed stream."""
-    if _MEMO is None:
+def once(ctx, key, fn, seeded: bool = False):
+    """``fn()``, computed once per :func:`scope` for ``key``; ``fn`` must not draw from a seed stream unless
+    ``seeded`` (then it is computed once per key and seeds, see the module doc)."""
+    if _MEMO is None or (seeded and not _SEEDED):
         return fn()
-    base = ctx.replace(seeds=Seeds())
-    hit = _MEMO.get(key)
+    base = ctx if seeded else ctx.replace(seeds=Seeds())
+    mkey = (_SEEDED_KEY, key, ctx.seeds) if seeded else key
+    hit = _MEMO.get(mkey)
     if hit is not None:
         if not _same(hit[0], base):
-            raise RuntimeError(f"shared sub-run {key!r}: asked for under another context than the first seed's "
-                               "(a scope holds the seeds of ONE job under one reading)")
+            raise RuntimeError(f"shared sub-run {key!r}: asked for under another context than the first one's "
+                               "(a scope holds ONE job under one reading, or readings that differ in "
+                               "measurement-only axes only, with the sub-run's context normalised)")
         _STATS["reused"] += 1
+        sd.restore_consumed(hit[2])
         return _copy(hit[1])
     before = sd.consumed()
     sd.reset_consumed()
@@ -85,9 +105,13 @@ def once(ctx, key, fn):
         used = sd.consumed()
     finally:
         sd.restore_consumed(before)
-    if used:
+    if used and not seeded:
         raise RuntimeError(f"shared sub-run {key!r} consumed the seed stream(s) {list(used)}: it depends on the "
                            "seed and cannot be shared across seeds")
+    if seeded:  # the results of other seeds are not asked for again: their copies go
+        for k in [k for k in _MEMO if isinstance(k, tuple) and k[:1] == (_SEEDED_KEY,) and k[2] != ctx.seeds]:
+            del _MEMO[k]
+    sd.restore_consumed(used)
     _STATS["computed"] += 1
-    _MEMO[key] = (base, _copy(out))
+    _MEMO[mkey] = (base, _copy(out), used)
     return out

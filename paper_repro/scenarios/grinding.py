@@ -29,7 +29,7 @@ import pandas as pd
 
 from backends._profiles import split
 from paper_repro import figures_paper as fp
-from paper_repro import removal, removal_report, windows
+from paper_repro import removal, removal_report, shared_runs, windows
 from paper_repro.scenarios import grinding_metrics as gm
 from paper_repro.scenarios import grinding_setup as gs
 from paper_repro.scenarios.common import Result, RunContext, initial_configuration, robot_model
@@ -89,7 +89,8 @@ def _emax(df):
 
 @SUITE.add(figures={"fig15": fp.fig15, "fig16_17": fp.fig16_17, "grinding_joint_error": fp.grinding_joint_error,
                      "removal": removal_report.draw}, selected_by=FIGURES, jobs=jobs, claims=CLAIMS, cost=25.0,
-           sweep={"grinding/reference": SweepJob("reference", "grinding", cost=30.0)}, reading=gs.sweep_reading,
+           sweep={"grinding/reference": SweepJob("reference", "grinding", cost=30.0, measured_by=(windows.AXIS,))},
+           reading=gs.sweep_reading,
            robot=RobotParts(home=_robot_home, full_pose=True, placement="contact"),
            windows={"quiet": QUIET, "disturbance_1": (D1, D1 + D1_LEN), "disturbance_2": (D2, D2 + D2_LEN),
                     "exclude_approach": DOMAIN_EXCLUDE[0], "exclude_disturbance_1": DOMAIN_EXCLUDE[1],
@@ -107,6 +108,7 @@ def run(backend, part, ctx: RunContext) -> Result:
     model = robot_model(ctx)
     variant_path = "spline_bulge" if rd.path == "straight" else "straight"
     runs, lat = {}, None
+    sim = gs.simulation_context(ctx)  # what the runs read: the reading without its measurement-only field
     # native contact (profiles native / defaults) supports planes only: the curved-face run is not run there
     native = split(backend)[1] in ("native", "defaults")
     for name, kind, path, joint in RUNS:
@@ -115,8 +117,13 @@ def run(backend, part, ctx: RunContext) -> Result:
         if path == "curved" and native:
             continue
         p = variant_path if path == "spline_bulge" else path
-        df, lt = gs.run_one(backend, kind, ctx, path=p, joint=joint, latency=(name == "avic"),
-                            disturbed=(name != "avic_undisturbed"))
+
+        def one(kind=kind, p=p, joint=joint, name=name):
+            return gs.run_one(backend, kind, sim, path=p, joint=joint, latency=(name == "avic"),
+                              disturbed=(name != "avic_undisturbed"))
+
+        # readings that differ only in the recovery window share this run (a sweep group: shared_runs, seeded)
+        df, lt = shared_runs.once(sim, ("grinding", backend, name, kind, p, joint), one, seeded=True)
         runs[name] = df
         lat = lt if lt is not None else lat
     r = Result()

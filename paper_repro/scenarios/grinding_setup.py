@@ -144,6 +144,15 @@ def reading(ctx) -> GrindingReading:
     return as_context(ctx).reading_of(GrindingReading)
 
 
+def simulation_context(ctx) -> RunContext:
+    """The context the grinding runs read: ``ctx`` with its reading's measurement-only field (``recovery``, the
+    axis ``recovery_window``, declared ``measurement_only`` in space.toml: it moves only the windows the claims
+    are measured over) at the literal value, so that readings differing only in it share their runs
+    (:func:`paper_repro.shared_runs.once`, seeded)."""
+    ctx = as_context(ctx)
+    return ctx.replace(reading=replace(reading(ctx), recovery=windows.RECOVERY_LITERAL))
+
+
 def disturbances(tk, direction: str, robot=None):
     """The two disturbance windows of the paper (7 s for 2 s, 26.5 s for 1.5 s) in ``direction``."""
     n = np.asarray(tk.normal, dtype=float)

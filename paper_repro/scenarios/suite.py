@@ -73,11 +73,15 @@ def _positive(name, v) -> float:
 @dataclass(frozen=True)
 class SweepJob:
     """One job of the reconstruction sweep: the scenario on ``plant`` (part ``part``; None: the part the
-    scenario's ``reading`` chooses), ``cost`` seconds on one core (slowest jobs start first)."""
+    scenario's ``reading`` chooses), ``cost`` seconds on one core (slowest jobs start first).
+    ``measured_by``: the space.toml axes that only move how this job's runs are measured (windows, not the
+    simulation): the sweep runs the readings that differ only in them in one group, whose runs the scenario
+    shares (``paper_repro.shared_runs.once(..., seeded=True)`` under its context with those fields literal)."""
 
     plant: str
     part: str | None = None
     cost: float = 1.0
+    measured_by: tuple = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.plant, str) or not self.plant:
@@ -85,6 +89,8 @@ class SweepJob:
         if self.part is not None and (not isinstance(self.part, str) or not self.part):
             raise InvalidParameter("part", self.part, "None or a part name")
         object.__setattr__(self, "cost", _positive("cost", self.cost))
+        if not isinstance(self.measured_by, tuple) or not all(isinstance(a, str) and a for a in self.measured_by):
+            raise InvalidParameter("measured_by", self.measured_by, "a tuple of space.toml axis names")
 
 
 @dataclass(frozen=True)

@@ -53,7 +53,7 @@ from paper_repro.sweep.space import Reading, Space, digest
 from paper_repro.trace_store import as_stored
 
 __all__ = ["job_parts", "jobs_for", "code_version", "run_task", "job_ctx", "Task", "plan_tasks", "seed_tasks",
-           "compute", "warm", "run_seeds"]
+           "compute", "warm", "run_seeds", "run_group", "measured_by"]
 
 CAL_JOB = "fig10/force1d"  # where the calibration claims are measured (verdicts.CAL_PLANT)
 
@@ -133,16 +133,33 @@ def run_task(job: str, items: tuple, cal: dict, robot=None, seed: int = 0) -> di
 
 def run_seeds(job: str, items: tuple, cal: dict, robot=None, seeds: tuple = (0,)) -> dict:
     """{seed index: :func:`run_task`'s result} of one job under one (projected) reading, for every index of
-    ``seeds``, in one process: the sub-runs that draw from no seed stream (Fig. 10's AIC runs) are computed
-    once for all of them (:mod:`paper_repro.shared_runs`); each seed's rows are bitwise those of its own
-    :func:`run_task` (``paper_repro/tests/test_shared_runs.py``).  Each result records the seed streams its
-    run consumed (``seed_streams``) and its own seconds (the first computed seed carries the shared sub-runs)."""
+    ``seeds``, in one process (:func:`run_group`)."""
+    return dict(zip((int(s) for s in seeds), run_group(job, [(items, s) for s in seeds], cal, robot)))
+
+
+def run_group(job: str, members, cal: dict, robot=None) -> list:
+    """[:func:`run_task`'s result] of one job for each (projected reading items, seed index) of ``members``,
+    in one process and one :func:`paper_repro.shared_runs.scope`: the sub-runs that draw from no seed stream
+    (Fig. 10's AIC runs) are computed once for all seeds of a reading, and the runs of readings that differ
+    only in the job's measurement-only axes (``SweepJob.measured_by``: grinding's recovery window) once per
+    seed.  Each result is bitwise that of its own :func:`run_task` (``paper_repro/tests/test_shared_runs.py``)
+    and records the seed streams its run consumed (``seed_streams``) and its own seconds (the first member
+    computed carries the shared sub-runs)."""
     mod, be, part0 = job_parts()[job]
-    out = {}
-    with shared_runs.scope():
-        for seed in seeds:
-            out[int(seed)] = _run_one(job, mod, be, part0, items, cal, robot, int(seed))
-    return out
+    with shared_runs.scope(seeded=len({tuple(items) for items, _ in members}) > 1):
+        return [_run_one(job, mod, be, part0, items, cal, robot, int(seed)) for items, seed in members]
+
+
+def measured_by(job: str) -> tuple:
+    """The axes that only move how ``job``'s runs are measured (``SweepJob.measured_by``)."""
+    sj = scenarios.registry().sweep_jobs().get(job)
+    return () if sj is None else sj[1].measured_by
+
+
+def _group_key(t) -> tuple:
+    """Tasks of one key run in one :func:`run_group`: one job, and one reading but for its measurement-only axes."""
+    skip = set(measured_by(t.job))
+    return t.job, tuple((a, o) for a, o in t.reading.items if a not in skip)
 
 
 def _run_one(job, mod, be, part, items, cal, robot, seed) -> dict:
@@ -209,18 +226,19 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
             results[key] = hit
         else:
             todo.append(t)
-    groups: dict = {}  # the seeds of one (job, reading) run in one task: their seed-independent sub-runs once
-    for t in sorted(todo, key=lambda t: t.seed):
-        groups.setdefault((t.job, t.reading.rid), []).append(t)
+    groups: dict = {}  # one task per job and reading (but for its measurement-only axes): see run_group
+    for t in sorted(todo, key=lambda t: (t.seed, t.reading.rid)):
+        groups.setdefault(_group_key(t), []).append(t)
     workers = max(1, int(getattr(executor, "workers", 1) or 1))
-    if len(groups) < 4 * workers:  # a small sweep: each group in up to `workers` tasks, so that all workers run
-        groups = {(k, i): g[i::workers] for k, g in groups.items() for i in range(min(workers, len(g)))}
+    if len(groups) < 4 * workers:  # a small sweep: each group split by seed over up to `workers` tasks
+        groups = {(k, i): part for k, g in groups.items() for i in range(workers)
+                  for part in [[t for t in g if t.seed % workers == i]] if part}
     order = sorted(groups.values(), key=lambda g: -_cost(g[0].job) * len(g))
     stats = {"tasks": len(uniq), "cached": len(results), "computed": len(todo), "errors": [], "pids": set(),
              "submitted": len(order)}
     futs = {}
     for g in order:
-        futs[executor.submit(run_seeds, g[0].job, g[0].reading.items, cal, robot, tuple(t.seed for t in g))] = g
+        futs[executor.submit(run_group, g[0].job, [(t.reading.items, t.seed) for t in g], cal, robot)] = g
     bar = None
     if progress and todo:
         from tqdm import tqdm
@@ -229,12 +247,10 @@ def compute(tasks, cache: Path, executor, cal: dict, progress=True, robot=None) 
     for fut in executor.as_completed(list(futs)):
         g = futs[fut]
         try:
-            by_seed = fut.result()
+            out = fut.result()
         except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker) is this run's error, not a crash
-            by_seed = {t.seed: {"rows": [], "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0, "pid": None}
-                       for t in g}
-        for t in g:
-            res = by_seed[t.seed]
+            out = [{"rows": [], "error": f"{type(exc).__name__}: {exc}", "seconds": 0.0, "pid": None} for _ in g]
+        for t, res in zip(g, out):
             res.update(job=t.job, reading=dict(t.reading.items), seed=t.seed)
             stats["pids"].add(res.get("pid"))
             if res["error"]:

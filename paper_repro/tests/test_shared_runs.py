@@ -72,3 +72,50 @@ def test_compute_runs_the_seeds_of_a_reading_as_one_task_and_caches_each(tmp_pat
         assert _rows(res[t.key]) == _rows(engine.run_task(t.job, t.reading.items, cal, seed=t.seed))
     again, st2 = engine.compute(tasks, tmp_path, SerialExecutor(), cal, progress=False)
     assert st2["cached"] == 3 and st2["computed"] == 0
+
+
+def test_seeded_sub_runs_are_shared_only_in_a_seeded_scope_and_per_seed():
+    ctx, other = RunContext(), RunContext(seeds=seeds.Draw(2).context_seeds())
+    calls = []
+
+    def draw(c):
+        calls.append(c.seeds)
+        return [seeds.seed(c, "sensor")]
+
+    with shared_runs.scope():  # the seeds of one reading: a seeded sub-run is a plain call
+        shared_runs.once(ctx, ("s",), lambda: draw(ctx), seeded=True)
+        shared_runs.once(ctx, ("s",), lambda: draw(ctx), seeded=True)
+    assert len(calls) == 2
+    seeds.reset_consumed()
+    with shared_runs.scope(seeded=True):  # a group of readings: once per key and seeds
+        assert shared_runs.once(ctx, ("s",), lambda: draw(ctx), seeded=True) == [7]
+        seeds.reset_consumed()
+        assert shared_runs.once(ctx, ("s",), lambda: draw(ctx), seeded=True) == [7]
+        assert len(calls) == 3 and seeds.consumed() == ("sensor",)  # a hit marks its streams consumed
+        assert shared_runs.once(other, ("s",), lambda: draw(other), seeded=True) != [7]  # another seed: computed
+        assert len(calls) == 4
+        with pytest.raises(RuntimeError, match="another context"):
+            shared_runs.once(other.replace(cal={"k": 1.0}), ("s",), lambda: draw(other), seeded=True)
+
+
+def test_readings_differing_in_the_recovery_window_share_their_grinding_runs_bitwise():
+    """A sweep group (engine.run_group): the literal reading and recovery_window=0.5s run the grinding job's
+    simulations once; the 0.5 s reading's rows are bit for bit those of its own run, and differ from the
+    literal's where the window matters."""
+    space, cal = load_space(), calibration.load()
+    job = "grinding/reference"
+    assert engine.measured_by(job) == ("recovery_window",)
+    lit = space.projection(space.literal(), job).items
+    half = space.projection(space.literal().replace(recovery_window="0.5s"), job).items
+    before = shared_runs.stats()
+    g_lit, g_half = engine.run_group(job, [(lit, 0), (half, 0)], cal)
+    after = shared_runs.stats()
+    assert after["reused"] - before["reused"] == after["computed"] - before["computed"] >= 5  # every run, once
+    alone = engine.run_task(job, half, cal)
+    assert g_half["error"] is None and alone["error"] is None and g_lit["error"] is None
+    latency = {"conclusion.latency"}  # wall-clock time of controller steps: never equal between two runs
+    strip = [r for r in _rows(g_half) if r[0] not in latency]
+    assert strip == [r for r in _rows(alone) if r[0] not in latency]
+    assert g_half["seed_streams"] == alone["seed_streams"] == ["network", "sensor"]
+    moved = {r[0] for r, s in zip(_rows(g_lit), _rows(g_half)) if r != s} - latency
+    assert "abstract.tracking_error" in moved or "abstract.force_error" in moved, moved
