@@ -93,8 +93,10 @@ def _panel(ax, axo, claim, pts, lit_rid, space):
     axo.set_facecolor(mc.to_rgba("#f4f4f4"))
 
 
-def write_curves(sweep_dir, claims=None) -> list[Path]:
-    """One PNG per claim family in ``sweep_dir/curves/``; returns the paths."""
+def write_curves(sweep_dir, claims=None, workers: int = 1, only=None) -> list[Path]:
+    """One PNG per claim family in ``sweep_dir/curves/``; returns the paths (sorted by family).
+    ``workers`` > 1: the families are shared with one more (spawned) process, by panel count; every figure is
+    the same file whichever process draws it.  ``only``: draw these families only (that process's share)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -126,7 +128,22 @@ def write_curves(sweep_dir, claims=None) -> list[Path]:
 
     lit_proj = {}
     paths = []
-    for fam, rows in sorted(groups.items()):
+    fams = sorted(groups) if only is None else [f for f in sorted(groups) if f in set(only)]
+    pending = None
+    if workers > 1 and len(fams) > 1:  # the larger families alternate between this process and one other
+        mine, theirs, load = [], [], [0, 0]
+        for f in sorted(fams, key=lambda f: (-len(groups[f]), f)):
+            side = 0 if load[0] <= load[1] else 1
+            (mine if side == 0 else theirs).append(f)
+            load[side] += len(groups[f])
+        import concurrent.futures as cf
+        import multiprocessing as mp
+
+        pool = cf.ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"))
+        pending = pool.submit(write_curves, d, claims, 1, theirs)
+        fams = sorted(mine)
+    for fam in fams:
+        rows = groups[fam]
         n = len(rows)
         ncol = 2 if n > 1 else 1
         nrow = math.ceil(n / ncol)
@@ -155,4 +172,9 @@ def write_curves(sweep_dir, claims=None) -> list[Path]:
         save_png(fig, p, dpi=60)
         plt.close(fig)
         paths.append(p)
-    return paths
+    if pending is not None:
+        try:
+            paths += pending.result()
+        finally:
+            pool.shutdown()
+    return sorted(paths)

@@ -397,7 +397,7 @@ def run_sweep(out, design="default", axes=None, n=20, seed=0, plants=PLANTS, job
         write_json(w / "meta.json", meta, default=str)
         t0 = time.perf_counter()
 
-        curves.write_curves(w, claims)
+        curves.write_curves(w, claims, workers=min(2, jobs))  # --jobs 1: this process only
         keyclaims.write(w, w / "keyclaims.md", out if (out / "claims.csv").is_file() else ROOT / "results")
         meta["seconds_curves_keyclaims"] = time.perf_counter() - t0
         write_json(w / "meta.json", meta, default=str)
