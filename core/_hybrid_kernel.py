@@ -35,14 +35,14 @@ HYBRID = Layout("hybrid_state", [
     ("joint_code", 1), ("ns_gain", 1),
     ("q_d", "n"), ("qd_d", "n"), ("qdd_d", "n"), ("err", 6), ("A", (6, 6)), ("y", 6), ("L", (6, 6)),
     ("pp", 3), ("vp", 3), ("ap", 3), ("vc", 6), ("dq", "n"), ("nrm", 3), ("Rdes", (3, 3)),
-    ("q_post", "n"), ("ns", "n")])
+    ("q_post", "n"), ("ns", "n"), ("q_pf", "n")])
 (H_TPREV, H_FIRST, H_XCPREV, H_FN, H_FD, H_XM, H_XDM, H_XC, H_LAM, H_TAUF, H_DT, H_STATUS,
  H_DPATH, H_JLAW, H_JCODE, H_NSK) = HYBRID.offsets(
     "t_prev", "first", "xc_prev", "f_n", "f_d", "x_m", "xd_m", "x_c", "lam", "tau_f", "dt", "status", "d_path",
     "joint_law", "joint_code", "ns_gain")
 (I_QD, I_QDD, I_QDDD, I_ERR, I_A, I_Y, I_L, I_PP, I_VP, I_AP, I_VC, I_DQ, I_NRM, I_RDES, I_QPOST,
- I_NS) = HYBRID.indices("q_d", "qd_d", "qdd_d", "err", "A", "y", "L", "pp", "vp", "ap", "vc", "dq", "nrm", "Rdes",
-                        "q_post", "ns")
+ I_NS, I_QPF) = HYBRID.indices("q_d", "qd_d", "qdd_d", "err", "A", "y", "L", "pp", "vp", "ap", "vc", "dq", "nrm",
+                               "Rdes", "q_post", "ns", "q_pf")
 #: the packed task ``TK`` (:meth:`core.task.GrindingTask.packed`)
 TASK = Layout("grinding_task", [("tangent", 3), ("xe_nom", 1), ("n_sched", 1), ("f_times", "nf"), ("f_vals", "nf"),
                                 ("n_frame", 1), ("frame", "nfr"), ("path", "npath")])
@@ -207,10 +207,17 @@ def command(t, q, x_c, MD, B, TK, HS, OFF, W):
     dls_solve(J_k, lam, err, A, L, y, dq)
     for k in range(n):
         q_d[k] += dq[k]
-    kns = HS[H_NSK]  # null-space posture task (core.nullspace; 0 = off, the default for n <= 6)
+    kns = HS[H_NSK]  # null-space posture task (core.hybrid step 6; 0 = off, the default for n <= 6)
     if kns > 0.0:
         ns = field(HS, oh, I_NS)
-        posture_rate(J_k, lam, kns, q_d, field(HS, oh, I_QPOST), err, A, L, y, ns)
+        # the task's target q_pf goes from the start pose (reset) to q_post at the rate k_ns (backward Euler),
+        # so that the posture loop (rate k_ns) on it is critically damped: qd_d starts at 0, no velocity step
+        qpf = field(HS, oh, I_QPF)
+        qpost = field(HS, oh, I_QPOST)
+        a_ns = dt_ctl * kns / (1.0 + dt_ctl * kns)
+        for k in range(n):
+            qpf[k] += a_ns * (qpost[k] - qpf[k])
+        posture_rate(J_k, lam, kns, q_d, qpf, err, A, L, y, ns)
         for k in range(n):
             q_d[k] += dt_ctl * ns[k]
     dls_solve(J_k, lam, vc, A, L, y, dq)

@@ -18,9 +18,16 @@ Default reading (``mode="admittance"``, docs/RECONSTRUCTION.md §2, the
    (:mod:`core.position.joint_law`: also DOB-SMC, DOB-PID);
 6. on an arm with more than 6 joints, a null-space posture task (ours, not the paper's; off for
    n <= 6, so a 6-joint arm's step is unchanged): the IK update and ``qd_d`` get
-   ``k_ns (I - J^+ J)(q_post - q_d)`` with ``J^+`` the same DLS inverse, ``q_post`` the joint
-   configuration at ``reset`` (the start pose; ``posture=`` sets another) and ``k_ns = NULLSPACE_GAIN`` (1/s) unless
-   ``nullspace_gain=`` says otherwise (:func:`core._hybrid_kernel.posture_rate`).
+   ``k_ns (I - J^+ J)(q_pf - q_d)`` with ``J^+`` the same DLS inverse and ``k_ns = NULLSPACE_GAIN`` (1/s) unless
+   ``nullspace_gain=`` says otherwise (:func:`core._hybrid_kernel.posture_rate`).  The target ``q_pf`` starts
+   at the start pose and goes to ``q_post`` at the same rate (``q_pf' = k_ns (q_post - q_pf)``), so the
+   null-space motion is critically damped and starts from rest (a posture step would put a velocity step
+   in ``qd_d``).  ``q_post`` is, by default, the configuration the redundancy is used for: the rule of
+   :mod:`core.robot_nullspace`, computed from the model at ``reset``, descends the tool's predicted
+   deflection under the nominal contact wrench (``|P J Y^-1 J^T w|``, the position-controlled directions
+   ``P``, the DOB gain ``Y``) along the start pose's self-motion manifold, at most ``MAX_ARC`` = 1 rad and
+   0.15 rad inside the joint limits; ``posture=`` sets ``q_post`` instead (the start pose: a task that
+   holds it; docs/ROBOT.md, "n > 6", gives the measurements).
 
 The task (path, surface, force schedule) is described in :mod:`core.task`.
 The force law is any :class:`core.force.law.ForceLaw`, the joint law any
@@ -70,6 +77,7 @@ from core.model import RobotModel
 from core.params import DOBParams
 from core.position._kernels import W_TAU, W_TAU_PREV, controller_step
 from core.position.joint_law import JointLaw, make_joint_law
+from core.robot_nullspace import compliance_posture
 from core.task import CubicPath, GrindingTask, _frame_eval, tool_orientation
 
 __all__ = ["CubicPath", "GrindingTask", "HybridController", "SELECTION", "tool_orientation", "NULLSPACE_GAIN"]
@@ -109,7 +117,8 @@ class HybridController:
     k_f : force gain of the ``joint_literal`` mode (m/N)
     nullspace_gain : k_ns (1/s) of the null-space posture task; None: ``NULLSPACE_GAIN`` on an arm with
         more than 6 joints, 0 (off) otherwise; must be 0 for n <= 6 (no null space)
-    posture : the null-space task's joint configuration ``q_post`` (dof); None: the configuration at ``reset``
+    posture : the null-space task's joint configuration ``q_post`` (dof); None: the rule of
+        :mod:`core.robot_nullspace` from the configuration at ``reset`` (step 6 of the module doc)
     """
 
     signal_names = ("f_n", "f_d", "x_m", "x_c", "x_d", "K_d", "B_d", "k_e_hat", "x_e_hat",
@@ -179,7 +188,7 @@ class HybridController:
         self._M, self._nle = wv.M, wv.nle
         self._W, self._C = law.W, law.C
         self.q_d, self.qd_d, self.qdd_d = hv.q_d, hv.qd_d, hv.qdd_d
-        self.q_post = hv.q_post
+        self.q_post, self.q_pf = hv.q_post, hv.q_pf
         self._posture = None if posture is None else state_vector("posture", posture, n, finite=True).copy()
         self.last_tau = law.tau
         self.last_xi_hat = law.xi_hat
@@ -217,7 +226,12 @@ class HybridController:
         self.force_controller.reset(x_m, float(nrm @ (J[:3] @ qd)))
         # the desired configuration starts at the measured one (the standoff pose)
         self.q_d[:] = q
-        self.q_post[:] = q if self._posture is None else self._posture  # used only when nullspace_gain > 0
+        if self.nullspace_gain > 0.0:  # n > 6 only (refused on n <= 6): step 6 of the module doc
+            self.q_post[:] = compliance_posture(self.model, q, nrm, self.dob_params.Y) if \
+                self._posture is None else self._posture
+            self.q_pf[:] = q  # the task's target starts at the start pose
+        else:  # not read (the task is off)
+            self.q_post[:] = q if self._posture is None else self._posture
 
     def __call__(self, t: float, q, qd, wrench, out: np.ndarray) -> np.ndarray:
         self._last_q[:] = q

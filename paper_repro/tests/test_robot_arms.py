@@ -72,42 +72,59 @@ def panda():
 
 @pytest.fixture(scope="module")
 def tool_errors(panda):
-    """(6-joint run, 7-joint run with the null-space task, 7-joint run without it): (max tangential position error
-    [m], max rotation error [rad], None) of the grinding task's first T_NS s (the tool task: the hybrid controller
-    position-controls the tangential position and all three rotations; the normal is force-controlled)."""
+    """(6-joint run, 7-joint run with the default null-space task, 7-joint run with the task holding the start
+    pose, 7-joint run without the task): (max tangential position error [m], max rotation error [rad], ...) of the
+    grinding task's first T_NS s (the tool task: the hybrid controller position-controls the tangential position
+    and all three rotations; the normal is force-controlled)."""
     s7, q7, s6, q6 = panda
     assert s7.dof == 7 and s6.dof == 6 and s7.roles == (0, 1, 2, 2, 3, 4, 5)
     np.testing.assert_allclose(np.delete(q7, 2), q6, atol=1e-6)  # the same start pose, joint 3 held
-    return _grind(s6, q6), _grind(s7, q7), _grind(s7, q7, nullspace_gain=0.0)
+    return _grind(s6, q6), _grind(s7, q7), _grind(s7, q7, posture=q7), _grind(s7, q7, nullspace_gain=0.0)
 
 
-def test_seven_joint_null_space_task_keeps_the_tool_error_within_the_six_joint_bound(panda, tool_errors):
+def test_seven_joint_tool_error_within_the_six_joint_bound(tool_errors):
+    """Issue 24's Done-when: the 7-joint arm's null-space task (the default: core.robot_nullspace's posture, the
+    descent of the tool's predicted deflection under the contact wrench along the start pose's self-motion
+    manifold) keeps the whole tool task error, the tangential position and the rotation, within the 6-joint run's
+    bound on the same task from the same start configuration (docs/ROBOT.md, n > 6: measured 1.358 mm and
+    1.950e-2 rad against 1.397 mm and 1.991e-2 rad; holding the start pose instead gives 2.000e-2 rad)."""
+    e6, e7, _, _ = tool_errors
+    assert e7[0] <= e6[0] and e7[1] <= e6[1], (e7, e6)
+
+
+def test_posture_task_at_the_start_pose_does_not_disturb_the_tool_task(panda, tool_errors):
     s7, q7, _, _ = panda
-    e6, e7, off = tool_errors  # e7: the null-space task on (NULLSPACE_GAIN, posture = the start pose): the default
-    # the tool's path (tangential position) error of the 7-joint arm within the 6-joint run's bound
-    assert e7[0] <= e6[0], (e7, e6)
-    # the null-space task does not disturb the tool task: the whole tool task error (position and rotation) as
-    # without it, to 1e-4 relative (measured: 4e-6 and 2e-6)
-    assert abs(e7[0] - off[0]) <= 1e-4 * off[0] and abs(e7[1] - off[1]) <= 1e-4 * off[1], (e7, off)
-    # ... and it does work: with a posture 0.3 rad away on joint 3 the arm moves toward it (not without the task)
+    e6, e7, hold, off = tool_errors
+    # a posture task holding the start pose leaves the whole tool task error (position and rotation) as without
+    # the task, to 1e-4 relative (measured: 4e-6 and 2e-6), and it cannot bring the rotation within the 6-joint
+    # bound (the free joint's own deflection at the same configuration, docs/ROBOT.md): the default's gain is
+    # the posture it moves to
+    assert abs(hold[0] - off[0]) <= 1e-4 * off[0] and abs(hold[1] - off[1]) <= 1e-4 * off[1], (hold, off)
+    assert hold[1] > e6[1] > e7[1], (hold, e6, e7)
+    # ... and the task does work: with a posture 0.3 rad away on joint 3 the arm moves toward it (not without it)
     post = q7.copy()
     post[2] += 0.3
     on_p, off_p = _grind(s7, q7, posture=post), _grind(s7, q7, nullspace_gain=0.0, posture=post)
     assert on_p[2] < 0.9 * off_p[2], (on_p, off_p)
 
 
-@pytest.mark.xfail(strict=True, reason="the seventh joint's own deflection under the contact load: measured peak "
-                   "rotation error 2.0002e-2 rad (7 joints, with or without the null-space task) against 1.9911e-2 "
-                   "(6 joints); see docs/ROBOT.md, n > 6")
-def test_seven_joint_rotation_error_within_the_six_joint_bound(tool_errors):
-    """The whole tool task error, rotation included, of the 7-joint arm within the 6-joint run's bound (issue 24's
-    Done-when).  It does not hold, and no null-space term can make it hold: the peak (t ~ 0.3 s, first contact) is
-    the joints' tracking deflection under the 25 N contact load; each joint law tracks its own reference, so the
-    tool's compliance is sum_i J_i J_i^T / k_i and the free joint adds one positive term (the excess is in the
-    x rotation, -3.11e-3 rad against -2.41e-3, in the task space, where a null-space task has no authority:
-    k_ns = 0, 2, 10, 50 /s give 2.00023e-2, 2.00023e-2, 2.00021e-2, 2.00014e-2 rad)."""
-    e6, e7, _ = tool_errors
-    assert e7[1] <= e6[1], (e7, e6)
+def test_compliance_posture_lowers_the_index_on_the_self_motion_manifold(panda):
+    """core.robot_nullspace's rule: the same tool pose, a lower index, inside the limits' margin, at most MAX_ARC."""
+    from core.robot_nullspace import MARGIN, MAX_ARC, compliance_index, compliance_posture
+    from paper_repro.scenarios import grinding_setup as gs
+
+    s7, q7, _, _ = panda
+    m, nrm, Y = s7.model(), gs.task("straight", RunContext(robot=s7)).normal, np.eye(7) * 20.0
+    qp = compliance_posture(m, q7, nrm, Y)
+    (p0, R0), (p1, R1) = m.fk(q7), m.fk(qp)
+    np.testing.assert_allclose(p1, p0, atol=1e-10)
+    np.testing.assert_allclose(R1, R0, atol=1e-10)
+    Yi = np.linalg.inv(Y)
+    assert compliance_index(m, qp, nrm, Yi) < 0.95 * compliance_index(m, q7, nrm, Yi)
+    assert np.all(qp >= m.lower + MARGIN) and np.all(qp <= m.upper - MARGIN)
+    assert 0.1 < np.linalg.norm(qp - q7) <= 1.05 * MAX_ARC
+    with pytest.raises(InvalidParameter, match="more than 6 joints"):
+        compliance_posture(m, q7[:6], nrm, Y)
 
 
 def test_nullspace_gain_is_off_and_refused_on_six_joints():
