@@ -340,6 +340,26 @@ def _plan(figs):
     return lambda: plan(figs, ["reference"])
 
 
+def _path_coordinate():
+    from core.process import PathCoordinate
+
+    return PathCoordinate([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]])
+
+
+def _process_surface():
+    from core.force.contact import Plane
+    from core.process import ProcessDisturbance, ProcessSurface
+
+    return ProcessSurface(Plane([0.0, 0.0, 0.0], [0.0, 0.0, -1.0]), ProcessDisturbance(waviness_amplitude=1e-5),
+                          _path_coordinate(), 1e-3)
+
+
+def _sweep_job(**k):
+    from paper_repro.scenarios.suite import SweepJob
+
+    return SweepJob("reference", **k)
+
+
 IP = InvalidParameter
 OUT = ["--out", "{tmp}/r", "--quiet"]
 
@@ -612,6 +632,18 @@ CASES: list[Case] = [
          "InvalidParameter: 0 < EPS < 1, before any run, exit 2",
          cli(["run", "--robot", str(ROOT / "core/robots/ur5_grinder.urdf"), "--tool-frame", "tool_tip",
               "--regularise-inertia", "-1", *OUT], 2, r"invalid regularise_inertia=-1.0: allowed 0 < EPS < 1")),
+    # ------------------------------------------------ issue 20's sweep speed: the compiled process surface, groups
+    Case("api-path-coordinate-point", "`PathCoordinate(polyline)([1.0, 2.0])` (not a 3-vector)",
+         "InvalidParameter naming p: a 3-vector (the compiled arc length never sees it)",
+         raises(IP, r"invalid p=.*allowed a 3-vector", lambda: _path_coordinate()([1.0, 2.0]))),
+    Case("api-process-surface-shape", "`ProcessSurface(...).contact_wrench([0, 0], v, k_e, b_e)`",
+         "InvalidParameter naming p_tool, v_tool: two 3-vectors (before the compiled kernel)",
+         raises(IP, r"invalid p_tool, v_tool=.*allowed two 3-vectors", lambda: _process_surface().contact_wrench(
+             [0.0, 0.0], [0.0, 0.0, 0.0], 1.0, 0.0))),
+    Case("api-sweepjob-measured-by", "`SweepJob('reference', measured_by='recovery_window')` (a string)",
+         "InvalidParameter naming measured_by: a tuple of space.toml axis names",
+         raises(IP, r"invalid measured_by='recovery_window': allowed a tuple of space.toml axis names",
+                lambda: _sweep_job(measured_by="recovery_window"))),
 ]
 CASES += _surface_cases(Case, cli, raises)  # issue 26: sweep, cache, swap/lock, cluster, registration, ...
 CASES += _fault_cases(Case, cli, raises)  # issue 26, second pass: --robot cache key, register checks, host locks
