@@ -57,10 +57,14 @@ def _cache_dirs(py_file: Path) -> list[Path]:
 
 
 def _stamp_path(package: str) -> Path:
+    """The package's stamp, one per source tree: an installed copy and a checkout sharing ``NUMBA_CACHE_DIR``
+    (a tox environment's tests that start ``PYTHONPATH=checkout`` subprocesses) each keep their own, instead of
+    overwriting each other's and purging each other's kernels on every alternation."""
     from numba.core import config
 
+    tree = hashlib.sha256(str(ROOT).encode()).hexdigest()[:12]
     base = Path(config.CACHE_DIR) if config.CACHE_DIR else ROOT / package / "__pycache__"
-    return base / f"{package}.{STAMP_NAME}"
+    return base / f"{package}.{tree}.{STAMP_NAME}"
 
 
 def ensure_fresh() -> tuple[str, ...]:

@@ -95,3 +95,24 @@ def test_every_numba_kernel_lives_in_a_hashed_layer():
                 found.append(p.relative_to(repo).as_posix())
     assert not found, f"numba kernels outside {kc.LAYERS}: {found} (add the package to core._kernel_cache.LAYERS)"
     assert all((repo / pkg).is_dir() for pkg in kc.LAYERS)
+
+
+def test_two_trees_keep_their_own_stamps(tmp_path, monkeypatch):
+    """An installed copy and a checkout of the same sources with one NUMBA_CACHE_DIR: checking one tree does not
+    make the other look changed (no purge on every alternation)."""
+    trees = []
+    for name in ("site", "checkout"):
+        root = tmp_path / name
+        (root / "pkg").mkdir(parents=True)
+        (root / "pkg" / "m.py").write_text("x = 1\n" if name == "site" else "x = 1\n# a checkout-only line\n")
+        trees.append(root)
+    monkeypatch.setattr(kc, "LAYERS", ("pkg",))
+    from numba.core import config
+
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path / "numba"))
+    for root in trees:
+        monkeypatch.setattr(kc, "ROOT", root)
+        assert kc.ensure_fresh() == ("pkg",)  # first check of each tree
+    for root in trees * 2:
+        monkeypatch.setattr(kc, "ROOT", root)
+        assert kc.ensure_fresh() == (), root  # then never again while its sources stay the same
